@@ -1,0 +1,21 @@
+# Two entry points (README): `make demo` (quick reproduction) and `make test` (the test suite).
+# Both run the idempotent set-up first (Debian packages + .venv), so they work on a fresh Debian 12 machine as root.
+PY ?= .venv/bin/python
+OUT ?= out
+
+.PHONY: setup test demo bench-theory clean
+
+setup:
+	bash scripts/setup.sh
+
+test: setup
+	$(PY) -m pytest -q -ra
+
+demo: setup
+	$(PY) -m alefsi.cli demo --out $(OUT)
+
+bench-theory: setup
+	$(PY) bench/theory.py
+
+clean:
+	rm -rf .pytest_cache build *.egg-info

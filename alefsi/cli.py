@@ -1,0 +1,237 @@
+"""Command-line front end: `alefsi theory ...`, `alefsi simulate ...`.
+
+Heavy imports (dolfin) happen only inside the commands that need them; `alefsi theory ...` never
+imports dolfin.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+class CLIError(Exception):
+    """A usage error: printed as one line, exit code 2."""
+
+
+# --------------------------------------------------------------------------- helpers
+def parse_range(text: str):
+    """'x' -> [x];  'a:b:n' -> n points from a to b (inclusive);  'a,b,c' -> list."""
+    import numpy as np
+    try:
+        if ":" in text:
+            parts = text.split(":")
+            if len(parts) != 3:
+                raise ValueError
+            a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
+            if n < 1:
+                raise ValueError
+            return np.linspace(a, b, n)
+        if "," in text:
+            return np.array([float(t) for t in text.split(",")])
+        return np.array([float(text)])
+    except ValueError:
+        raise CLIError(f"cannot read {text!r}: use a number, a list 'a,b,c' or a range 'start:stop:count'")
+
+
+def _json_default(obj):
+    import numpy as np
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    if isinstance(obj, complex):
+        return [obj.real, obj.imag]
+    raise TypeError(f"not JSON serialisable: {type(obj)}")
+
+
+# --------------------------------------------------------------------------- theory commands
+def _add_theory(sub):
+    p = sub.add_parser("theory", help="lubrication + perturbation theory (no dolfin)")
+    tsub = p.add_subparsers(dest="theory_cmd", metavar="{streaming,primary,params}")
+    tsub.required = True
+
+    def common(q):
+        q.add_argument("--Wo", required=True, help="Womersley number: value, list a,b or range a:b:n")
+        q.add_argument("--gamma", required=True, help="elastoviscous number: value, list or range")
+        q.add_argument("--theta", type=float, default=None,
+                       help="foundation parameter theta = eps_s^2 C_I/C_W (default: the paper's geometry at this gamma)")
+        q.add_argument("--vartheta", type=float, default=None,
+                       help="foundation parameter vartheta = eps_f eps_s C_H/C_W (default: paper's geometry)")
+        q.add_argument("--control", choices=["pressure", "flow"], default="pressure")
+        q.add_argument("--tension", type=float, default=0.0,
+                       help="tension coefficient of Appendix C (0 = plain combined foundation)")
+        q.add_argument("--nz", type=int, default=201, help="number of output stations in Z (default 201)")
+        q.add_argument("--json", action="store_true", help="print one JSON object (single case only)")
+        q.add_argument("--out", default=None, help="CSV file for a sweep (default: standard output)")
+
+    s = tsub.add_parser("streaming", help="streaming flux <Q1> and pressure <P1>(Z)")
+    common(s)
+    s.add_argument("--method", choices=["exact", "bvp", "approx"], default="exact")
+    s.set_defaults(func=_cmd_theory_streaming)
+
+    pr = tsub.add_parser("primary", help="primary phasors P0a, UY0a, UZ0a and kappa")
+    common(pr)
+    pr.add_argument("--nu", type=float, default=0.45, help="Poisson ratio (for U_Z; default 0.45)")
+    pr.add_argument("--eps", type=float, default=None,
+                    help="aspect ratio eps_f = eps_s (for U_Z; default the paper's at this gamma)")
+    pr.set_defaults(func=_cmd_theory_primary)
+
+    pa = tsub.add_parser("params", help="dimensionless groups of a dimensional case")
+    pa.add_argument("--paper", nargs=2, type=float, metavar=("WO", "GAMMA"),
+                    help="the paper's dimensional case for (Wo, gamma)")
+    for name, hlp in [("h0", "channel height [m]"), ("b0", "layer thickness [m]"), ("l", "length [m]"),
+                      ("E", "Young's modulus [Pa]"), ("G", "shear modulus [Pa]"), ("nu", "Poisson ratio"),
+                      ("rho-f", "fluid density [kg/m^3]"), ("mu-f", "viscosity [Pa s]"),
+                      ("omega", "angular frequency [rad/s]"), ("p0", "pressure amplitude [Pa]"),
+                      ("q0", "flow-rate amplitude per width [m^2/s]")]:
+        pa.add_argument("--" + name, type=float, default=None, help=hlp)
+    pa.set_defaults(func=_cmd_theory_params)
+
+
+def _foundation(args, gamma):
+    """theta, vartheta from the flags or (default) from the paper's geometry at each gamma."""
+    import numpy as np
+    from theory.params import paper_foundation
+    th, vth = paper_foundation(gamma)
+    theta = np.full_like(gamma, args.theta) if args.theta is not None else th
+    vartheta = np.full_like(gamma, args.vartheta) if args.vartheta is not None else vth
+    return theta, vartheta
+
+
+def _grid(args):
+    import numpy as np
+    Wo = parse_range(args.Wo)
+    gamma = parse_range(args.gamma)
+    if args.nz < 2:
+        raise CLIError(f"--nz must be >= 2 (got {args.nz})")
+    W, G = np.meshgrid(Wo, gamma, indexing="ij")
+    return W.ravel(), G.ravel()
+
+
+def _write_csv(args, header, rows):
+    import csv
+    fh = open(args.out, "w", newline="") if args.out else sys.stdout
+    try:
+        w = csv.writer(fh)
+        w.writerow(header)
+        for r in rows:
+            w.writerow([f"{x:.12g}" for x in r])
+    finally:
+        if args.out:
+            fh.close()
+            print(f"wrote {len(rows)} rows to {args.out}", file=sys.stderr)
+
+
+def _cmd_theory_streaming(args):
+    import numpy as np
+    import theory
+    Wo, gamma = _grid(args)
+    theta, vartheta = _foundation(args, gamma)
+    single = Wo.size == 1
+    if args.json and not single:
+        raise CLIError("--json takes a single case; use --out FILE.csv for a sweep")
+    if single:
+        r = theory.streaming(Wo[0], gamma[0], theta[0], vartheta[0], control=args.control,
+                             method=args.method, nz=args.nz, tension=args.tension)
+        out = {"Wo": Wo[0], "gamma": gamma[0], "theta": theta[0], "vartheta": vartheta[0],
+               "control": args.control, "method": args.method,
+               "kappa_re": float(np.real(r.kappa)), "kappa_im": float(np.imag(r.kappa)),
+               "Q1": float(r.Q1), "Q1_slip": float(r.Q1_slip), "Q1_inertia": float(r.Q1_inertia),
+               "Z": r.Z, "P1": r.P1}
+        if args.json:
+            print(json.dumps(out, default=_json_default))
+        else:
+            print(f"Wo={Wo[0]:g} gamma={gamma[0]:g} theta={theta[0]:.5g} vartheta={vartheta[0]:.5g} "
+                  f"control={args.control} method={args.method}")
+            print(f"kappa = {out['kappa_re']:.8g} {out['kappa_im']:+.8g}i")
+            print(f"<Q1> = {out['Q1']:.10g}  (slip {out['Q1_slip']:.10g}, inertia {out['Q1_inertia']:.10g})")
+            print(f"max|<P1>| = {np.max(np.abs(r.P1)):.10g} at Z = {r.Z[np.argmax(np.abs(r.P1))]:.4g}")
+        return 0
+    r = theory.streaming(Wo, gamma, theta, vartheta, control=args.control, method=args.method,
+                         Z=np.array([0.0, 1.0]), tension=args.tension)
+    rows = np.column_stack([Wo, gamma, theta, vartheta, np.real(r.kappa), np.imag(r.kappa),
+                            r.Q1, r.Q1_slip, r.Q1_inertia])
+    _write_csv(args, ["Wo", "gamma", "theta", "vartheta", "kappa_re", "kappa_im", "Q1", "Q1_slip",
+                      "Q1_inertia"], rows)
+    return 0
+
+
+def _cmd_theory_primary(args):
+    import numpy as np
+    import theory
+    from theory.params import Dimensionless, paper_eps
+    Wo, gamma = _grid(args)
+    if Wo.size != 1:
+        raise CLIError("primary takes a single (Wo, gamma); use 'theory streaming' for sweeps")
+    eps = args.eps if args.eps is not None else float(paper_eps(gamma[0]))
+    d = Dimensionless(Wo=Wo[0], gamma=gamma[0], beta=1e-3, nu=args.nu, eps_f=eps, eps_s=eps,
+                      control=args.control)
+    theta = args.theta if args.theta is not None else d.theta
+    vartheta = args.vartheta if args.vartheta is not None else d.vartheta
+    r = theory.primary(Wo[0], gamma[0], theta, vartheta, control=args.control, nz=args.nz,
+                       uz_shear=d.uz_shear, uz_grad=d.uz_grad, tension=args.tension)
+    out = {"Wo": Wo[0], "gamma": gamma[0], "theta": theta, "vartheta": vartheta,
+           "kappa_re": float(np.real(r.kappa)), "kappa_im": float(np.imag(r.kappa)),
+           "f0": [r.f0.real, r.f0.imag], "f1": [r.f1.real, r.f1.imag], "Z": r.Z,
+           "P0a_re": r.P0a.real, "P0a_im": r.P0a.imag, "UY0a_re": r.UY0a.real, "UY0a_im": r.UY0a.imag,
+           "UZ0a_re": r.UZ0a.real, "UZ0a_im": r.UZ0a.imag}
+    if args.json:
+        print(json.dumps(out, default=_json_default))
+    else:
+        _write_csv(args, ["Z", "P0a_re", "P0a_im", "UY0a_re", "UY0a_im", "UZ0a_re", "UZ0a_im"],
+                   np.column_stack([r.Z, r.P0a.real, r.P0a.imag, r.UY0a.real, r.UY0a.imag,
+                                    r.UZ0a.real, r.UZ0a.imag]))
+    return 0
+
+
+def _cmd_theory_params(args):
+    from theory.params import PhysicalCase, paper_physical
+    if args.paper is not None:
+        pc = paper_physical(*args.paper)
+    else:
+        kw = {k: getattr(args, k.replace("-", "_")) for k in
+              ("h0", "b0", "l", "E", "G", "nu", "omega", "p0", "q0")}
+        kw["rho_f"], kw["mu_f"] = args.rho_f, args.mu_f
+        missing = [k for k in ("h0", "b0", "l", "nu", "rho_f", "mu_f", "omega") if kw[k] is None]
+        if missing:
+            raise CLIError("missing " + ", ".join("--" + m.replace("_", "-") for m in missing)
+                           + " (or use --paper WO GAMMA)")
+        pc = PhysicalCase(**kw)
+    print(json.dumps({"physical": pc.as_dict(), "dimensionless": pc.dimensionless().as_dict()},
+                     indent=2, default=_json_default))
+    return 0
+
+
+# --------------------------------------------------------------------------- simulation commands
+def _add_simulate(sub):
+    """`alefsi simulate ...` (added by the solver module; imports dolfin lazily)."""
+    from .cli_simulate import add_simulate_parser
+    add_simulate_parser(sub)
+
+
+# --------------------------------------------------------------------------- entry point
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="alefsi", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="cmd", metavar="COMMAND")
+    sub.required = True
+    _add_theory(sub)
+    _add_simulate(sub)
+    return p
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except CLIError as exc:
+        print(f"alefsi: error: {exc}", file=sys.stderr)
+        return 2
+    except ValueError as exc:          # validated inputs name the parameter and its range
+        print(f"alefsi: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,5 @@
+"""`alefsi simulate` argument parsing (the solver issue adds the command)."""
+
+
+def add_simulate_parser(sub):
+    return None
