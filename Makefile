@@ -12,7 +12,7 @@ test: setup
 	$(PY) -m pytest -q -ra
 
 demo: setup
-	$(PY) -m alefsi.cli demo --out $(OUT)
+	$(PY) -m alefsi.cli reproduce --quick --out $(OUT)
 
 bench-theory: setup
 	$(PY) bench/theory.py

@@ -210,6 +210,86 @@ def _add_simulate(sub):
     add_simulate_parser(sub)
 
 
+# --------------------------------------------------------------------------- figures
+QUICK_CASE = (2.0, 1.0)          # (Wo, gamma) of the one simulation in `reproduce --quick`
+PAPER_RMSE = {"rmse_P": 0.006, "rmse_UY0": 0.007, "rmse_UZ0": 0.007, "rmse_P1": 0.03,
+              "rmse_UY1": 0.02, "rmse_UZ1": 0.02}
+
+
+def _add_figures(sub):
+    f = sub.add_parser("figure", help="render one figure of the paper (PNG, PDF, CSV)")
+    f.add_argument("n", type=int, help="figure number")
+    r = sub.add_parser("reproduce", help="render the paper's figures; simulations are cached and reused")
+    g = r.add_mutually_exclusive_group()
+    g.add_argument("--all", action="store_true", help="every figure (default)")
+    g.add_argument("--quick", action="store_true",
+                   help="theory figures + one coarse simulation (Wo=2, gamma=1) with its RMSE table")
+    for q in (f, r):
+        q.add_argument("--preset", default="coarse", help="numerics preset of the simulations")
+        q.add_argument("--out", default="out", help="output folder (default ./out)")
+        q.add_argument("--cache", default=None, help="run cache folder (default OUT/runs)")
+    f.set_defaults(func=_cmd_figure)
+    r.set_defaults(func=_cmd_reproduce)
+
+
+def _run_cache(args):
+    from pathlib import Path
+    from .figures import RunCache
+    return RunCache(Path(args.cache) if args.cache else Path(args.out) / "runs", preset=args.preset)
+
+
+def _cmd_figure(args):
+    from . import figures
+    if args.n not in figures.FIGURES:
+        raise CLIError(f"figure must be one of {sorted(figures.FIGURES)} (got {args.n})")
+    for p in figures.render(args.n, args.out, _run_cache(args)):
+        print(p)
+    return 0
+
+
+def _rmse_table(rows):
+    lines = ["| run | quantity | RMSE theory vs simulation | paper | pass |", "|---|---|---|---|---|"]
+    ok = True
+    for label, rm in rows:
+        for k, bound in PAPER_RMSE.items():
+            if k in rm and isinstance(rm[k], (int, float)):
+                good = rm[k] <= bound
+                ok &= good
+                lines.append(f"| {label} | {k} | {rm[k]:.4f} | {bound} | {'pass' if good else 'FAIL'} |")
+    return "\n".join(lines), ok
+
+
+def _cmd_reproduce(args):
+    import time
+    from . import figures
+    t0 = time.perf_counter()
+    runs = _run_cache(args)
+    todo = sorted(figures.FIGURES)
+    if args.quick:
+        todo = [n for n in todo if not figures.module(n).NEEDS_SIMULATION or n == 3]
+    made = []
+    for n in todo:
+        t = time.perf_counter()
+        quick_runs = None if args.quick else runs
+        files = figures.module(n).render(figures.load_spec(n), quick_runs, args.out)
+        made += files
+        print(f"figure {n}: {', '.join(p.name for p in files)} ({time.perf_counter() - t:.1f} s)")
+    rows = []
+    if args.quick:
+        res = runs.get(*QUICK_CASE)
+        rows.append((f"Wo={QUICK_CASE[0]:g} gamma={QUICK_CASE[1]:g} ({args.preset})", res.get("rmse", {})))
+    else:
+        for d in runs.computed + runs.reused:
+            s = figures.load_run(d)
+            rows.append((d.name, s.get("rmse", {})))
+    if rows:
+        table, ok = _rmse_table(rows)
+        print(table)
+    print(f"reproduce: {len(made)} files in {args.out}, {len(runs.computed)} simulations computed, "
+          f"{len(runs.reused)} reused, {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
 # --------------------------------------------------------------------------- entry point
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="alefsi", description=__doc__.splitlines()[0])
@@ -217,6 +297,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     _add_theory(sub)
     _add_simulate(sub)
+    _add_figures(sub)
     return p
 
 

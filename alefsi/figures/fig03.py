@@ -1,0 +1,50 @@
+"""Fig. 3: (a) <P1>(Z) at fixed gamma for several Wo (+ simulation symbols); (b) <Q1>(Wo) for four gamma."""
+from __future__ import annotations
+
+import numpy as np
+
+import theory
+
+from .style import COLORS, SeriesLog, save, subplots
+
+NEEDS_SIMULATION = True      # symbols on panel (a); the theory curves need none
+
+
+def simulation_cases(spec: dict) -> list:
+    return [tuple(c) for c in spec.get("simulation", {}).get("cases", [])]
+
+
+def render(spec: dict, runs, out_dir) -> list:
+    t = spec["theory"]
+    th, vth = t["theta"], t["vartheta"]
+    fig, ax = subplots(1, 2, width=3.4)
+    a, b = ax[0, 0], ax[0, 1]
+    log = SeriesLog()
+    g = t["profile_gamma"]
+    for c, W in zip(COLORS, t["profile_Wo"]):
+        r = theory.streaming(W, g, th, vth, nz=201)
+        a.plot(r.Z, r.P1, color=c, label=rf"$\mathrm{{Wo}}={W:g}$")
+        log.add("a", f"<P1> Wo={W:g}", r.Z, r.P1)
+        run = runs.get(W, g) if runs is not None and (W, g) in simulation_cases(spec) else None
+        if run is not None:
+            Zs, Ps = np.asarray(run["Z"]), np.asarray(run["P1_sim"])
+            step = max(1, Zs.size // 20)
+            a.plot(Zs[::step], Ps[::step], "o", mfc="none", color=c, ms=3.5)
+            log.add("a", f"<P>/beta simulation Wo={W:g}", Zs, Ps, "simulation")
+    a.set_xlabel(r"$Z$")
+    a.set_ylabel(r"$\langle P_1\rangle$")
+    a.set_title(rf"(a) $\gamma={g:g}$ (symbols: simulation)")
+    a.legend(ncol=2)
+    Wo = np.linspace(t["Wo_min"], t["Wo_max"], t["n_Wo"])
+    G = np.asarray(t["flux_gammas"], dtype=float)
+    W2, G2 = np.meshgrid(Wo, G, indexing="ij")
+    Q = theory.streaming(W2, G2, th, vth, Z=[0.0, 1.0]).Q1
+    for j, (c, gg) in enumerate(zip(COLORS, G)):
+        b.plot(Wo, Q[:, j], color=c, label=rf"$\gamma={gg:g}$")
+        log.add("b", f"<Q1> gamma={gg:g}", Wo, Q[:, j])
+    b.axhline(1 / 16, color="k", lw=0.5, ls=":")
+    b.set_xlabel(r"$\mathrm{Wo}$")
+    b.set_ylabel(r"$\langle Q_1\rangle$")
+    b.set_title(rf"(b) $\theta={th:g}$, $\vartheta={vth:g}$")
+    b.legend()
+    return save(fig, out_dir, "fig03", log)

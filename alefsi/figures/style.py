@@ -1,0 +1,63 @@
+"""One look for every figure, and one way to save it (PNG + PDF + CSV of every plotted series)."""
+from __future__ import annotations
+
+import csv
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+RC = {
+    "figure.dpi": 110, "savefig.dpi": 200, "font.size": 9, "axes.labelsize": 10, "axes.titlesize": 10,
+    "legend.fontsize": 7.5, "legend.frameon": False, "lines.linewidth": 1.4, "lines.markersize": 4,
+    "axes.grid": False, "figure.constrained_layout.use": True,
+}
+COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+
+
+def subplots(nrows=1, ncols=1, width=3.3, height=2.7, **kw):
+    with plt.rc_context(RC):
+        fig, axes = plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows), squeeze=False, **kw)
+    fig.set_constrained_layout(True)
+    for ax in axes.flat:
+        ax.tick_params(direction="in", top=True, right=True)
+    return fig, axes
+
+
+class SeriesLog:
+    """Collects every plotted series so that the CSV holds exactly what the figure shows."""
+
+    def __init__(self):
+        self.rows = []
+
+    def add(self, panel: str, label: str, x, y, kind: str = "theory"):
+        for a, b in zip(x, y):
+            self.rows.append((panel, label, kind, float(a), float(b)))
+
+    def write(self, path: Path):
+        tmp = path.with_suffix(".csv.tmp")
+        with open(tmp, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["panel", "series", "kind", "x", "y"])
+            for r in self.rows:
+                w.writerow([r[0], r[1], r[2], f"{r[3]:.10g}", f"{r[4]:.10g}"])
+        os.replace(tmp, path)
+
+
+def save(fig, out_dir, name: str, log: SeriesLog) -> list:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+    for ext in ("png", "pdf"):
+        p = out / f"{name}.{ext}"
+        with plt.rc_context(RC):
+            fig.savefig(p)
+        files.append(p)
+    p = out / f"{name}.csv"
+    log.write(p)
+    files.append(p)
+    plt.close(fig)
+    return files
