@@ -3,7 +3,7 @@
 PY ?= .venv/bin/python
 OUT ?= out
 
-.PHONY: setup test demo bench-theory clean
+.PHONY: setup test demo bench-theory container-check clean
 
 setup:
 	bash scripts/setup.sh
@@ -16,6 +16,9 @@ demo: setup
 
 bench-theory: setup
 	$(PY) bench/theory.py
+
+container-check:
+	bash scripts/container-check $(OUT)/container
 
 clean:
 	rm -rf .pytest_cache build *.egg-info

@@ -212,8 +212,11 @@ def _add_simulate(sub):
 
 # --------------------------------------------------------------------------- figures
 QUICK_CASE = (2.0, 1.0)          # (Wo, gamma) of the one simulation in `reproduce --quick`
-PAPER_RMSE = {"rmse_P": 0.006, "rmse_UY0": 0.007, "rmse_UZ0": 0.007, "rmse_P1": 0.03,
-              "rmse_UY1": 0.02, "rmse_UZ1": 0.02}
+# the paper's stated maxima; displacements also without the clamped-end layers (Z in [0.15, 0.85]),
+# which the theory does not model (paper Sec. V.A.2)
+PAPER_RMSE = {"rmse_P": 0.006, "rmse_UY0": 0.007, "rmse_UY0_interior": 0.007, "rmse_UZ0": 0.007,
+              "rmse_UZ0_interior": 0.007, "rmse_P1": 0.03, "rmse_UY1": 0.02, "rmse_UY1_interior": 0.02,
+              "rmse_UZ1": 0.02, "rmse_UZ1_interior": 0.02}
 
 
 def _add_figures(sub):
@@ -225,7 +228,8 @@ def _add_figures(sub):
     g.add_argument("--quick", action="store_true",
                    help="theory figures + one coarse simulation (Wo=2, gamma=1) with its RMSE table")
     for q in (f, r):
-        q.add_argument("--preset", default="coarse", help="numerics preset of the simulations")
+        q.add_argument("--preset", default=None,
+                       help="numerics preset of the simulations (default: coarse; quick with --quick)")
         q.add_argument("--out", default="out", help="output folder (default ./out)")
         q.add_argument("--cache", default=None, help="run cache folder (default OUT/runs)")
     f.set_defaults(func=_cmd_figure)
@@ -235,6 +239,8 @@ def _add_figures(sub):
 def _run_cache(args):
     from pathlib import Path
     from .figures import RunCache
+    if args.preset is None:
+        args.preset = "quick" if getattr(args, "quick", False) else "coarse"
     return RunCache(Path(args.cache) if args.cache else Path(args.out) / "runs", preset=args.preset)
 
 

@@ -14,7 +14,8 @@ import sys
 import tomllib
 from pathlib import Path
 
-FIGURES = {2: "fig02", 3: "fig03", 13: "fig13"}
+FIGURES = {2: "fig02", 3: "fig03", 5: "fig05", 8: "fig08", 9: "fig09", 11: "fig11", 12: "fig12",
+           13: "fig13"}
 def runs_dir() -> Path:
     """Folder of the figure specs: $ALEFSI_RUNS, else the checkout's runs/ (editable install)."""
     import os

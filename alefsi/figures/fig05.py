@@ -1,0 +1,43 @@
+"""Fig. 5: P(Z,T) at five phases for three cases: theory Re[P0a e^{iT}] (curves), simulation (symbols)."""
+from __future__ import annotations
+
+import numpy as np
+
+from .simdata import PHASE_LABELS, PHASES, every, phase_index, theory_for
+from .style import COLORS, SeriesLog, save, subplots
+
+NEEDS_SIMULATION = True
+
+
+
+def simulation_cases(spec: dict) -> list:
+    return [tuple(c) for c in spec["simulation"]["cases"]]
+
+
+def render_phases(spec, runs, out_dir, series_key, theory_key, ylabel, name) -> list:
+    cases = simulation_cases(spec)
+    fig, ax = subplots(1, len(cases), width=2.9)
+    log = SeriesLog()
+    for j, (Wo, g) in enumerate(cases):
+        a = ax[0, j]
+        run = runs.get(Wo, g)
+        Z = np.asarray(run["Z"])
+        th = theory_for(Wo, g, Z)
+        s = every(Z)
+        for c, T, lab in zip(COLORS, PHASES, PHASE_LABELS):
+            curve = np.real(th[theory_key] * np.exp(1j * T))
+            sim = np.asarray(run[f"series_{series_key}"])[phase_index(run, T)]
+            a.plot(Z, curve, color=c, label=rf"$T={lab}$")
+            a.plot(Z[::s], sim[::s], "o", mfc="none", color=c, ms=3)
+            log.add(f"({j})", f"theory T={T:.4f} Wo={Wo:g} gamma={g:g}", Z, curve)
+            log.add(f"({j})", f"simulation T={T:.4f} Wo={Wo:g} gamma={g:g}", Z, sim, "simulation")
+        a.axhline(0, color="k", lw=0.4)
+        a.set_xlabel(r"$Z$")
+        a.set_ylabel(ylabel)
+        a.set_title(f"({'abc'[j]}) $\\gamma={g:g}$, $\\mathrm{{Wo}}={Wo:g}$")
+    ax[0, 0].legend(fontsize=6.5)
+    return save(fig, out_dir, name, log)
+
+
+def render(spec: dict, runs, out_dir) -> list:
+    return render_phases(spec, runs, out_dir, "P", "P0a", r"$P(Z,T)$", "fig05")

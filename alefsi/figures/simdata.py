@@ -1,0 +1,30 @@
+"""Reductions of cached runs that several figures share (phases of the last cycle, theory at a run's Z)."""
+from __future__ import annotations
+
+import numpy as np
+
+import theory
+from theory.params import paper_physical
+
+PHASES = tuple(2 * np.pi * k / 5 for k in range(5))      # T = 0, 2pi/5, ..., 8pi/5 (Fig. 5, 8)
+PHASE_LABELS = ("0", r"2\pi/5", r"4\pi/5", r"6\pi/5", r"8\pi/5")
+
+
+def phase_index(run: dict, T: float) -> int:
+    """Index (into the series) of the last-cycle step whose phase t mod 2pi is nearest to T."""
+    t = np.asarray(run["series_times"])
+    spc = int(run["numerics"]["steps_per_cycle"])
+    last = np.arange(t.size - spc, t.size)
+    ph = np.mod(t[last], 2 * np.pi)
+    d = np.abs(np.angle(np.exp(1j * (ph - T))))
+    return int(last[np.argmin(d)])
+
+
+def theory_for(Wo: float, gamma: float, Z) -> dict:
+    """Every theory curve at stations Z for the paper's case (Wo, gamma)."""
+    return theory.for_case(paper_physical(Wo, gamma).dimensionless(), Z=np.asarray(Z, dtype=float))
+
+
+def every(Z, n: int = 25):
+    """A stride that leaves ~n symbols along Z."""
+    return max(1, len(Z) // n)
