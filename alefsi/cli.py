@@ -296,6 +296,95 @@ def _cmd_reproduce(args):
     return 0
 
 
+# --------------------------------------------------------------------------- archives
+def _add_archive(sub):
+    c = sub.add_parser("compare", help="compare an archive (published layout, our run folder or bundle) "
+                                       "with the theory and, optionally, another run")
+    c.add_argument("archive", help="published-layout folder, our run folder, or a bundle .zip")
+    c.add_argument("--case", nargs=2, type=float, metavar=("WO", "GAMMA"), default=None,
+                   help="the paper's case of a published-layout folder (sets p0, beta, h0, l)")
+    c.add_argument("--steps-per-cycle", type=int, default=None,
+                   help="published layout: steps per cycle (default: the number of files)")
+    c.add_argument("--against", default=None, help="another run folder or bundle to compare with")
+    c.add_argument("--plot", default=None, help="write a PNG comparing the reductions")
+    c.set_defaults(func=_cmd_compare)
+    a = sub.add_parser("archive", help="write a compact checksummed bundle of a run folder")
+    a.add_argument("run_dir")
+    a.add_argument("--out", default=None, help="bundle file (default RUN_DIR/bundle.zip)")
+    a.set_defaults(func=_cmd_archive)
+
+
+def _groups_of(red, case_arg):
+    from theory.params import Dimensionless, paper_physical
+    if case_arg is not None:
+        return paper_physical(*case_arg).dimensionless()
+    meta = (red.meta.get("case") or {}).get("dimensionless")
+    if not meta:
+        raise CLIError("this archive carries no case: give --case WO GAMMA")
+    return Dimensionless(**{k: meta[k] for k in ("Wo", "gamma", "beta", "nu", "eps_f", "eps_s", "control")})
+
+
+def _cmd_compare(args):
+    from pathlib import Path
+    from . import archive
+    from theory.params import paper_physical
+    src = Path(args.archive)
+    if not src.exists():
+        raise CLIError(f"{src} does not exist")
+    kw = {}
+    if src.is_dir() and not (src / "summary.json").exists():
+        if args.case is None:
+            raise CLIError("a published-layout folder needs --case WO GAMMA (for p0, beta, h0, l)")
+        pc = paper_physical(*args.case)
+        kw = dict(p0=pc.p0, beta=pc.dimensionless().beta, h0=pc.h0, length=pc.l,
+                  steps_per_cycle=args.steps_per_cycle)
+    red = archive.load_any(src, **kw)
+    d = _groups_of(red, args.case)
+    th = archive.theory_reduced(d, red.Z)
+    others = [("theory", th)]
+    if args.against:
+        others.append((args.against, archive.load_any(args.against)))
+    print(f"archive {src} ({red.meta.get('layout')}): {red.Z.size} stations; "
+          f"Wo={d.Wo:.4g} gamma={d.gamma:.4g} beta={d.beta:.4g}")
+    cols = [name for name, _ in others]
+    diffs = [archive.differences(red, o) for _, o in others]
+    print("| RMS difference | " + " | ".join(f"vs {c}" for c in cols) + " |")
+    print("|---|" + "---|" * len(cols))
+    for key in diffs[0]:
+        print(f"| {key} | " + " | ".join(f"{dd[key]:.4g}" for dd in diffs) + " |")
+    if args.plot:
+        _plot_compare(args.plot, red, others)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _plot_compare(path, red, others):
+    import numpy as np
+    from .figures.style import subplots
+    fig, ax = subplots(1, 3, width=3.0)
+    panels = [("P1", r"$\langle P\rangle/\beta$"), ("UY1", r"$\langle U_Y\rangle/\beta$"),
+              ("UZ1", r"$\langle U_Z\rangle/\beta$")]
+    for a, (key, lab) in zip(ax[0], panels):
+        a.plot(red.Z, getattr(red, key), "k.", ms=2, label="archive")
+        for name, o in others:
+            a.plot(o.Z, getattr(o, key), label=name)
+        a.set_xlabel("$Z$")
+        a.set_ylabel(lab)
+    ax[0, 0].legend()
+    fig.savefig(path)
+
+
+def _cmd_archive(args):
+    from pathlib import Path
+    from . import archive
+    d = Path(args.run_dir)
+    if not (d / "summary.json").exists():
+        raise CLIError(f"{d} is not a finished run folder (no summary.json)")
+    out = archive.write_bundle(d, args.out or d / "bundle.zip")
+    print(out)
+    return 0
+
+
 # --------------------------------------------------------------------------- entry point
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="alefsi", description=__doc__.splitlines()[0])
@@ -304,10 +393,23 @@ def build_parser() -> argparse.ArgumentParser:
     _add_theory(sub)
     _add_simulate(sub)
     _add_figures(sub)
+    _add_archive(sub)
     return p
 
 
+def _writable_home() -> None:
+    """The form compiler caches under $HOME/.cache; under `docker run --user UID` HOME may be read-only."""
+    import os
+    import tempfile
+    home = os.environ.get("HOME", "")
+    if not home or not os.access(home, os.W_OK):
+        new = os.path.join(tempfile.gettempdir(), f"alefsi-home-{os.getuid()}")
+        os.makedirs(new, exist_ok=True)
+        os.environ["HOME"] = new
+
+
 def main(argv=None) -> int:
+    _writable_home()
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -318,6 +420,9 @@ def main(argv=None) -> int:
     except ValueError as exc:          # validated inputs name the parameter and its range
         print(f"alefsi: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:            # e.g. `alefsi ... | head`
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":
