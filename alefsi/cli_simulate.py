@@ -1,5 +1,93 @@
-"""`alefsi simulate` argument parsing (the solver issue adds the command)."""
+"""`alefsi simulate` argument parsing. dolfin is imported only inside the command handler."""
+from __future__ import annotations
 
 
 def add_simulate_parser(sub):
-    return None
+    p = sub.add_parser("simulate", help="faithful ALE-FSI finite-element simulation (needs dolfin)",
+                       description="Run the ALE-FSI model (paper Sec. IV) for one (Wo, gamma) case and "
+                                   "write summary.json, series.npz and run.log to --out.")
+    p.add_argument("--Wo", type=float, required=True, help="Womersley number")
+    p.add_argument("--gamma", type=float, required=True, help="elastoviscous number")
+    p.add_argument("--beta", type=float, default=None,
+                   help="compliance number (default: the paper's dimensional case, beta ~ 0.0034)")
+    p.add_argument("--nu", type=float, default=None, help="Poisson ratio (default 0.45)")
+    p.add_argument("--eps", type=float, default=None,
+                   help="aspect ratio eps_f = eps_s (default: the paper's h0/l at this gamma)")
+    p.add_argument("--preset", default="coarse", help="numerics preset: paper, coarse, quick, tiny")
+    p.add_argument("--mesh", choices=["structured", "mshr"], default=None)
+    p.add_argument("--resolution", type=int, default=None,
+                   help="mshr resolution (implies --mesh mshr unless --mesh is given)")
+    p.add_argument("--nz", type=int, default=None, help="structured mesh: cells along Z")
+    p.add_argument("--ny-fluid", type=int, default=None, help="structured mesh: rows in the fluid")
+    p.add_argument("--ny-solid", type=int, default=None, help="structured mesh: rows in the solid")
+    p.add_argument("--steps-per-cycle", type=int, default=None)
+    p.add_argument("--cycles", type=int, default=None)
+    p.add_argument("--stop-tol", type=float, default=None,
+                   help="stop when max_Z |<P>_c - <P>_(c-1)|/p0 < tol")
+    p.add_argument("--inlet", choices=["neumann", "dirichlet-p"], default=None)
+    p.add_argument("--solid", choices=["neohookean", "svk"], default=None)
+    p.add_argument("--stations", type=int, default=None, help="sampling stations along Z (default 201)")
+    p.add_argument("--xdmf-phases", default=None,
+                   help="comma-separated phases T in [0, 2pi) for full XDMF fields (every cycle)")
+    p.add_argument("--progress-every", type=int, default=None, help="progress line every N steps")
+    p.add_argument("--out", required=True, help="run directory")
+    p.add_argument("--no-compare", action="store_true", help="skip the theory comparison")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_cmd_simulate)
+    return p
+
+
+def _numerics(args):
+    from .case import PRESETS, preset
+    from .cli import CLIError
+    if args.preset not in PRESETS:
+        raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {args.preset!r})")
+    kw = {}
+    for flag, field in (("mesh", "mesh"), ("resolution", "resolution"), ("nz", "nz"),
+                        ("ny_fluid", "ny_fluid"), ("ny_solid", "ny_solid"),
+                        ("steps_per_cycle", "steps_per_cycle"), ("cycles", "cycles"),
+                        ("stop_tol", "stop_tol"), ("inlet", "inlet"), ("solid", "solid"),
+                        ("stations", "n_stations"), ("progress_every", "progress_every")):
+        v = getattr(args, flag)
+        if v is not None:
+            kw[field] = v
+    if args.resolution is not None and args.mesh is None:
+        kw["mesh"] = "mshr"
+    if args.xdmf_phases:
+        try:
+            kw["xdmf_phases"] = tuple(float(x) for x in args.xdmf_phases.split(","))
+        except ValueError:
+            raise CLIError(f"--xdmf-phases: cannot read {args.xdmf_phases!r} (use e.g. 0,1.2566)")
+    return preset(args.preset, **kw)        # Numerics validates (ValueError names the field)
+
+
+def _case(args):
+    from .case import Case
+    if args.beta is None and args.nu is None and args.eps is None:
+        return Case.paper(args.Wo, args.gamma)
+    kw = {}
+    if args.beta is not None:
+        kw["beta"] = args.beta
+    if args.nu is not None:
+        kw["nu"] = args.nu
+    if args.eps is not None:
+        kw["eps_f"] = args.eps
+    return Case.from_dimensionless(args.Wo, args.gamma, label=f"Wo={args.Wo:g} gamma={args.gamma:g}",
+                                   **kw)
+
+
+def _cmd_simulate(args):
+    import json
+    case = _case(args)
+    numerics = _numerics(args)
+    from .solver import SolverError, simulate        # imports dolfin lazily
+    try:
+        res = simulate(case, numerics, out=args.out, quiet=args.quiet, compare=not args.no_compare)
+    except SolverError as exc:
+        print(f"alefsi: simulation failed: {exc}")
+        return 1
+    s = res.summary
+    rm = {k: v for k, v in s.get("rmse", {}).items() if k.startswith("rmse") and isinstance(v, float)}
+    print(json.dumps({"run_dir": str(res.run_dir), "steps": s["steps"], "cells": s["mesh"]["cells"],
+                      "wall_time_s": round(s["wall_time_s"], 2), "rmse": rm}, indent=1))
+    return 0

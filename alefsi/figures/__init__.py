@@ -14,8 +14,8 @@ import sys
 import tomllib
 from pathlib import Path
 
-FIGURES = {2: "fig02", 3: "fig03", 5: "fig05", 8: "fig08", 9: "fig09", 11: "fig11", 12: "fig12",
-           13: "fig13"}
+FIGURES = {2: "fig02", 3: "fig03", 5: "fig05", 6: "fig06", 7: "fig07", 8: "fig08", 9: "fig09", 10: "fig10",
+           11: "fig11", 12: "fig12", 13: "fig13"}
 def runs_dir() -> Path:
     """Folder of the figure specs: $ALEFSI_RUNS, else the checkout's runs/ (editable install)."""
     import os
@@ -89,6 +89,10 @@ def load_run(d) -> dict:
     out = {k: (np.asarray(v) if isinstance(v, list) else v) for k, v in s.items()}
     with np.load(d / "series.npz") as z:
         out.update({f"series_{k}": z[k] for k in z.files})
+    snap = d / "snapshot_T0.npz"
+    if snap.exists():
+        with np.load(snap) as z:
+            out["snapshot"] = {k: z[k] for k in z.files}
     out["run_dir"] = str(d)
     return out
 

@@ -13,15 +13,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 RC = {
     "figure.dpi": 110, "savefig.dpi": 200, "font.size": 9, "axes.labelsize": 10, "axes.titlesize": 10,
     "legend.fontsize": 7.5, "legend.frameon": False, "lines.linewidth": 1.4, "lines.markersize": 4,
-    "axes.grid": False, "figure.constrained_layout.use": True,
+    "axes.grid": False,
 }
 COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 
 
 def subplots(nrows=1, ncols=1, width=3.3, height=2.7, **kw):
     with plt.rc_context(RC):
-        fig, axes = plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows), squeeze=False, **kw)
-    fig.set_constrained_layout(True)
+        fig, axes = plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows), squeeze=False,
+                                 layout="constrained", **kw)
     for ax in axes.flat:
         ax.tick_params(direction="in", top=True, right=True)
     return fig, axes

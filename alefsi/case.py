@@ -1,0 +1,263 @@
+"""Case (physics) and Numerics (discretisation) definitions for the ALE-FSI solver.
+
+The solver works in SCALED units h0 = 1, mu_f = 1, omega = 1 (so rho_f = Wo^2, the period is 2 pi and
+pressures are in units of mu_f omega).  All conversions between physical quantities and the
+dimensionless groups (C_W, theta, vartheta, ...) live in `theory.params`; this module only builds a
+scaled `PhysicalCase` and checks that it reproduces the requested groups.
+
+No dolfin import here.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, replace
+from typing import Optional, Tuple
+
+from theory.params import (PAPER, Dimensionless, PhysicalCase, check_poisson, check_positive,
+                           compliances, paper_eps, paper_physical)
+
+__all__ = ["Case", "Numerics", "PRESETS", "preset", "PAPER_RHO_S_SCALED"]
+
+# The paper's solid density 1000 kg/m^3 in scaled units rho_s h0^2 omega / mu_f.
+PAPER_RHO_S_SCALED = PAPER.rho_s * PAPER.h0 ** 2 * PAPER.omega / PAPER.mu_f
+
+
+def _scale_physical(pc: PhysicalCase) -> PhysicalCase:
+    """The same case in units h0 = 1, mu_f = 1, omega = 1 (dynamic similarity)."""
+    if pc.p0 is None:
+        raise ValueError("the ALE-FSI solver supports pressure control only (give p0, not q0)")
+    L, P = pc.h0, pc.mu_f * pc.omega            # length unit, pressure (stress) unit
+    rho_unit = pc.mu_f / (pc.h0 ** 2 * pc.omega)  # density unit
+    return PhysicalCase(h0=1.0, b0=pc.b0 / L, l=pc.l / L, nu=pc.nu, rho_f=pc.rho_f / rho_unit,
+                        mu_f=1.0, omega=1.0, rho_s=pc.rho_s / rho_unit, G=pc.shear_modulus / P,
+                        p0=pc.p0 / P)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One physical case, held as its scaled PhysicalCase (h0 = mu_f = omega = 1).
+
+    Build it with `Case.from_dimensionless(...)`, `Case.from_physical(pc)` or `Case.paper(Wo, gamma)`.
+    `physical` keeps the dimensional input when there was one (metadata only).
+    """
+    scaled: PhysicalCase
+    physical: Optional[PhysicalCase] = None
+    label: str = ""
+    groups: Dimensionless = field(init=False)
+
+    def __post_init__(self):
+        s = self.scaled
+        for name, want in (("h0", 1.0), ("mu_f", 1.0), ("omega", 1.0)):
+            if abs(getattr(s, name) - want) > 1e-12:
+                raise ValueError(f"Case.scaled must have {name} = 1 (got {getattr(s, name)!r})")
+        if s.p0 is None:
+            raise ValueError("the ALE-FSI solver supports pressure control only (p0 must be given)")
+        object.__setattr__(self, "groups", s.dimensionless())
+        if self.physical is not None:
+            _check_same_groups(self.physical.dimensionless(), self.groups)
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_physical(cls, pc: PhysicalCase, label: str = "") -> "Case":
+        return cls(scaled=_scale_physical(pc), physical=pc, label=label)
+
+    @classmethod
+    def paper(cls, Wo: float, gamma: float) -> "Case":
+        """The published dimensional case for (Wo, gamma) (theory.params.paper_physical)."""
+        return cls.from_physical(paper_physical(Wo, gamma), label=f"paper Wo={Wo:g} gamma={gamma:g}")
+
+    @classmethod
+    def from_dimensionless(cls, Wo: float, gamma: float, beta: float = 0.0034, nu: float = PAPER.nu,
+                           eps_f: Optional[float] = None, eps_s: Optional[float] = None,
+                           rho_s: float = PAPER_RHO_S_SCALED, label: str = "") -> "Case":
+        """Scaled case with the requested groups.
+
+        eps_f defaults to the paper's h0/l at this gamma, eps_s to eps_f (b0 = h0); rho_s is the
+        scaled solid density rho_s h0^2 omega/mu_f (default: the paper's 1000 kg/m^3, ~0.3037).
+        """
+        for name, v in (("Wo", Wo), ("gamma", gamma), ("beta", beta), ("rho_s", rho_s)):
+            check_positive(name, v)
+        check_poisson(nu)
+        if eps_f is None:
+            eps_f = float(paper_eps(gamma))
+        if eps_s is None:
+            eps_s = eps_f
+        l = 1.0 / eps_f
+        b0 = eps_s * l
+        # gamma = C_W l^2 mu omega / h0^3 fixes the target compliance C_W; C_W is proportional to 1/G.
+        C_W_target = gamma / l ** 2
+        C_W_unit_G = compliances(nu, b0, 1.0)[0]
+        G = C_W_unit_G / C_W_target
+        p0 = beta / C_W_target                      # beta = C_W p0 / h0
+        scaled = PhysicalCase(h0=1.0, b0=b0, l=l, nu=nu, rho_f=Wo ** 2, mu_f=1.0, omega=1.0,
+                              rho_s=rho_s, G=G, p0=p0)
+        case = cls(scaled=scaled, label=label)
+        want = Dimensionless(Wo=Wo, gamma=gamma, beta=beta, nu=nu, eps_f=eps_f, eps_s=eps_s)
+        _check_same_groups(want, case.groups)
+        return case
+
+    # ------------------------------------------------------------------ derived quantities
+    @property
+    def rho_f(self) -> float:
+        return self.scaled.rho_f
+
+    @property
+    def rho_s(self) -> float:
+        return self.scaled.rho_s
+
+    @property
+    def mu_f(self) -> float:
+        return 1.0
+
+    @property
+    def h0(self) -> float:
+        return 1.0
+
+    @property
+    def b0(self) -> float:
+        return self.scaled.b0
+
+    @property
+    def length(self) -> float:
+        return self.scaled.l
+
+    @property
+    def p0(self) -> float:
+        return self.scaled.p0
+
+    @property
+    def mu_s(self) -> float:
+        return self.scaled.shear_modulus
+
+    @property
+    def lambda_s(self) -> float:
+        return self.scaled.lame_lambda
+
+    @property
+    def K_s(self) -> float:
+        return self.scaled.bulk_modulus
+
+    @property
+    def beta(self) -> float:
+        return self.groups.beta
+
+    @property
+    def period(self) -> float:
+        return 2 * math.pi
+
+    def metadata(self) -> dict:
+        out = {"label": self.label, "scaled": self.scaled.as_dict(),
+               "dimensionless": self.groups.as_dict(),
+               "uz_shear": self.groups.uz_shear, "uz_grad": self.groups.uz_grad,
+               "lambda_s": self.lambda_s, "K_s": self.K_s,
+               "density_ratio_rho_s_over_rho_f": self.rho_s / self.rho_f}
+        if self.physical is not None:
+            out["physical"] = self.physical.as_dict()
+        return out
+
+
+def _check_same_groups(a: Dimensionless, b: Dimensionless, rtol: float = 1e-9) -> None:
+    for name in ("Wo", "gamma", "beta", "nu", "eps_f", "eps_s"):
+        x, y = getattr(a, name), getattr(b, name)
+        if abs(x - y) > rtol * max(abs(x), abs(y), 1e-300):
+            raise ValueError(f"scaled case does not reproduce {name}: wanted {x!r}, got {y!r}")
+
+
+# --------------------------------------------------------------------------- numerics
+_MESH_KINDS = ("structured", "mshr")
+_INLET_MODES = ("neumann", "dirichlet-p")
+_SOLID_LAWS = ("neohookean", "svk")
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """Discretisation and solver settings (validated).
+
+    mesh: "structured" (RectangleMesh mapped so that ny_fluid rows fill the fluid, ny_solid the solid)
+          or "mshr" (unstructured, solid as a fitted subdomain; `resolution` = mshr resolution).
+    stop_tol: stop early when max_Z |<P>_c - <P>_{c-1}| / p0 < stop_tol (None: run all cycles).
+    newton_atol / coupling_atol are relative to the norm of the inlet load vector at p_in = p0.
+    xdmf_phases: phases T in [0, 2 pi) at which full fields are written (every cycle).
+    """
+    mesh: str = "structured"
+    resolution: int = 100
+    nz: int = 320
+    ny_fluid: int = 8
+    ny_solid: int = 8
+    steps_per_cycle: int = 100
+    cycles: int = 4
+    stop_tol: Optional[float] = None
+    inlet: str = "neumann"
+    solid: str = "neohookean"
+    coupling_rtol: float = 1e-6
+    coupling_atol: float = 1e-10
+    coupling_max_iter: int = 30
+    newton_rtol: float = 1e-8
+    newton_atol: float = 1e-10
+    newton_max_iter: int = 20
+    n_stations: int = 201
+    xdmf_phases: Tuple[float, ...] = ()
+    progress_every: int = 0          # 0: one line per cycle
+    linear_solver: str = "default"
+    C_I: float = 36.0                # inverse-estimate constant of the stabilisation (linear triangles)
+    quadrature_degree: int = 2       # exact for the P1 mass terms; nonlinear laws would otherwise get ~8
+
+    def __post_init__(self):
+        if self.mesh not in _MESH_KINDS:
+            raise ValueError(f"mesh must be one of {_MESH_KINDS} (got {self.mesh!r})")
+        if self.inlet not in _INLET_MODES:
+            raise ValueError(f"inlet must be one of {_INLET_MODES} (got {self.inlet!r})")
+        if self.solid not in _SOLID_LAWS:
+            raise ValueError(f"solid must be one of {_SOLID_LAWS} (got {self.solid!r})")
+        for name, lo in (("resolution", 4), ("nz", 2), ("ny_fluid", 1), ("ny_solid", 1),
+                         ("steps_per_cycle", 4), ("cycles", 1), ("coupling_max_iter", 1),
+                         ("newton_max_iter", 1), ("n_stations", 2), ("progress_every", 0),
+                         ("quadrature_degree", 1)):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < lo:
+                raise ValueError(f"{name} must be an integer >= {lo} (got {v!r})")
+        for name in ("coupling_rtol", "coupling_atol", "newton_rtol", "newton_atol", "C_I"):
+            check_positive(name, getattr(self, name))
+        if self.stop_tol is not None:
+            check_positive("stop_tol", self.stop_tol)
+        for ph in self.xdmf_phases:
+            if not (0.0 <= float(ph) < 2 * math.pi):
+                raise ValueError(f"xdmf_phases entries must lie in [0, 2 pi) (got {ph!r})")
+
+    @property
+    def dt(self) -> float:
+        return 2 * math.pi / self.steps_per_cycle
+
+    @property
+    def n_steps(self) -> int:
+        return self.steps_per_cycle * self.cycles
+
+    def with_(self, **kw) -> "Numerics":
+        return replace(self, **kw)
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["xdmf_phases"] = list(self.xdmf_phases)
+        return d
+
+
+PRESETS = {
+    # The published setting: mshr mesh (~1e5 cells), 350 steps/cycle, 7 cycles (hours).
+    "paper": Numerics(mesh="mshr", resolution=700, steps_per_cycle=350, cycles=7, stop_tol=1e-6),
+    # Minutes on 2 cores: structured, 0.1 h0 along Z, 8 + 8 rows.
+    "coarse": Numerics(mesh="structured", nz=320, ny_fluid=8, ny_solid=8, steps_per_cycle=100,
+                       cycles=4),
+    # About a minute: smoke runs.
+    "quick": Numerics(mesh="structured", nz=128, ny_fluid=4, ny_solid=4, steps_per_cycle=50,
+                      cycles=3),
+    # Seconds: unit tests.
+    "tiny": Numerics(mesh="structured", nz=32, ny_fluid=4, ny_solid=3, steps_per_cycle=24, cycles=2,
+                     n_stations=33),
+}
+
+
+def preset(name: str, **overrides) -> Numerics:
+    """A named Numerics preset, optionally with fields replaced."""
+    if name not in PRESETS:
+        raise ValueError(f"preset must be one of {sorted(PRESETS)} (got {name!r})")
+    return replace(PRESETS[name], **overrides)

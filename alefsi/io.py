@@ -1,0 +1,94 @@
+"""Run directory: summary.json, series.npz, snapshot_T0.npz (atomic writes), run.log, optional XDMF.
+
+XDMF fields are on the REFERENCE mesh y; to see the deformed configuration in ParaView apply
+"Warp By Vector" with the field `uhat` (scale factor 1, or ~1/beta to exaggerate).
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["RunDir", "write_json_atomic", "write_npz_atomic", "json_default"]
+
+
+def json_default(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, complex):
+        return [obj.real, obj.imag]
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"not JSON serialisable: {type(obj)}")
+
+
+def _atomic(path: Path, write):
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=str(path.parent))
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_json_atomic(path, obj) -> None:
+    data = json.dumps(obj, indent=2, default=json_default, allow_nan=True).encode()
+    _atomic(path, lambda fh: fh.write(data))
+
+
+def write_npz_atomic(path, **arrays) -> None:
+    _atomic(path, lambda fh: np.savez_compressed(fh, **arrays))
+
+
+class RunDir:
+    """One run folder: summary.json, series.npz, run.log, fields.xdmf (optional)."""
+
+    def __init__(self, path, quiet: bool = False):
+        self.path = Path(path)
+        self.path.mkdir(parents=True, exist_ok=True)
+        self.quiet = quiet
+        self._log = open(self.path / "run.log", "a", buffering=1)
+        self._xdmf = None
+
+    def log(self, msg: str) -> None:
+        self._log.write(msg + "\n")
+        if not self.quiet:
+            print(msg, flush=True)
+
+    def write_summary(self, summary: dict) -> None:
+        write_json_atomic(self.path / "summary.json", summary)
+
+    def write_series(self, **arrays) -> None:
+        write_npz_atomic(self.path / "series.npz", **arrays)
+
+    def write_snapshot(self, **arrays) -> None:
+        """snapshot_T0.npz: reference-mesh vertex values at the last step (T = 0), for contours."""
+        write_npz_atomic(self.path / "snapshot_T0.npz", **arrays)
+
+    def write_fields(self, t: float, functions) -> None:
+        import dolfin
+        if self._xdmf is None:
+            self._xdmf = dolfin.XDMFFile(str(self.path / "fields.xdmf"))
+            self._xdmf.parameters["functions_share_mesh"] = True
+            self._xdmf.parameters["flush_output"] = True
+        for f in functions:
+            self._xdmf.write(f, t)
+
+    def close(self) -> None:
+        if self._xdmf is not None:
+            self._xdmf.close()
+            self._xdmf = None
+        if not self._log.closed:
+            self._log.close()

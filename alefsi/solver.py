@@ -1,0 +1,398 @@
+"""Quasi-direct ALE-FSI solver (paper Sec. "Implementation in FEniCS").
+
+Per backward-Euler step: (i) fluid-structure Newton for (v, p) with the mesh held fixed, (ii) Newton
+for the mesh motion uhat, repeated until the assembled fluid-structure residual (BC rows removed,
+l2 norm) drops below coupling_rtol times its value at the start of the step (or below an absolute
+floor scaled by the inlet load).  Failures raise `SolverError`; nothing falls through silently.
+
+Public API: `simulate(case, numerics=None, out=None, quiet=False, compare=True) -> RunResult`.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from .case import Case, Numerics, PRESETS
+from .mesh import Ids
+
+__all__ = ["SolverError", "RunResult", "simulate", "FSISolver"]
+
+
+class SolverError(RuntimeError):
+    """Newton or coupling failure, with the step, time and residual history of the failing step."""
+
+    def __init__(self, msg, step=None, time=None, history=None):
+        self.step, self.time, self.history = step, time, list(history or [])
+        hist = ", ".join(f"{r:.3e}" for r in self.history)
+        super().__init__(f"{msg} (step {step}, t = {time}, residual history [{hist}])")
+
+
+@dataclass
+class RunResult:
+    """Reduced results of one run. Scalings: P = p/p0, U = u/(beta h0), Q = q l mu_f/(p0 h0^3)."""
+    run_dir: Optional[Path]
+    summary: dict
+    Z: np.ndarray
+    times: np.ndarray            # t_n = n dt (scaled time = phase T)
+    P: np.ndarray                # (n_steps, n_stations) height-averaged pressure / p0
+    UY: np.ndarray               # (n_steps, n_stations) interface u_y / (beta h0)
+    UZ: np.ndarray
+    Q_in: np.ndarray             # (n_steps,)
+    Q_out: np.ndarray
+    P1_sim: np.ndarray = field(default=None)     # <P>/(beta p0) over the last cycle
+    P0_sim: np.ndarray = field(default=None)     # complex first harmonic of P/p0 (P ~ Re[P0 e^{iT}])
+    UY1_sim: np.ndarray = field(default=None)    # <u_y>/(beta^2 h0) = <U_Y>/beta
+    UZ1_sim: np.ndarray = field(default=None)
+    UY_T0: np.ndarray = field(default=None)      # U_Y at T = 0 (end of the last cycle)
+    UZ_T0: np.ndarray = field(default=None)
+
+
+def _wrap_newton(solver, what, step, t, history):
+    try:
+        its, converged = solver.solve()
+    except RuntimeError as exc:
+        first = str(exc).strip().splitlines()
+        reason = next((ln for ln in first if "Reason" in ln), first[-1] if first else "")
+        raise SolverError(f"{what} Newton solver failed: {reason.strip()}", step, t, history) from None
+    if not converged:
+        raise SolverError(f"{what} Newton solver did not converge", step, t, history)
+    return int(its)
+
+
+class FSISolver:
+    """Holds the mesh, spaces, forms, boundary conditions and solvers of one case."""
+
+    def __init__(self, case: Case, numerics: Numerics):
+        import dolfin
+        from .forms import build_forms
+        from .mesh import build_mesh
+        self.case, self.num = case, numerics
+        self.fcp = {"quadrature_degree": numerics.quadrature_degree, "optimize": True}
+        self.cm = cm = build_mesh(case, numerics)
+        mesh = cm.mesh
+        cell = mesh.ufl_cell()
+        V_el = dolfin.VectorElement("CG", cell, 1)
+        Q_el = dolfin.FiniteElement("CG", cell, 1)
+        self.W = W = dolfin.FunctionSpace(mesh, dolfin.MixedElement([V_el, Q_el]))
+        self.Vm = Vm = dolfin.VectorFunctionSpace(mesh, "CG", 1)
+        self.vp, self.vp_old = dolfin.Function(W), dolfin.Function(W)
+        self.uhat, self.uhat_old = dolfin.Function(Vm, name="uhat"), dolfin.Function(Vm)
+        self.uhat_old2 = dolfin.Function(Vm)        # two steps back, for the mesh predictor
+        self.us_target = dolfin.Function(Vm)        # uhat_old + dt v on the solid (Dirichlet data)
+        self.v_m = dolfin.Function(Vm)
+        self.to_Vm = dolfin.FunctionAssigner(Vm, W.sub(0))
+        self.dt = dolfin.Constant(numerics.dt)
+        self.p_in = dolfin.Constant(0.0)
+        self.forms = build_forms(cm, case, numerics, W, Vm, self.vp, self.vp_old, self.uhat,
+                                 self.uhat_old, self.dt, self.p_in)
+
+        # ---- boundary conditions
+        zero2 = dolfin.Constant((0.0, 0.0))
+        h0 = case.h0
+        tol = 1e-8 * (case.h0 + case.b0)
+        self.bcs_fs = [dolfin.DirichletBC(W.sub(0), zero2, cm.facets, i)
+                       for i in (Ids.BOTTOM, Ids.SOLID_LEFT, Ids.SOLID_RIGHT, Ids.SOLID_TOP)]
+        # The pressure has no equation in the solid: pin it to 0 at solid vertices off the interface
+        # (exact and cheap; a penalty would perturb the interface rows).
+        solid_interior = dolfin.CompiledSubDomain("x[1] > h0 + tol", h0=h0, tol=tol)
+        self.bcs_fs.append(dolfin.DirichletBC(W.sub(1), dolfin.Constant(0.0), solid_interior,
+                                              "pointwise"))
+        if numerics.inlet == "dirichlet-p":
+            self.bcs_fs.append(dolfin.DirichletBC(W.sub(1), self.p_in, cm.facets, Ids.INLET))
+        self.bcs_fs_hom = []
+        for bc in self.bcs_fs:
+            b = dolfin.DirichletBC(bc)
+            b.homogenize()
+            self.bcs_fs_hom.append(b)
+        solid_closure = dolfin.CompiledSubDomain("x[1] > h0 - tol", h0=h0, tol=tol)
+        self.bcs_mesh = [dolfin.DirichletBC(Vm, zero2, cm.facets, i)
+                         for i in (Ids.BOTTOM, Ids.INLET, Ids.OUTLET)]
+        self.bcs_mesh.append(dolfin.DirichletBC(Vm, self.us_target, solid_closure, "pointwise"))
+        n_pinned = len(self.bcs_fs[4].get_boundary_values())
+        n_solid_mesh = len(self.bcs_mesh[-1].get_boundary_values())
+        if n_pinned == 0 or n_solid_mesh == 0:
+            raise RuntimeError(f"boundary conditions found no dofs (pressure pin {n_pinned}, "
+                               f"solid mesh dofs {n_solid_mesh})")
+
+        # ---- scales for the tolerances: the inlet load vector at p_in = p0
+        self.p_in.assign(case.p0)
+        b = dolfin.assemble(self.forms.pieces["inlet_traction"], form_compiler_parameters=self.fcp)
+        self.r_scale = float(b.norm("l2"))
+        self.p_in.assign(0.0)
+        if not self.r_scale > 0:
+            raise RuntimeError("inlet load vector is zero: inlet facets not found")
+
+        # ---- solvers
+        self.fs_solver = self._newton(self.forms.R_fs, self.vp, self.bcs_fs, self.forms.J_fs)
+        self.mesh_solver = self._newton(self.forms.R_mesh, self.uhat, self.bcs_mesh, self.forms.J_mesh)
+        # Mesh motion: its residual has no natural scale, so converge on the Newton increment
+        # (|du_k| <= newton_rtol |du_0|, or |du_k| <= 1e-9 beta h0 per dof, with a 1e-14 round-off
+        # floor measured on stiff probes).
+        mprm = self.mesh_solver.parameters["newton_solver"]
+        mprm["convergence_criterion"] = "incremental"
+        mprm["absolute_tolerance"] = max(1e-14, 1e-9 * case.beta * case.h0) * math.sqrt(Vm.dim())
+        self.r_floor = self._roundoff_floor()
+        self.sizes = {"cells": mesh.num_cells(), "vertices": mesh.num_vertices(),
+                      "cells_fluid": int(np.sum(cm.cells.array() == Ids.FLUID)),
+                      "cells_solid": int(np.sum(cm.cells.array() == Ids.SOLID)),
+                      "dofs_fs": W.dim(), "dofs_mesh": Vm.dim(), "hmin": mesh.hmin(),
+                      "hmax": mesh.hmax()}
+
+    def _roundoff_floor(self) -> float:
+        """Residual level Newton can reach on this problem (conditioning-limited round-off).
+
+        Measured once: a few Newton iterations for the first step from rest at p_in = p0; the
+        state is reset afterwards.  Tolerances below 10x this level would stall (seen on stiff
+        solids), so the Newton/coupling absolute floors never go below it."""
+        prm = self.fs_solver.parameters["newton_solver"]
+        saved = (prm["absolute_tolerance"], prm["relative_tolerance"], prm["maximum_iterations"],
+                 prm["error_on_nonconvergence"])
+        prm["absolute_tolerance"], prm["relative_tolerance"] = 1e-300, 1e-300
+        prm["maximum_iterations"], prm["error_on_nonconvergence"] = 3, False
+        import dolfin
+        self.p_in.assign(self.case.p0)
+        level = dolfin.get_log_level()
+        dolfin.set_log_level(dolfin.LogLevel.ERROR)      # the probe stops at max iterations on purpose
+        try:
+            self.fs_solver.solve()
+            floor = self.fs_residual_norm()
+        finally:
+            (prm["absolute_tolerance"], prm["relative_tolerance"], prm["maximum_iterations"],
+             prm["error_on_nonconvergence"]) = saved
+            dolfin.set_log_level(dolfin.LogLevel(level) if isinstance(level, int) else level)
+            self.p_in.assign(0.0)
+            self.vp.vector().zero()
+            self.vp_old.vector().zero()
+        if not math.isfinite(floor):
+            raise RuntimeError("round-off probe of the fluid-structure Newton solver diverged")
+        return max(floor, 1e-300)
+
+    def _newton(self, R, u, bcs, J):
+        import dolfin
+        problem = dolfin.NonlinearVariationalProblem(R, u, bcs, J, form_compiler_parameters=self.fcp)
+        solver = dolfin.NonlinearVariationalSolver(problem)
+        prm = solver.parameters["newton_solver"]
+        prm["relative_tolerance"] = self.num.newton_rtol
+        prm["absolute_tolerance"] = self.num.newton_atol * self.r_scale
+        prm["maximum_iterations"] = self.num.newton_max_iter
+        prm["error_on_nonconvergence"] = True
+        prm["linear_solver"] = self.num.linear_solver
+        prm["report"] = False
+        return solver
+
+    def snapshot(self) -> dict:
+        """Vertex values on the reference mesh (scaled units): p, v_z, v_y, u_z, u_y + topology."""
+        mesh = self.cm.mesh
+        nv = mesh.num_vertices()
+        v_f, p_f = self.vp.split(deepcopy=True)
+        vv = v_f.compute_vertex_values(mesh).reshape(2, nv)
+        uu = self.uhat.compute_vertex_values(mesh).reshape(2, nv)
+        return {"coordinates": mesh.coordinates().copy(), "triangles": mesh.cells().copy(),
+                "cell_domain": self.cm.cells.array().astype(np.int64),
+                "p": p_f.compute_vertex_values(mesh), "vz": vv[0], "vy": vv[1],
+                "uz": uu[0], "uy": uu[1]}
+
+    def fs_residual_norm(self) -> float:
+        import dolfin
+        b = dolfin.assemble(self.forms.R_fs, form_compiler_parameters=self.fcp)
+        for bc in self.bcs_fs_hom:
+            bc.apply(b)
+        return float(b.norm("l2"))
+
+    def update_solid_target(self) -> None:
+        """uhat = u_s = uhat_old + dt v on the solid (eq:ale_fsi_coupling_u, backward Euler)."""
+        self.to_Vm.assign(self.v_m, self.vp.sub(0))
+        self.us_target.vector().set_local(self.uhat_old.vector().get_local()
+                                          + float(self.dt) * self.v_m.vector().get_local())
+        self.us_target.vector().apply("insert")
+
+    def step(self, n: int, t: float) -> dict:
+        """Advance from t - dt to t; returns iteration counts and the residual history."""
+        num = self.num
+        self.p_in.assign(self.case.p0 * math.cos(t))
+        self.vp_old.assign(self.vp)
+        self.uhat_old2.assign(self.uhat_old)
+        self.uhat_old.assign(self.uhat)
+        if n > 1:
+            # mesh predictor: linear extrapolation uhat = 2 uhat_n - uhat_{n-1} (saves ~1 coupling
+            # iteration; the converged state does not depend on it)
+            self.uhat.vector().axpy(1.0, self.uhat_old.vector())
+            self.uhat.vector().axpy(-1.0, self.uhat_old2.vector())
+        r0 = self.fs_residual_norm()
+        history = [r0]
+        # Newton absolute tolerance scaled to this step's residual: later coupling iterations start
+        # close to convergence, where a relative test alone would stall at round-off.
+        self.fs_solver.parameters["newton_solver"]["absolute_tolerance"] = max(
+            num.newton_atol * self.r_scale, num.newton_rtol * r0, 10.0 * self.r_floor)
+        floor = max(num.coupling_atol * self.r_scale, 10.0 * self.r_floor)
+        newton_fs = newton_mesh = 0
+        for k in range(1, num.coupling_max_iter + 1):
+            newton_fs += _wrap_newton(self.fs_solver, "fluid-structure", n, t, history)
+            self.update_solid_target()
+            newton_mesh += _wrap_newton(self.mesh_solver, "mesh-motion", n, t, history)
+            r = self.fs_residual_norm()
+            history.append(r)
+            if not math.isfinite(r):
+                raise SolverError("fluid-structure residual is not finite", n, t, history)
+            if r <= num.coupling_rtol * r0 or r <= floor:
+                return {"coupling": k, "newton_fs": newton_fs, "newton_mesh": newton_mesh,
+                        "history": history}
+        raise SolverError(f"coupling did not converge in {num.coupling_max_iter} iterations "
+                          f"(rtol {num.coupling_rtol:g}, floor {floor:.3e})", n, t, history)
+
+
+def simulate(case: Case, numerics: Optional[Numerics] = None, out=None, quiet: bool = False,
+             compare: bool = True) -> RunResult:
+    """Run the faithful ALE-FSI model for `case` with `numerics` (default preset 'coarse').
+
+    out: run directory (summary.json, series.npz, run.log, fields.xdmf); None writes nothing.
+    compare: add theory-vs-simulation RMSEs (alefsi.compare) to the summary.
+    """
+    import dolfin
+    from .io import RunDir
+    from .sampling import Sampler, cycle_mean, first_harmonic
+    if not isinstance(case, Case):
+        raise TypeError(f"case must be an alefsi.case.Case (got {type(case).__name__})")
+    num = PRESETS["coarse"] if numerics is None else numerics
+    if not isinstance(num, Numerics):
+        raise TypeError(f"numerics must be an alefsi.case.Numerics (got {type(num).__name__})")
+    dolfin.set_log_level(dolfin.LogLevel.WARNING)
+    rd = RunDir(out, quiet=quiet) if out is not None else None
+
+    def log(msg):
+        if rd is not None:
+            rd.log(msg)
+        elif not quiet:
+            print(msg, flush=True)
+
+    t_start = time.time()
+    try:
+        solver = FSISolver(case, num)
+        sampler = Sampler(solver.cm, solver.W, solver.Vm, num.n_stations)
+        t_setup = time.time() - t_start
+        log(f"[alefsi] {case.label or 'case'}: Wo={case.groups.Wo:.4g} gamma={case.groups.gamma:.4g} "
+            f"beta={case.beta:.4g}; mesh {num.mesh} {solver.sizes['cells']} cells, "
+            f"{solver.sizes['dofs_fs']} fs dofs; dt=2pi/{num.steps_per_cycle}, {num.cycles} cycles; "
+            f"setup {t_setup:.1f} s")
+        spc, N = num.steps_per_cycle, num.n_steps
+        nst = num.n_stations
+        P = np.zeros((N, nst)); UY = np.zeros((N, nst)); UZ = np.zeros((N, nst))
+        Qio = np.zeros((N, 2))
+        coupling_its = np.zeros(N, dtype=int); newton_fs = np.zeros(N, dtype=int)
+        newton_mesh = np.zeros(N, dtype=int)
+        p0, beta, l = case.p0, case.beta, case.length
+        u_scale = beta * case.h0
+        q_scale = p0 * case.h0 ** 3 / (l * case.mu_f)
+        xdmf_steps = {int(round(ph / num.dt)) % spc for ph in num.xdmf_phases}
+        cycle_change = []
+        stopped_early = False
+        t_loop = time.time()
+        n_done = 0
+        for n in range(1, N + 1):
+            t = n * num.dt
+            try:
+                info = solver.step(n, t)
+            except SolverError as exc:
+                log(f"[alefsi] FAILED: {exc}")
+                if rd is not None:          # keep what was computed, for diagnosis
+                    rd.write_series(Z=sampler.Z, times=num.dt * np.arange(1, n_done + 1),
+                                    P=P[:n_done], UY=UY[:n_done], UZ=UZ[:n_done],
+                                    Q_in=Qio[:n_done, 0], Q_out=Qio[:n_done, 1],
+                                    failed_step=n, residual_history=np.array(exc.history))
+                raise
+            coupling_its[n - 1] = info["coupling"]
+            newton_fs[n - 1], newton_mesh[n - 1] = info["newton_fs"], info["newton_mesh"]
+            x = solver.vp.vector().get_local()
+            m = solver.uhat.vector().get_local()
+            P[n - 1] = sampler.pressure(x) / p0
+            uy, uz = sampler.interface(m)
+            UY[n - 1], UZ[n - 1] = uy / u_scale, uz / u_scale
+            Qio[n - 1] = sampler.flow_rates(x) / q_scale
+            n_done = n
+            if rd is not None and xdmf_steps and (n % spc) in xdmf_steps:
+                v_f, p_f = solver.vp.split(deepcopy=True)
+                v_f.rename("v", "velocity"); p_f.rename("p", "pressure")
+                rd.write_fields(t, [v_f, p_f, solver.uhat])
+            if num.progress_every and n % num.progress_every == 0 and n % spc:
+                log(f"  step {n}/{N} t={t:.4f} coupling {info['coupling']} newton "
+                    f"{info['newton_fs']}+{info['newton_mesh']}")
+            if n % spc == 0:
+                c = n // spc
+                change = float("nan")
+                if c >= 2:
+                    change = float(np.max(np.abs(P[n - spc:n].mean(0) - P[n - 2 * spc:n - spc].mean(0))))
+                    cycle_change.append(change)
+                el = time.time() - t_loop
+                sl = slice(n - spc, n)
+                log(f"  cycle {c}/{num.cycles} step {n} t={t:.4f}: coupling its mean "
+                    f"{coupling_its[sl].mean():.2f} max {coupling_its[sl].max()}, newton fs "
+                    f"{newton_fs[sl].sum()} mesh {newton_mesh[sl].sum()}; max|d<P>/p0| {change:.3e}; "
+                    f"wall {el:.1f} s ({el / n:.3f} s/step)")
+                if num.stop_tol is not None and c >= 2 and change < num.stop_tol:
+                    log(f"  stop: cycle-averaged pressure changed by {change:.3e} < stop_tol "
+                        f"{num.stop_tol:g}")
+                    stopped_early = True
+                    break
+        wall_loop = time.time() - t_loop
+        N = n_done
+        P, UY, UZ, Qio = P[:N], UY[:N], UZ[:N], Qio[:N]
+        times = num.dt * np.arange(1, N + 1)
+        if N < spc:
+            raise SolverError("fewer steps than one cycle: no reductions possible", N, times[-1])
+        result = RunResult(run_dir=rd.path if rd else None, summary={}, Z=sampler.Z, times=times,
+                           P=P, UY=UY, UZ=UZ, Q_in=Qio[:, 0], Q_out=Qio[:, 1])
+        result.P1_sim = cycle_mean(P, spc) / beta
+        result.P0_sim = first_harmonic(P, times, spc)
+        result.UY1_sim = cycle_mean(UY, spc) / beta
+        result.UZ1_sim = cycle_mean(UZ, spc) / beta
+        result.UY_T0, result.UZ_T0 = UY[-1].copy(), UZ[-1].copy()
+        wall = time.time() - t_start
+        summary = {
+            "case": case.metadata(), "numerics": num.as_dict(), "mesh": solver.sizes,
+            "steps": N, "cycles_completed": N // spc, "stopped_early": stopped_early,
+            "cycle_change_P": cycle_change,
+            "wall_time_s": wall, "setup_time_s": t_setup, "loop_time_s": wall_loop,
+            "wall_per_step_s": wall_loop / N,
+            "iterations": {"coupling_total": int(coupling_its[:N].sum()),
+                           "coupling_max": int(coupling_its[:N].max()),
+                           "coupling_mean": float(coupling_its[:N].mean()),
+                           "newton_fs_total": int(newton_fs[:N].sum()),
+                           "newton_mesh_total": int(newton_mesh[:N].sum())},
+            "residual_scale": solver.r_scale, "residual_roundoff_floor": solver.r_floor,
+            "scalings": {"P": "p/p0 (height-averaged over the reference line)",
+                         "U": "u/(beta h0) at y = h0", "Q": "q l mu_f/(p0 h0^3)",
+                         "P1_sim": "<P>/(beta p0), last cycle", "UY1_sim": "<u_y>/(beta^2 h0)"},
+            "Z": sampler.Z, "P1_sim": result.P1_sim, "P0_sim_re": result.P0_sim.real,
+            "P0_sim_im": result.P0_sim.imag, "UY1_sim": result.UY1_sim, "UZ1_sim": result.UZ1_sim,
+            "UY_T0_sim": result.UY_T0, "UZ_T0_sim": result.UZ_T0,
+            "Q_in_harmonic": list(np.array([first_harmonic(Qio[:, 0], times, spc)]).view(float)),
+            "Q_out_harmonic": list(np.array([first_harmonic(Qio[:, 1], times, spc)]).view(float)),
+        }
+        if compare:
+            from .compare import compare_with_theory
+            try:
+                summary["rmse"] = compare_with_theory(case, result)
+            except ImportError as exc:        # theory not available yet: say so in the summary
+                summary["rmse"] = {"error": f"theory unavailable: {exc}"}
+                log(f"  warning: no theory comparison ({exc})")
+        result.summary = summary
+        if rd is not None:
+            rd.write_series(Z=sampler.Z, times=times, P=P, UY=UY, UZ=UZ, Q_in=Qio[:, 0],
+                            Q_out=Qio[:, 1], coupling_its=coupling_its[:N], newton_fs=newton_fs[:N],
+                            newton_mesh=newton_mesh[:N])
+            snap = solver.snapshot()
+            snap["t"] = np.array(times[-1])
+            rd.write_snapshot(**snap)
+            rd.write_summary(summary)
+            rm = {k: round(v, 5) for k, v in summary.get("rmse", {}).items()
+                  if k.startswith("rmse") and isinstance(v, float)}
+            log(f"[alefsi] done: {N} steps in {wall:.1f} s ({wall_loop / N:.3f} s/step); rmse {rm}")
+        return result
+    finally:
+        if rd is not None:
+            rd.close()

@@ -1,0 +1,61 @@
+"""Reused-LU modified Newton gives the full-Newton root; time-scheme coefficient sets are consistent."""
+import math
+
+import numpy as np
+import pytest
+
+from alefsi.schemes import SCHEMES, TimeScheme, scheme
+
+
+def test_scheme_orders_on_an_ode():
+    """u' = -u integrated with each scheme (exact start-up values): observed order = declared order."""
+    for name, sch in SCHEMES.items():
+        errs = []
+        for n in (40, 80):
+            dt = 1.0 / n
+            u_prev, u = math.exp(dt), 1.0           # u(-dt), u(0)
+            for k in range(1, n + 1):
+                a0, a1, a2 = sch.a                  # exact history: no start-up step needed here
+                u_new = -(a1 * u + a2 * u_prev) / (a0 + dt)
+                u_prev, u = u, u_new
+            errs.append(abs(u - math.exp(-1.0)))
+        order = math.log2(errs[0] / errs[1])
+        assert abs(order - sch.order) < 0.1, (name, order)
+
+
+def test_scheme_validation():
+    with pytest.raises(ValueError, match="sum to 0"):
+        TimeScheme("bad", (1.0, -0.9, 0.0), 1)
+    with pytest.raises(ValueError, match="time scheme"):
+        scheme("rk4")
+    assert scheme("bdf2").coefficients(1) == SCHEMES["be"].a
+    assert scheme("bdf2").coefficients(2) == (1.5, -2.0, 0.5)
+
+
+def test_reused_lu_newton_matches_full_newton():
+    dolfin = pytest.importorskip("dolfin")
+    import ufl
+    from alefsi.newton import NewtonError, ReusedLUNewton
+    dolfin.set_log_level(dolfin.LogLevel.WARNING)
+    mesh = dolfin.UnitSquareMesh(24, 24)
+    V = dolfin.FunctionSpace(mesh, "CG", 1)
+    u, v = dolfin.Function(V), dolfin.TestFunction(V)
+    f = dolfin.Constant(1.0)
+    F = (1 + 0.3 * u ** 2) * ufl.inner(ufl.grad(u), ufl.grad(v)) * ufl.dx - f * v * ufl.dx
+    bc = dolfin.DirichletBC(V, dolfin.Constant(0.0), "on_boundary")
+    s = ReusedLUNewton(F, dolfin.derivative(F, u), u, [bc], rtol=1e-12, atol=1e-14)
+    for fk in (1.0, 1.5, 2.0):                       # three "time steps" with one operator
+        f.assign(fk)
+        its, ok = s.solve()
+        assert ok and its >= 1
+        u2 = dolfin.Function(V)
+        F2 = ufl.replace(F, {u: u2})
+        dolfin.solve(F2 == 0, u2, bc, J=dolfin.derivative(F2, u2),
+                     solver_parameters={"newton_solver": {"relative_tolerance": 1e-13,
+                                                          "absolute_tolerance": 1e-15}})
+        assert np.max(np.abs(u.vector().get_local() - u2.vector().get_local())) < 1e-10
+    assert s.n_factorizations < s.n_iterations       # factors were reused
+    s2 = ReusedLUNewton(F, dolfin.derivative(F, u), u, [bc], rtol=1e-300, atol=0.0, max_iter=2)
+    f.assign(10.0)
+    with pytest.raises(NewtonError, match="no convergence"):
+        s2.solve()
