@@ -50,10 +50,17 @@ def render_contours(spec, runs, out_dir, rows, name, solid_only=False):
         for i, key in enumerate(rows):
             a = ax[i, j]
             f = scaled_field(run, key)
-            cs = a.tricontourf(T, f, levels=21, cmap="RdBu_r" if key != "VZ" else "viridis")
+            lo, hi = float(np.min(f)), float(np.max(f))
+            if lo < 0 < hi:                  # diverging map, symmetric about zero
+                m = max(-lo, hi)
+                cs = a.tricontourf(T, f, levels=np.linspace(-m, m, 25), cmap="RdBu_r")
+            else:
+                cs = a.tricontourf(T, f, levels=21, cmap="viridis")
             fig.colorbar(cs, ax=a, label=FIELDS[key][0], shrink=0.9)
             a.set_xlabel(r"$Z$")
             a.set_ylabel(r"$Y$")
+            if solid_only:
+                a.set_ylim(1.0, float(np.max(y[:, 1])))
             a.set_title(f"({'abcdef'[i * len(cases) + j]}) $\\gamma={g:g}$, $\\mathrm{{Wo}}={Wo:g}$")
             iface = np.isclose(y[:, 1], 1.0)
             order = np.argsort(y[iface, 0])
