@@ -227,6 +227,7 @@ def _add_figures(sub):
     g.add_argument("--all", action="store_true", help="every figure (default)")
     g.add_argument("--quick", action="store_true",
                    help="theory figures + one coarse simulation (Wo=2, gamma=1) with its RMSE table")
+    r.add_argument("--jobs", type=int, default=1, help="simulations run in parallel (processes)")
     for q in (f, r):
         q.add_argument("--preset", default=None,
                        help="numerics preset of the simulations (default: coarse; quick with --quick)")
@@ -273,6 +274,12 @@ def _cmd_reproduce(args):
     todo = sorted(figures.FIGURES)
     if args.quick:
         todo = [n for n in todo if not figures.module(n).NEEDS_SIMULATION or n == 3]
+    if args.jobs < 1:
+        raise CLIError(f"--jobs must be >= 1 (got {args.jobs})")
+    if not args.quick:
+        needed = [c for n in todo if figures.module(n).NEEDS_SIMULATION
+                  for c in figures.module(n).simulation_cases(figures.load_spec(n))]
+        runs.prefetch(needed, jobs=args.jobs)
     made = []
     for n in todo:
         t = time.perf_counter()

@@ -41,6 +41,14 @@ def module(n: int):
     return importlib.import_module(f".{FIGURES[n]}", __name__)
 
 
+def _simulate_one(Wo: float, gamma: float, preset_name: str, run_dir: str, quiet: bool) -> str:
+    """One cached run (a top-level function so that a process pool can call it)."""
+    from ..case import Case, preset
+    from ..solver import simulate
+    simulate(Case.paper(Wo, gamma), preset(preset_name), out=run_dir, quiet=quiet)
+    return run_dir
+
+
 class RunCache:
     """Simulation results keyed by a hash of (case metadata, numerics); computed on demand."""
 
@@ -59,22 +67,64 @@ class RunCache:
                           default=str)
         return case, num, hashlib.sha256(blob.encode()).hexdigest()[:16]
 
+    def run_dir(self, Wo: float, gamma: float) -> Path:
+        h = self.key(Wo, gamma)[2]
+        return self.root / f"Wo{Wo:g}_gamma{gamma:g}_{self.preset}_{h}"
+
+    def _note(self, d: Path, computed: bool) -> None:
+        lst = self.computed if computed else self.reused
+        if d not in self.computed and d not in self.reused:
+            lst.append(d)
+
+    def prefetch(self, cases, jobs: int = 1) -> None:
+        """Compute every missing run of `cases`, `jobs` at a time in separate processes."""
+        missing = []
+        for Wo, g in dict.fromkeys(tuple(c) for c in cases):
+            d = self.run_dir(Wo, g)
+            if (d / "summary.json").exists():
+                self._note(d, False)
+            else:
+                missing.append((Wo, g, d))
+        if not missing:
+            return
+        if jobs <= 1:
+            for Wo, g, _ in missing:
+                self.get(Wo, g)
+            return
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        if self.progress:
+            print(f"[reproduce] {len(missing)} simulations, {jobs} at a time (preset {self.preset})",
+                  file=sys.stderr, flush=True)
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+            futs = {pool.submit(_simulate_one, Wo, g, self.preset, str(d), True): (Wo, g, d)
+                    for Wo, g, d in missing}
+            for f in as_completed(futs):
+                Wo, g, d = futs[f]
+                try:
+                    f.result()
+                except Exception as exc:
+                    raise RuntimeError(f"simulation Wo={Wo:g} gamma={g:g} failed: {exc} "
+                                       f"(see {d / 'run.log'})") from exc
+                self._note(d, True)
+                if self.progress:
+                    print(f"[reproduce] done Wo={Wo:g} gamma={g:g} -> {d}", file=sys.stderr, flush=True)
+
     def get(self, Wo: float, gamma: float) -> dict:
         """The reduced arrays of the run (summary.json arrays + series.npz), computing it if missing."""
         if (Wo, gamma) in self._mem:
             return self._mem[(Wo, gamma)]
-        case, num, h = self.key(Wo, gamma)
-        d = self.root / f"Wo{Wo:g}_gamma{gamma:g}_{self.preset}_{h}"
-        summary = d / "summary.json"
-        if summary.exists():
-            self.reused.append(d)
+        case, num, _ = self.key(Wo, gamma)
+        d = self.run_dir(Wo, gamma)
+        if (d / "summary.json").exists():
+            self._note(d, False)
         else:
             if self.progress:
                 print(f"[reproduce] simulating Wo={Wo:g} gamma={gamma:g} (preset {self.preset}) -> {d}",
                       file=sys.stderr, flush=True)
             from ..solver import simulate            # dolfin only now
             simulate(case, num, out=d, quiet=not self.progress)
-            self.computed.append(d)
+            self._note(d, True)
         data = load_run(d)
         self._mem[(Wo, gamma)] = data
         return data

@@ -10,6 +10,7 @@ from __future__ import annotations
 import matplotlib.tri as mtri
 import numpy as np
 
+from .simdata import cases_from_spec
 from .style import SeriesLog, save, subplots
 
 FIELDS = {
@@ -35,7 +36,7 @@ def scaled_field(run: dict, key: str) -> np.ndarray:
 
 
 def render_contours(spec, runs, out_dir, rows, name, solid_only=False):
-    cases = [tuple(c) for c in spec["simulation"]["cases"]]
+    cases = cases_from_spec(spec)
     fig, ax = subplots(len(rows), len(cases), width=2.9, height=1.7)
     log = SeriesLog()
     for j, (Wo, g) in enumerate(cases):

@@ -3,15 +3,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from .simdata import PHASE_LABELS, PHASES, every, phase_index, theory_for
+from .simdata import cases_from_spec, PHASE_LABELS, PHASES, every, phase_index, theory_for
 from .style import COLORS, SeriesLog, save, subplots
 
 NEEDS_SIMULATION = True
 
 
 
-def simulation_cases(spec: dict) -> list:
-    return [tuple(c) for c in spec["simulation"]["cases"]]
+simulation_cases = cases_from_spec
 
 
 def render_phases(spec, runs, out_dir, series_key, theory_key, ylabel, name) -> list:

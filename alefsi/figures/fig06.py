@@ -1,11 +1,11 @@
 """Fig. 6: pressure field P in the (Z, Y) plane at T = 0 (pressure set to 0 in the solid)."""
 from .contours import render_contours
+from .simdata import cases_from_spec
 
 NEEDS_SIMULATION = True
 
 
-def simulation_cases(spec):
-    return [tuple(c) for c in spec["simulation"]["cases"]]
+simulation_cases = cases_from_spec
 
 
 def render(spec, runs, out_dir):

@@ -3,14 +3,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .simdata import every, phase_index, theory_for
+from .simdata import cases_from_spec, every, phase_index, theory_for
 from .style import COLORS, SeriesLog, save, subplots
 
 NEEDS_SIMULATION = True
 
 
-def simulation_cases(spec: dict) -> list:
-    return [tuple(c) for c in spec["simulation"]["cases"]]
+simulation_cases = cases_from_spec
 
 
 def render(spec: dict, runs, out_dir) -> list:

@@ -28,3 +28,8 @@ def theory_for(Wo: float, gamma: float, Z) -> dict:
 def every(Z, n: int = 25):
     """A stride that leaves ~n symbols along Z."""
     return max(1, len(Z) // n)
+
+
+def cases_from_spec(spec: dict) -> list:
+    """The [[Wo, gamma], ...] list of a spec's [simulation] table, as tuples."""
+    return [tuple(c) for c in spec["simulation"]["cases"]]
