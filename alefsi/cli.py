@@ -366,7 +366,6 @@ def _cmd_compare(args):
 
 
 def _plot_compare(path, red, others):
-    import numpy as np
     from .figures.style import subplots
     fig, ax = subplots(1, 3, width=3.0)
     panels = [("P1", r"$\langle P\rangle/\beta$"), ("UY1", r"$\langle U_Y\rangle/\beta$"),

@@ -1,11 +1,9 @@
 """`alefsi theory ...`: JSON/CSV outputs, exit codes, and no dolfin import."""
 import csv
-import io
 import json
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 import theory

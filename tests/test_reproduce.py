@@ -1,10 +1,8 @@
 """Run cache and figure pipeline on tiny simulations: parallel prefetch, reuse, rendering."""
-import numpy as np
 import pytest
 
 dolfin = pytest.importorskip("dolfin")
 
-from alefsi import figures  # noqa: E402
 from alefsi.figures import RunCache, fig05, fig11  # noqa: E402
 
 pytestmark = [pytest.mark.dolfin]

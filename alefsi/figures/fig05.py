@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .simdata import cases_from_spec, PHASE_LABELS, PHASES, every, phase_index, theory_for
-from .style import COLORS, SeriesLog, save, subplots
+from .simdata import PHASE_LABELS, PHASES, case_panels, cases_from_spec, every, phase_index
+from .style import COLORS, save
 
 NEEDS_SIMULATION = True
 
@@ -14,14 +14,8 @@ simulation_cases = cases_from_spec
 
 
 def render_phases(spec, runs, out_dir, series_key, theory_key, ylabel, name) -> list:
-    cases = simulation_cases(spec)
-    fig, ax = subplots(1, len(cases), width=2.9)
-    log = SeriesLog()
-    for j, (Wo, g) in enumerate(cases):
-        a = ax[0, j]
-        run = runs.get(Wo, g)
-        Z = np.asarray(run["Z"])
-        th = theory_for(Wo, g, Z)
+    fig, log, panels = case_panels(spec, runs)
+    for a, j, Wo, g, run, Z, th in panels:
         s = every(Z)
         for c, T, lab in zip(COLORS, PHASES, PHASE_LABELS):
             curve = np.real(th[theory_key] * np.exp(1j * T))
@@ -34,7 +28,7 @@ def render_phases(spec, runs, out_dir, series_key, theory_key, ylabel, name) -> 
         a.set_xlabel(r"$Z$")
         a.set_ylabel(ylabel)
         a.set_title(f"({'abc'[j]}) $\\gamma={g:g}$, $\\mathrm{{Wo}}={Wo:g}$")
-    ax[0, 0].legend(fontsize=6.5)
+    panels[0][0].legend(fontsize=6.5)
     return save(fig, out_dir, name, log)
 
 

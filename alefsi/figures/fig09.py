@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .simdata import cases_from_spec, every, phase_index, theory_for
-from .style import COLORS, SeriesLog, save, subplots
+from .simdata import case_panels, cases_from_spec, every, phase_index
+from .style import COLORS, save
 
 NEEDS_SIMULATION = True
 
@@ -13,14 +13,8 @@ simulation_cases = cases_from_spec
 
 
 def render(spec: dict, runs, out_dir) -> list:
-    cases = simulation_cases(spec)
-    fig, ax = subplots(1, len(cases), width=2.9)
-    log = SeriesLog()
-    for j, (Wo, g) in enumerate(cases):
-        a = ax[0, j]
-        run = runs.get(Wo, g)
-        Z = np.asarray(run["Z"])
-        th = theory_for(Wo, g, Z)
+    fig, log, panels = case_panels(spec, runs)
+    for a, j, Wo, g, run, Z, th in panels:
         i0 = phase_index(run, 0.0)
         s = every(Z)
         for c, key, lab in ((COLORS[0], "UY", "U_Y"), (COLORS[1], "UZ", "U_Z")):
@@ -34,5 +28,5 @@ def render(spec: dict, runs, out_dir) -> list:
         a.set_xlabel(r"$Z$")
         a.set_ylabel(r"$U_Y,\ U_Z$ at $T=0$")
         a.set_title(f"({'abc'[j]}) $\\gamma={g:g}$, $\\mathrm{{Wo}}={Wo:g}$")
-    ax[0, 0].legend(fontsize=6.5)
+    panels[0][0].legend(fontsize=6.5)
     return save(fig, out_dir, "fig09", log)

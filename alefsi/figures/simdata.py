@@ -33,3 +33,16 @@ def every(Z, n: int = 25):
 def cases_from_spec(spec: dict) -> list:
     """The [[Wo, gamma], ...] list of a spec's [simulation] table, as tuples."""
     return [tuple(c) for c in spec["simulation"]["cases"]]
+
+
+def case_panels(spec: dict, runs, width: float = 2.9):
+    """One panel per simulated case of the spec: (fig, log, [(axis, j, Wo, gamma, run, Z, theory), ...])."""
+    from .style import SeriesLog, subplots
+    cases = cases_from_spec(spec)
+    fig, ax = subplots(1, len(cases), width=width)
+    panels = []
+    for j, (Wo, g) in enumerate(cases):
+        run = runs.get(Wo, g)
+        Z = np.asarray(run["Z"])
+        panels.append((ax[0, j], j, Wo, g, run, Z, theory_for(Wo, g, Z)))
+    return fig, SeriesLog(), panels
