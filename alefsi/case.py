@@ -167,6 +167,10 @@ def _check_same_groups(a: Dimensionless, b: Dimensionless, rtol: float = 1e-9) -
 _MESH_KINDS = ("structured", "mshr")
 _INLET_MODES = ("neumann", "dirichlet-p")
 _SOLID_LAWS = ("neohookean", "svk")
+_SCHEMES = ("be", "bdf2")
+_NEWTONS = ("faithful", "reuse-lu")
+_LU_METHODS = ("mumps", "umfpack", "superlu", "petsc", "default")
+_INITS = ("rest", "theory")
 
 
 @dataclass(frozen=True)
@@ -178,6 +182,18 @@ class Numerics:
     stop_tol: stop early when max_Z |<P>_c - <P>_{c-1}| / p0 < stop_tol (None: run all cycles).
     newton_atol / coupling_atol are relative to the norm of the inlet load vector at p_in = p0.
     xdmf_phases: phases T in [0, 2 pi) at which full fields are written (every cycle).
+    scheme: time discretisation of every time derivative, "be" (backward Euler, the paper's) or
+            "bdf2" (second order, one BE start-up step); see alefsi.schemes.
+    newton: "faithful" (dolfin's Newton, a new LU factorisation every iteration) or "reuse-lu"
+            (alefsi.newton.ReusedLUNewton: modified Newton with the exact residual, LU factors kept
+            across iterations, coupling iterations and steps; refactorised when the residual
+            contraction ratio exceeds refactor_ratio).  lu_method: PETSc LU package for "reuse-lu".
+    init: "rest" (the paper's start) or "theory" (the theory's periodic primary state at t = 0:
+            height-averaged pressure, Womersley velocity profile, interface displacement of the
+            foundation model extended linearly into the fluid mesh and the solid, zero at the clamps).
+    inner_rtol: if set, each Newton solve inside a coupling iteration stops at this residual reduction
+            (inexact block Gauss-Seidel); the step still ends only on the coupling test, so the
+            converged state satisfies the same criterion.  None keeps newton_rtol for every solve.
     """
     mesh: str = "structured"
     resolution: int = 100
@@ -201,6 +217,12 @@ class Numerics:
     linear_solver: str = "default"
     C_I: float = 36.0                # inverse-estimate constant of the stabilisation (linear triangles)
     quadrature_degree: int = 2       # exact for the P1 mass terms; nonlinear laws would otherwise get ~8
+    scheme: str = "be"
+    newton: str = "faithful"
+    lu_method: str = "mumps"
+    refactor_ratio: float = 0.3
+    inner_rtol: Optional[float] = None   # None: Newton blocks to newton_rtol (the paper's logic)
+    init: str = "rest"
 
     def __post_init__(self):
         if self.mesh not in _MESH_KINDS:
@@ -209,6 +231,16 @@ class Numerics:
             raise ValueError(f"inlet must be one of {_INLET_MODES} (got {self.inlet!r})")
         if self.solid not in _SOLID_LAWS:
             raise ValueError(f"solid must be one of {_SOLID_LAWS} (got {self.solid!r})")
+        if self.scheme not in _SCHEMES:
+            raise ValueError(f"scheme must be one of {_SCHEMES} (got {self.scheme!r})")
+        if self.newton not in _NEWTONS:
+            raise ValueError(f"newton must be one of {_NEWTONS} (got {self.newton!r})")
+        if self.init not in _INITS:
+            raise ValueError(f"init must be one of {_INITS} (got {self.init!r})")
+        if self.lu_method not in _LU_METHODS:
+            raise ValueError(f"lu_method must be one of {_LU_METHODS} (got {self.lu_method!r})")
+        if not (0.0 < self.refactor_ratio < 1.0):
+            raise ValueError(f"refactor_ratio must lie in (0, 1) (got {self.refactor_ratio!r})")
         for name, lo in (("resolution", 4), ("nz", 2), ("ny_fluid", 1), ("ny_solid", 1),
                          ("steps_per_cycle", 4), ("cycles", 1), ("coupling_max_iter", 1),
                          ("newton_max_iter", 1), ("n_stations", 2), ("progress_every", 0),
@@ -220,6 +252,8 @@ class Numerics:
             check_positive(name, getattr(self, name))
         if self.stop_tol is not None:
             check_positive("stop_tol", self.stop_tol)
+        if self.inner_rtol is not None and not (0.0 < self.inner_rtol < 1.0):
+            raise ValueError(f"inner_rtol must lie in (0, 1) or be None (got {self.inner_rtol!r})")
         for ph in self.xdmf_phases:
             if not (0.0 <= float(ph) < 2 * math.pi):
                 raise ValueError(f"xdmf_phases entries must lie in [0, 2 pi) (got {ph!r})")
@@ -247,6 +281,10 @@ PRESETS = {
     # Minutes on 2 cores: structured, 0.1 h0 along Z, 8 + 8 rows.
     "coarse": Numerics(mesh="structured", nz=320, ny_fluid=8, ny_solid=8, steps_per_cycle=100,
                        cycles=4),
+    # The fast path (issue 4): structured ~8e3 cells, BDF2, kept LU factors, stop on cycle convergence.
+    "fast": Numerics(mesh="structured", nz=256, ny_fluid=8, ny_solid=8, steps_per_cycle=50,
+                     cycles=4, stop_tol=1e-4, scheme="bdf2", newton="reuse-lu", lu_method="superlu",
+                     inner_rtol=1e-2, init="theory"),
     # About a minute: smoke runs.
     "quick": Numerics(mesh="structured", nz=128, ny_fluid=4, ny_solid=4, steps_per_cycle=50,
                       cycles=3),

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 
 def add_simulate_parser(sub):
-    p = sub.add_parser("simulate", help="faithful ALE-FSI finite-element simulation (needs dolfin)",
+    p = sub.add_parser("simulate", help="ALE-FSI finite-element simulation (needs dolfin; default preset fast)",
                        description="Run the ALE-FSI model (paper Sec. IV) for one (Wo, gamma) case and "
                                    "write summary.json, series.npz and run.log to --out.")
     p.add_argument("--Wo", type=float, required=True, help="Womersley number")
@@ -13,7 +13,9 @@ def add_simulate_parser(sub):
     p.add_argument("--nu", type=float, default=None, help="Poisson ratio (default 0.45)")
     p.add_argument("--eps", type=float, default=None,
                    help="aspect ratio eps_f = eps_s (default: the paper's h0/l at this gamma)")
-    p.add_argument("--preset", default="coarse", help="numerics preset: paper, coarse, quick, tiny")
+    p.add_argument("--preset", default="fast",
+                   help="numerics preset: fast (default: BDF2, kept LU factors, ~8e3 cells, stops on "
+                        "cycle convergence), paper (the published, faithful setting), coarse, quick, tiny")
     p.add_argument("--mesh", choices=["structured", "mshr"], default=None)
     p.add_argument("--resolution", type=int, default=None,
                    help="mshr resolution (implies --mesh mshr unless --mesh is given)")
@@ -24,6 +26,14 @@ def add_simulate_parser(sub):
     p.add_argument("--cycles", type=int, default=None)
     p.add_argument("--stop-tol", type=float, default=None,
                    help="stop when max_Z |<P>_c - <P>_(c-1)|/p0 < tol")
+    p.add_argument("--scheme", choices=["be", "bdf2"], default=None,
+                   help="time scheme (be: the paper's backward Euler)")
+    p.add_argument("--newton", choices=["faithful", "reuse-lu"], default=None,
+                   help="Newton: faithful (new LU every iteration) or reuse-lu (kept LU factors)")
+    p.add_argument("--lu-method", choices=["mumps", "umfpack", "superlu", "petsc", "default"],
+                   default=None, help="LU package for --newton reuse-lu")
+    p.add_argument("--inner-rtol", type=float, default=None,
+                   help="residual reduction of each Newton solve inside a coupling iteration")
     p.add_argument("--inlet", choices=["neumann", "dirichlet-p"], default=None)
     p.add_argument("--solid", choices=["neohookean", "svk"], default=None)
     p.add_argument("--stations", type=int, default=None, help="sampling stations along Z (default 201)")
@@ -47,7 +57,9 @@ def _numerics(args):
                         ("ny_fluid", "ny_fluid"), ("ny_solid", "ny_solid"),
                         ("steps_per_cycle", "steps_per_cycle"), ("cycles", "cycles"),
                         ("stop_tol", "stop_tol"), ("inlet", "inlet"), ("solid", "solid"),
-                        ("stations", "n_stations"), ("progress_every", "progress_every")):
+                        ("stations", "n_stations"), ("progress_every", "progress_every"),
+                        ("scheme", "scheme"), ("newton", "newton"), ("lu_method", "lu_method"),
+                        ("inner_rtol", "inner_rtol")):
         v = getattr(args, flag)
         if v is not None:
             kw[field] = v

@@ -74,9 +74,15 @@ class FSIForms:
     pieces: dict          # named residual pieces (for inspection / tests)
 
 
-def build_forms(cm, case, numerics, W, Vm, vp, vp_old, uhat, uhat_old, dt, p_in) -> FSIForms:
+def build_forms(cm, case, numerics, W, Vm, vp, vp_old, uhat, uhat_old, dt, p_in, *,
+                vp_old2=None, uhat_old2=None, ddt_coeffs=None) -> FSIForms:
     """R_fs = Galerkin + SUPG/PSPG + LSIC + backflow + inlet traction + solid (eq:fluid-solid residual);
-    R_mesh = fictitious elasticity on the fluid region (solid region set by Dirichlet values)."""
+    R_mesh = fictitious elasticity on the fluid region (solid region set by Dirichlet values).
+
+    Time derivatives: d/dt|_y f ~ (a0 f^{n+1} + a1 f^n + a2 f^{n-1}) / dt, with
+    ddt_coeffs = (a0, a1, a2) dolfin Constants (alefsi.schemes; set per step by the solver).
+    Without `ddt_coeffs` (or the second history levels vp_old2, uhat_old2) the forms are the
+    paper's backward Euler."""
     import dolfin
     mesh = cm.mesh
     dx = dolfin.Measure("dx", domain=mesh, subdomain_data=cm.cells)
@@ -94,6 +100,16 @@ def build_forms(cm, case, numerics, W, Vm, vp, vp_old, uhat, uhat_old, dt, p_in)
 
     v, p = ufl.split(vp)
     v_old, _ = ufl.split(vp_old)
+    if ddt_coeffs is None or vp_old2 is None or uhat_old2 is None:     # backward Euler: a = (1, -1, 0)
+        a0, a1, a2 = dolfin.Constant(1.0), dolfin.Constant(-1.0), dolfin.Constant(0.0)
+        v_old2, uhat_old2 = v_old, uhat_old
+    else:
+        a0, a1, a2 = ddt_coeffs
+        v_old2, _ = ufl.split(vp_old2)
+
+    def ddt(f, f_old, f_old2):
+        """d f/dt|_y at t_{n+1} (the scheme's coefficient set)."""
+        return (a0 * f + a1 * f_old + a2 * f_old2) / dt
     w, q = dolfin.TestFunctions(W)
 
     # ---- kinematics: y (reference), x = y + uhat (spatial)
@@ -109,9 +125,9 @@ def build_forms(cm, case, numerics, W, Vm, vp, vp_old, uhat, uhat_old, dt, p_in)
     def div_x(f):
         return tr(grad_x(f))
 
-    vhat = (uhat - uhat_old) / dt      # mesh velocity dx/dt|_y
-    dvdt = (v - v_old) / dt            # dv/dt|_y (backward Euler)
-    a = v - vhat                       # convective velocity relative to the mesh
+    vhat = ddt(uhat, uhat_old, uhat_old2)   # mesh velocity dx/dt|_y
+    dvdt = ddt(v, v_old, v_old2)            # fluid acceleration dv/dt|_y
+    a = v - vhat                            # convective velocity relative to the mesh
 
     # ---- fluid: Galerkin part of eq:weak fluid
     sigma_f = 2.0 * mu_f * sym(grad_x(v)) - p * I
@@ -137,8 +153,9 @@ def build_forms(cm, case, numerics, W, Vm, vp, vp_old, uhat, uhat_old, dt, p_in)
     res_backflow = -rho_f * a_n_minus * dot(v, w) * ds(Ids.OUTLET)
     res_inlet = p_in * dot(nanson, w) * ds(Ids.INLET)
 
-    # ---- solid: eq:weak solid, u_s = uhat_old + dt v (backward Euler), F = I + grad_X u_s
-    u_s = uhat_old + dt * v
+    # ---- solid: eq:weak solid; v = du_s/dt|_X with the same scheme gives
+    #      u_s = (dt v - a1 uhat_old - a2 uhat_old2) / a0  (backward Euler: uhat_old + dt v)
+    u_s = (dt * v - a1 * uhat_old - a2 * uhat_old2) / a0
     F = I + grad(u_s)
     S = solid_S(numerics.solid, F, mu_s, lam_s, K_s)
     res_solid = (rho_s * dot(dvdt, w) + inner(F * S, grad(w))) * dx_s

@@ -42,6 +42,14 @@ class ReusedLUNewton:
             h.homogenize()
             self.bcs_hom.append(h)
         self.fcp = form_compiler_parameters or {}
+        # compiled once: dolfin.assemble(ufl_form) would re-wrap (and look up the JIT cache) per call
+        self.F_form = dolfin.Form(F, form_compiler_parameters=self.fcp)
+        self.J_form = dolfin.Form(J, form_compiler_parameters=self.fcp)
+        # Dirichlet rows, found once (pointwise conditions search the mesh on every apply); the
+        # homogeneous conditions on residuals are then a cheap indexed assignment
+        import numpy as np
+        rows = [np.fromiter(bc.get_boundary_values().keys(), dtype=np.intc) for bc in self.bcs]
+        self.bc_rows = np.unique(np.concatenate(rows)) if rows else np.zeros(0, dtype=np.intc)
         self.rtol, self.atol, self.max_iter = rtol, atol, max_iter
         self.refactor_ratio, self.max_age = refactor_ratio, max_age
         self.A = dolfin.PETScMatrix()
@@ -59,7 +67,9 @@ class ReusedLUNewton:
 
     def _factor(self) -> None:
         import dolfin
-        dolfin.assemble(self.J, tensor=self.A, form_compiler_parameters=self.fcp)
+        # keep_diagonal: blocks posed on part of the domain (mesh motion on the fluid only) have
+        # rows that only the Dirichlet conditions fill
+        dolfin.assemble(self.J_form, tensor=self.A, keep_diagonal=True)
         for bc in self.bcs_hom:
             bc.apply(self.A)
         self.lu.set_operator(self.A)
@@ -67,17 +77,25 @@ class ReusedLUNewton:
         self.n_factorizations += 1
 
     def residual(self) -> float:
+        """Assemble F at the current iterate (Dirichlet rows zeroed) and return its l2 norm."""
         import dolfin
-        dolfin.assemble(self.F, tensor=self.b, form_compiler_parameters=self.fcp)
-        for bc in self.bcs_hom:
-            bc.apply(self.b)
-        return float(self.b.norm("l2"))
+        dolfin.assemble(self.F_form, tensor=self.b)
+        if len(self.bc_rows):
+            self.b[self.bc_rows] = 0.0
+        self._r_current = float(self.b.norm("l2"))
+        return self._r_current
 
-    def solve(self):
+    def solve(self, residual_current: bool = False):
+        """Newton to |F| <= max(atol, rtol |F_0|).  residual_current=True: the caller guarantees that
+        the last `residual()` call was made at the current iterate, which already satisfies the
+        Dirichlet conditions (saves one assembly)."""
         x = self.u.vector()
-        for bc in self.bcs:
-            bc.apply(x)
-        r = self.residual()
+        if residual_current and getattr(self, "_r_current", None) is not None:
+            r = self._r_current
+        else:
+            for bc in self.bcs:
+                bc.apply(x)
+            r = self.residual()
         history = [r]
         if not math.isfinite(r):
             raise NewtonError("residual is not finite", history)

@@ -52,9 +52,9 @@ class RunResult:
     UZ_T0: np.ndarray = field(default=None)
 
 
-def _wrap_newton(solver, what, step, t, history):
+def _wrap_newton(solver, what, step, t, history, **kw):
     try:
-        its, converged = solver.solve()
+        its, converged = solver.solve(**kw)
     except RuntimeError as exc:
         first = str(exc).strip().splitlines()
         reason = next((ln for ln in first if "Reason" in ln), first[-1] if first else "")
@@ -81,15 +81,20 @@ class FSISolver:
         self.W = W = dolfin.FunctionSpace(mesh, dolfin.MixedElement([V_el, Q_el]))
         self.Vm = Vm = dolfin.VectorFunctionSpace(mesh, "CG", 1)
         self.vp, self.vp_old = dolfin.Function(W), dolfin.Function(W)
+        self.vp_old2 = dolfin.Function(W)           # second history level (BDF2)
         self.uhat, self.uhat_old = dolfin.Function(Vm, name="uhat"), dolfin.Function(Vm)
-        self.uhat_old2 = dolfin.Function(Vm)        # two steps back, for the mesh predictor
-        self.us_target = dolfin.Function(Vm)        # uhat_old + dt v on the solid (Dirichlet data)
+        self.uhat_old2 = dolfin.Function(Vm)        # two steps back (mesh predictor, BDF2)
+        self.us_target = dolfin.Function(Vm)        # u_s from the scheme on the solid (Dirichlet data)
         self.v_m = dolfin.Function(Vm)
         self.to_Vm = dolfin.FunctionAssigner(Vm, W.sub(0))
         self.dt = dolfin.Constant(numerics.dt)
         self.p_in = dolfin.Constant(0.0)
+        from .schemes import scheme
+        self.scheme = scheme(numerics.scheme)
+        self.a = tuple(dolfin.Constant(c) for c in self.scheme.coefficients(1))
         self.forms = build_forms(cm, case, numerics, W, Vm, self.vp, self.vp_old, self.uhat,
-                                 self.uhat_old, self.dt, self.p_in)
+                                 self.uhat_old, self.dt, self.p_in, vp_old2=self.vp_old2,
+                                 uhat_old2=self.uhat_old2, ddt_coeffs=self.a)
 
         # ---- boundary conditions
         zero2 = dolfin.Constant((0.0, 0.0))
@@ -128,14 +133,36 @@ class FSISolver:
             raise RuntimeError("inlet load vector is zero: inlet facets not found")
 
         # ---- solvers
-        self.fs_solver = self._newton(self.forms.R_fs, self.vp, self.bcs_fs, self.forms.J_fs)
-        self.mesh_solver = self._newton(self.forms.R_mesh, self.uhat, self.bcs_mesh, self.forms.J_mesh)
-        # Mesh motion: its residual has no natural scale, so converge on the Newton increment
-        # (|du_k| <= newton_rtol |du_0|, or |du_k| <= 1e-9 beta h0 per dof, with a 1e-14 round-off
-        # floor measured on stiff probes).
-        mprm = self.mesh_solver.parameters["newton_solver"]
-        mprm["convergence_criterion"] = "incremental"
-        mprm["absolute_tolerance"] = max(1e-14, 1e-9 * case.beta * case.h0) * math.sqrt(Vm.dim())
+        self.mesh_atol = max(1e-14, 1e-9 * case.beta * case.h0) * math.sqrt(Vm.dim())
+        self.reuse = numerics.newton == "reuse-lu"
+        if self.reuse:
+            # Kept LU factors (alefsi.newton): one factorisation for each block, reused across
+            # Newton iterations, coupling iterations and steps.  Same tolerance logic as below; the
+            # mesh block converges on its residual (moduli 1, so residual ~ displacement) with the
+            # same absolute tolerance 1e-9 beta h0 per dof.
+            from .newton import ReusedLUNewton
+            kw = dict(form_compiler_parameters=self.fcp, lu_method=numerics.lu_method,
+                      max_iter=numerics.newton_max_iter, refactor_ratio=numerics.refactor_ratio)
+            inner = numerics.inner_rtol or numerics.newton_rtol
+            self.fs_solver = ReusedLUNewton(self.forms.R_fs, self.forms.J_fs, self.vp, self.bcs_fs,
+                                            rtol=inner,
+                                            atol=numerics.newton_atol * self.r_scale, **kw)
+            self.mesh_solver = ReusedLUNewton(self.forms.R_mesh, self.forms.J_mesh, self.uhat,
+                                              self.bcs_mesh, rtol=inner,
+                                              atol=self.mesh_atol, **kw)
+        else:
+            self.fs_solver = self._newton(self.forms.R_fs, self.vp, self.bcs_fs, self.forms.J_fs)
+            self.mesh_solver = self._newton(self.forms.R_mesh, self.uhat, self.bcs_mesh,
+                                            self.forms.J_mesh)
+            # Mesh motion: its residual has no natural scale, so converge on the Newton increment
+            # (|du_k| <= newton_rtol |du_0|, or |du_k| <= 1e-9 beta h0 per dof, with a 1e-14
+            # round-off floor measured on stiff probes).
+            mprm = self.mesh_solver.parameters["newton_solver"]
+            mprm["convergence_criterion"] = "incremental"
+            mprm["absolute_tolerance"] = self.mesh_atol
+            if numerics.inner_rtol is not None:
+                for sol in (self.fs_solver, self.mesh_solver):
+                    sol.parameters["newton_solver"]["relative_tolerance"] = numerics.inner_rtol
         self.r_floor = self._roundoff_floor()
         self.sizes = {"cells": mesh.num_cells(), "vertices": mesh.num_vertices(),
                       "cells_fluid": int(np.sum(cm.cells.array() == Ids.FLUID)),
@@ -144,6 +171,33 @@ class FSISolver:
                       "hmax": mesh.hmax()}
 
     def _roundoff_floor(self) -> float:
+        if self.reuse:
+            return self._roundoff_floor_reuse()
+        return self._roundoff_floor_dolfin()
+
+    def _roundoff_floor_reuse(self) -> float:
+        """As _roundoff_floor_dolfin, with 3 full Newton iterations of the kept-LU solver."""
+        from .newton import NewtonError
+        s = self.fs_solver
+        saved = (s.rtol, s.atol, s.max_iter, s.max_age)
+        s.rtol, s.atol, s.max_iter, s.max_age = 1e-300, 1e-300, 3, 1
+        self.p_in.assign(self.case.p0)
+        try:
+            try:
+                s.solve()
+            except NewtonError:
+                pass                          # stops at max_iter on purpose
+            floor = self.fs_residual_norm()
+        finally:
+            s.rtol, s.atol, s.max_iter, s.max_age = saved
+            self.p_in.assign(0.0)
+            self.vp.vector().zero()
+            self.vp_old.vector().zero()
+        if not math.isfinite(floor):
+            raise RuntimeError("round-off probe of the fluid-structure Newton solver diverged")
+        return max(floor, 1e-300)
+
+    def _roundoff_floor_dolfin(self) -> float:
         """Residual level Newton can reach on this problem (conditioning-limited round-off).
 
         Measured once: a few Newton iterations for the first step from rest at p_in = p0; the
@@ -205,16 +259,86 @@ class FSISolver:
         return float(b.norm("l2"))
 
     def update_solid_target(self) -> None:
-        """uhat = u_s = uhat_old + dt v on the solid (eq:ale_fsi_coupling_u, backward Euler)."""
+        """uhat = u_s on the solid (eq:ale_fsi_coupling_u): u_s = (dt v - a1 uhat_n - a2 uhat_{n-1})/a0
+        (backward Euler: uhat_old + dt v)."""
+        a0, a1, a2 = (float(c) for c in self.a)
         self.to_Vm.assign(self.v_m, self.vp.sub(0))
-        self.us_target.vector().set_local(self.uhat_old.vector().get_local()
-                                          + float(self.dt) * self.v_m.vector().get_local())
+        us = float(self.dt) * self.v_m.vector().get_local() - a1 * self.uhat_old.vector().get_local()
+        if a2 != 0.0:
+            us -= a2 * self.uhat_old2.vector().get_local()
+        self.us_target.vector().set_local(us / a0)
         self.us_target.vector().apply("insert")
+
+    def set_theory_state(self) -> None:
+        """Start from the theory's periodic primary state at t = 0 (init="theory")."""
+        import dolfin
+        from theory.womersley import profiles
+        import theory
+        case, cm = self.case, self.cm
+        d = case.groups
+        l, h0, b0, p0, beta = case.length, case.h0, case.b0, case.p0, case.beta
+        pr = theory.primary(d.Wo, d.gamma, d.theta, d.vartheta, control=d.control, Z=np.linspace(0, 1, 5),
+                            uz_shear=d.uz_shear, uz_grad=d.uz_grad).profile
+        tol = 1e-8 * (h0 + b0)
+
+        def fields(coords):
+            z, y = coords[:, 0], coords[:, 1]
+            Z = np.clip(z / l, 0.0, 1.0)
+            fluid = y <= h0 + tol
+            Y = np.clip(y / h0, 0.0, 1.0)
+            phi, _, Phi = profiles(d.Wo, Y)
+            dP, d2P, P = pr.dP(Z), pr.d2P(Z), pr.P(Z)
+            UY, UZ = pr.UY(Z), pr.UZ(Z, d.uz_shear, d.uz_grad)
+            s = np.where(fluid, Y, (h0 + b0 - y) / b0)          # linear extension of the interface
+            uz, uy = s * beta * h0 * UZ.real, s * beta * h0 * UY.real
+            vz = np.where(fluid, p0 * h0 ** 2 / l * np.real(phi * -dP), s * beta * h0 * np.real(1j * UZ))
+            vy = np.where(fluid, p0 * h0 ** 3 / l ** 2 * np.real(Phi * d2P), s * beta * h0 * np.real(1j * UY))
+            p = np.where(fluid, p0 * P.real, 0.0)
+            return uz, uy, vz, vy, p
+
+        W, Vm = self.W, self.Vm
+        X = W.tabulate_dof_coordinates().reshape(-1, 2)
+        x = self.vp.vector().get_local()
+        for (i, j, k) in ((0, 0, 2), (0, 1, 3), (1, None, 4)):
+            sub = W.sub(i) if j is None else W.sub(i).sub(j)
+            dofs = np.asarray(sub.dofmap().dofs())
+            x[dofs] = fields(X[dofs])[k]
+        self.vp.vector().set_local(x); self.vp.vector().apply("insert")
+        Xm = Vm.tabulate_dof_coordinates().reshape(-1, 2)
+        m = self.uhat.vector().get_local()
+        for j in (0, 1):
+            dofs = np.asarray(Vm.sub(j).dofmap().dofs())
+            m[dofs] = fields(Xm[dofs])[j]
+        self.uhat.vector().set_local(m); self.uhat.vector().apply("insert")
+        from .mesh import Ids
+        zero2 = dolfin.Constant((0.0, 0.0))
+        for i in (Ids.BOTTOM, Ids.INLET, Ids.OUTLET, Ids.SOLID_LEFT, Ids.SOLID_RIGHT, Ids.SOLID_TOP):
+            dolfin.DirichletBC(Vm, zero2, cm.facets, i).apply(self.uhat.vector())
+        for bc in self.bcs_fs:
+            if bc is not self.bcs_fs[-1] or self.num.inlet == "neumann":
+                bc.apply(self.vp.vector())
+
+    @property
+    def factorizations(self) -> dict:
+        """LU factorisations so far (reuse-lu only; the faithful path factorises every iteration)."""
+        if not self.reuse:
+            return {}
+        return {"fs": self.fs_solver.n_factorizations, "mesh": self.mesh_solver.n_factorizations}
+
+    def _set_scheme(self, n: int) -> None:
+        coeffs = self.scheme.coefficients(n)
+        if any(float(c) != v for c, v in zip(self.a, coeffs)):
+            for c, v in zip(self.a, coeffs):
+                c.assign(v)
+            if self.reuse:                     # the Jacobian changed (a0 enters it)
+                self.fs_solver.invalidate()
 
     def step(self, n: int, t: float) -> dict:
         """Advance from t - dt to t; returns iteration counts and the residual history."""
         num = self.num
         self.p_in.assign(self.case.p0 * math.cos(t))
+        self._set_scheme(n)
+        self.vp_old2.assign(self.vp_old)
         self.vp_old.assign(self.vp)
         self.uhat_old2.assign(self.uhat_old)
         self.uhat_old.assign(self.uhat)
@@ -223,19 +347,28 @@ class FSISolver:
             # iteration; the converged state does not depend on it)
             self.uhat.vector().axpy(1.0, self.uhat_old.vector())
             self.uhat.vector().axpy(-1.0, self.uhat_old2.vector())
-        r0 = self.fs_residual_norm()
+        # reuse-lu: the fluid-structure solver's own residual evaluation serves the coupling test and
+        # the next Newton start (one assembly fewer per coupling iteration); with a Dirichlet inlet
+        # pressure the iterate changes when the conditions are applied, so no sharing there.
+        share = self.reuse and num.inlet == "neumann"
+        resid = self.fs_solver.residual if share else self.fs_residual_norm
+        kw = {"residual_current": True} if share else {}
+        r0 = resid()
         history = [r0]
         # Newton absolute tolerance scaled to this step's residual: later coupling iterations start
         # close to convergence, where a relative test alone would stall at round-off.
-        self.fs_solver.parameters["newton_solver"]["absolute_tolerance"] = max(
-            num.newton_atol * self.r_scale, num.newton_rtol * r0, 10.0 * self.r_floor)
+        fs_atol = max(num.newton_atol * self.r_scale, num.newton_rtol * r0, 10.0 * self.r_floor)
+        if self.reuse:
+            self.fs_solver.atol = fs_atol
+        else:
+            self.fs_solver.parameters["newton_solver"]["absolute_tolerance"] = fs_atol
         floor = max(num.coupling_atol * self.r_scale, 10.0 * self.r_floor)
         newton_fs = newton_mesh = 0
         for k in range(1, num.coupling_max_iter + 1):
-            newton_fs += _wrap_newton(self.fs_solver, "fluid-structure", n, t, history)
+            newton_fs += _wrap_newton(self.fs_solver, "fluid-structure", n, t, history, **kw)
             self.update_solid_target()
             newton_mesh += _wrap_newton(self.mesh_solver, "mesh-motion", n, t, history)
-            r = self.fs_residual_norm()
+            r = resid()
             history.append(r)
             if not math.isfinite(r):
                 raise SolverError("fluid-structure residual is not finite", n, t, history)
@@ -248,7 +381,8 @@ class FSISolver:
 
 def simulate(case: Case, numerics: Optional[Numerics] = None, out=None, quiet: bool = False,
              compare: bool = True) -> RunResult:
-    """Run the faithful ALE-FSI model for `case` with `numerics` (default preset 'coarse').
+    """Run the ALE-FSI model for `case` with `numerics` (default preset 'coarse'; preset 'fast' is the
+    fast path: BDF2, kept LU factors, stop on cycle convergence).
 
     out: run directory (summary.json, series.npz, run.log, fields.xdmf); None writes nothing.
     compare: add theory-vs-simulation RMSEs (alefsi.compare) to the summary.
@@ -273,6 +407,8 @@ def simulate(case: Case, numerics: Optional[Numerics] = None, out=None, quiet: b
     t_start = time.time()
     try:
         solver = FSISolver(case, num)
+        if num.init == "theory":
+            solver.set_theory_state()
         sampler = Sampler(solver.cm, solver.W, solver.Vm, num.n_stations)
         t_setup = time.time() - t_start
         log(f"[alefsi] {case.label or 'case'}: Wo={case.groups.Wo:.4g} gamma={case.groups.gamma:.4g} "
@@ -363,6 +499,8 @@ def simulate(case: Case, numerics: Optional[Numerics] = None, out=None, quiet: b
                            "coupling_mean": float(coupling_its[:N].mean()),
                            "newton_fs_total": int(newton_fs[:N].sum()),
                            "newton_mesh_total": int(newton_mesh[:N].sum())},
+            "scheme": num.scheme, "newton": num.newton,
+            "factorizations": solver.factorizations,
             "residual_scale": solver.r_scale, "residual_roundoff_floor": solver.r_floor,
             "scalings": {"P": "p/p0 (height-averaged over the reference line)",
                          "U": "u/(beta h0) at y = h0", "Q": "q l mu_f/(p0 h0^3)",
