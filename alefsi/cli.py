@@ -226,11 +226,11 @@ def _add_figures(sub):
     g = r.add_mutually_exclusive_group()
     g.add_argument("--all", action="store_true", help="every figure (default)")
     g.add_argument("--quick", action="store_true",
-                   help="theory figures + one coarse simulation (Wo=2, gamma=1) with its RMSE table")
+                   help="theory figures + one simulation (Wo=2, gamma=1) with its RMSE table")
     r.add_argument("--jobs", type=int, default=1, help="simulations run in parallel (processes)")
     for q in (f, r):
         q.add_argument("--preset", default=None,
-                       help="numerics preset of the simulations (default: coarse; quick with --quick)")
+                       help="numerics preset of the simulations (default: fast)")
         q.add_argument("--out", default="out", help="output folder (default ./out)")
         q.add_argument("--cache", default=None, help="run cache folder (default OUT/runs)")
     f.set_defaults(func=_cmd_figure)
@@ -241,7 +241,7 @@ def _run_cache(args):
     from pathlib import Path
     from .figures import RunCache
     if args.preset is None:
-        args.preset = "quick" if getattr(args, "quick", False) else "coarse"
+        args.preset = "fast"
     return RunCache(Path(args.cache) if args.cache else Path(args.out) / "runs", preset=args.preset)
 
 

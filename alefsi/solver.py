@@ -405,6 +405,10 @@ def simulate(case: Case, numerics: Optional[Numerics] = None, out=None, quiet: b
             print(msg, flush=True)
 
     t_start = time.time()
+    from .validate import resolution_warnings
+    resolution = resolution_warnings(case, num)      # before any mesh is built
+    for msg in resolution:
+        log(f"[alefsi] warning: {msg}")
     try:
         solver = FSISolver(case, num)
         if num.init == "theory":
@@ -490,7 +494,7 @@ def simulate(case: Case, numerics: Optional[Numerics] = None, out=None, quiet: b
         wall = time.time() - t_start
         summary = {
             "case": case.metadata(), "numerics": num.as_dict(), "mesh": solver.sizes,
-            "steps": N, "cycles_completed": N // spc, "stopped_early": stopped_early,
+            "steps": N, "warnings": resolution, "cycles_completed": N // spc, "stopped_early": stopped_early,
             "cycle_change_P": cycle_change,
             "wall_time_s": wall, "setup_time_s": t_setup, "loop_time_s": wall_loop,
             "wall_per_step_s": wall_loop / N,
