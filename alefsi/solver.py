@@ -190,12 +190,8 @@ class FSISolver:
             floor = self.fs_residual_norm()
         finally:
             s.rtol, s.atol, s.max_iter, s.max_age = saved
-            self.p_in.assign(0.0)
-            self.vp.vector().zero()
-            self.vp_old.vector().zero()
-        if not math.isfinite(floor):
-            raise RuntimeError("round-off probe of the fluid-structure Newton solver diverged")
-        return max(floor, 1e-300)
+            self._reset_after_probe()
+        return self._checked_floor(floor)
 
     def _roundoff_floor_dolfin(self) -> float:
         """Residual level Newton can reach on this problem (conditioning-limited round-off).
@@ -219,9 +215,17 @@ class FSISolver:
             (prm["absolute_tolerance"], prm["relative_tolerance"], prm["maximum_iterations"],
              prm["error_on_nonconvergence"]) = saved
             dolfin.set_log_level(dolfin.LogLevel(level) if isinstance(level, int) else level)
-            self.p_in.assign(0.0)
-            self.vp.vector().zero()
-            self.vp_old.vector().zero()
+            self._reset_after_probe()
+        return self._checked_floor(floor)
+
+    def _reset_after_probe(self) -> None:
+        """Back to rest after a round-off probe: no load, zero velocity/pressure history."""
+        self.p_in.assign(0.0)
+        self.vp.vector().zero()
+        self.vp_old.vector().zero()
+
+    @staticmethod
+    def _checked_floor(floor: float) -> float:
         if not math.isfinite(floor):
             raise RuntimeError("round-off probe of the fluid-structure Newton solver diverged")
         return max(floor, 1e-300)
