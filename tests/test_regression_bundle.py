@@ -1,0 +1,33 @@
+"""Regression: a new `tiny` run of the paper case (gamma = 1, Wo = 2) against the archived bundle
+tests/data/tiny_paper_Wo2_gamma1.zip (written by `alefsi archive` from the same configuration).
+
+Tolerance: the run is deterministic up to round-off and the coupling/Newton tolerances (relative
+1e-6 of the fluid-structure residual), which move the reduced outputs by ~1e-6 of their size; 1e-4
+absolute (on quantities of size ~0.5-1) leaves room for a different BLAS/LU ordering on another
+machine while any change of the model, the forms or the reductions (>= 1e-3 in these fields) fails.
+Regenerate the bundle deliberately (and say why in the commit) when the numerics change on purpose.
+"""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+dolfin = pytest.importorskip("dolfin")
+
+import alefsi  # noqa: E402
+from alefsi import archive  # noqa: E402
+from alefsi.case import Case, preset  # noqa: E402
+
+pytestmark = [pytest.mark.dolfin]
+BUNDLE = Path(__file__).parent / "data" / "tiny_paper_Wo2_gamma1.zip"
+TOL = 1e-4
+
+
+def test_tiny_run_matches_archived_bundle(tmp_path):
+    ref = archive.read_bundle(BUNDLE)
+    assert ref.meta["numerics"] == preset("tiny").as_dict(), "the tiny preset changed: regenerate"
+    alefsi.simulate(Case.paper(2.0, 1.0), preset("tiny"), out=tmp_path / "run", quiet=True)
+    new = archive.reduce_run_dir(tmp_path / "run")
+    np.testing.assert_allclose(new.Z, ref.Z)
+    for key in ("P0", "P1", "UY1", "UZ1", "UY_T0", "UZ_T0"):
+        np.testing.assert_allclose(getattr(new, key), getattr(ref, key), rtol=0, atol=TOL, err_msg=key)
