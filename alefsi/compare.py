@@ -25,15 +25,7 @@ def rmse(a, b) -> float:
 def theory_curves(d, Z) -> dict:
     """Theory at stations Z for the Dimensionless set d (primary phasors, streaming P1, UY1, UZ1)."""
     import theory
-    Z = np.asarray(Z, dtype=float)
-    pr = theory.primary(d.Wo, d.gamma, d.theta, d.vartheta, control=d.control, Z=Z,
-                        uz_shear=d.uz_shear, uz_grad=d.uz_grad)
-    st = theory.streaming(d.Wo, d.gamma, d.theta, d.vartheta, control=d.control, method="exact", Z=Z)
-    UY1, UZ1 = theory.streaming_displacements(d.Wo, d.theta, d.vartheta, Z, st.P1, d.uz_shear,
-                                              d.uz_grad)
-    return {"Z": Z, "kappa": complex(pr.kappa), "P0a": np.asarray(pr.P0a), "UY0a": np.asarray(pr.UY0a),
-            "UZ0a": np.asarray(pr.UZ0a), "P1": np.asarray(st.P1), "Q1": float(st.Q1),
-            "UY1": np.asarray(UY1), "UZ1": np.asarray(UZ1)}
+    return theory.for_case(d, Z=np.asarray(Z, dtype=float))
 
 
 def compare_with_theory(case, result) -> dict:
