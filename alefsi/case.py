@@ -96,6 +96,16 @@ class Case:
         _check_same_groups(want, case.groups)
         return case
 
+    @classmethod
+    def from_metadata(cls, meta: dict) -> "Case":
+        """Inverse of `metadata()` (run.json of a run directory, for --resume)."""
+        try:
+            scaled = PhysicalCase(**meta["scaled"])
+            physical = PhysicalCase(**meta["physical"]) if meta.get("physical") else None
+        except (KeyError, TypeError) as exc:
+            raise ValueError(f"case metadata is incomplete or malformed ({exc})") from None
+        return cls(scaled=scaled, physical=physical, label=meta.get("label", ""))
+
     # ------------------------------------------------------------------ derived quantities
     @property
     def rho_f(self) -> float:
@@ -188,6 +198,11 @@ class Numerics:
             (alefsi.newton.ReusedLUNewton: modified Newton with the exact residual, LU factors kept
             across iterations, coupling iterations and steps; refactorised when the residual
             contraction ratio exceeds refactor_ratio).  lu_method: PETSc LU package for "reuse-lu".
+    checkpoint_every: steps between checkpoints of every time level (None: once per cycle, 0: never).
+            Kept LU factors are also renewed there, so a run resumed from a checkpoint repeats the
+            uninterrupted run's arithmetic exactly.
+    max_retries: on a failed step (Newton/coupling failure, NaN/Inf, an inverted element), redo the
+            step as 2^k backward-Euler sub-steps, k = 1..max_retries, then fail (0: fail at once).
     init: "rest" (the paper's start) or "theory" (the theory's periodic primary state at t = 0:
             height-averaged pressure, Womersley velocity profile, interface displacement of the
             foundation model extended linearly into the fluid mesh and the solid, zero at the clamps).
@@ -223,6 +238,8 @@ class Numerics:
     refactor_ratio: float = 0.3
     inner_rtol: Optional[float] = None   # None: Newton blocks to newton_rtol (the paper's logic)
     init: str = "rest"
+    checkpoint_every: Optional[int] = None   # None: once per cycle; 0: never
+    max_retries: int = 3
 
     def __post_init__(self):
         if self.mesh not in _MESH_KINDS:
@@ -244,7 +261,7 @@ class Numerics:
         for name, lo in (("resolution", 4), ("nz", 2), ("ny_fluid", 1), ("ny_solid", 1),
                          ("steps_per_cycle", 4), ("cycles", 1), ("coupling_max_iter", 1),
                          ("newton_max_iter", 1), ("n_stations", 2), ("progress_every", 0),
-                         ("quadrature_degree", 1)):
+                         ("quadrature_degree", 1), ("max_retries", 0)):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < lo:
                 raise ValueError(f"{name} must be an integer >= {lo} (got {v!r})")
@@ -252,6 +269,10 @@ class Numerics:
             check_positive(name, getattr(self, name))
         if self.stop_tol is not None:
             check_positive("stop_tol", self.stop_tol)
+        ce = self.checkpoint_every
+        if ce is not None and (not isinstance(ce, int) or isinstance(ce, bool) or ce < 0):
+            raise ValueError(f"checkpoint_every must be None (once per cycle), 0 (never) or an integer "
+                             f">= 1 (got {ce!r})")
         if self.inner_rtol is not None and not (0.0 < self.inner_rtol < 1.0):
             raise ValueError(f"inner_rtol must lie in (0, 1) or be None (got {self.inner_rtol!r})")
         for ph in self.xdmf_phases:
@@ -261,6 +282,11 @@ class Numerics:
     @property
     def dt(self) -> float:
         return 2 * math.pi / self.steps_per_cycle
+
+    @property
+    def checkpoint_interval(self) -> int:
+        """Steps between checkpoints (0: never)."""
+        return self.steps_per_cycle if self.checkpoint_every is None else self.checkpoint_every
 
     @property
     def n_steps(self) -> int:
@@ -273,6 +299,18 @@ class Numerics:
         d = asdict(self)
         d["xdmf_phases"] = list(self.xdmf_phases)
         return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Numerics":
+        """Inverse of `as_dict()`; unknown keys are an error (a run written by another version)."""
+        known = set(cls.__dataclass_fields__)
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"unknown numerics fields {unknown} (written by another alefsi version?)")
+        kw = dict(d)
+        if "xdmf_phases" in kw:
+            kw["xdmf_phases"] = tuple(kw["xdmf_phases"])
+        return cls(**kw)
 
 
 PRESETS = {

@@ -6,8 +6,9 @@ def add_simulate_parser(sub):
     p = sub.add_parser("simulate", help="ALE-FSI finite-element simulation (needs dolfin; default preset fast)",
                        description="Run the ALE-FSI model (paper Sec. IV) for one (Wo, gamma) case and "
                                    "write summary.json, series.npz and run.log to --out.")
-    p.add_argument("--Wo", type=float, required=True, help="Womersley number")
-    p.add_argument("--gamma", type=float, required=True, help="elastoviscous number")
+    p.add_argument("--Wo", type=float, default=None, help="Womersley number (required unless --resume)")
+    p.add_argument("--gamma", type=float, default=None,
+                   help="elastoviscous number (required unless --resume)")
     p.add_argument("--beta", type=float, default=None,
                    help="compliance number (default: the paper's dimensional case, beta ~ 0.0034)")
     p.add_argument("--nu", type=float, default=None, help="Poisson ratio (default 0.45)")
@@ -40,7 +41,14 @@ def add_simulate_parser(sub):
     p.add_argument("--xdmf-phases", default=None,
                    help="comma-separated phases T in [0, 2pi) for full XDMF fields (every cycle)")
     p.add_argument("--progress-every", type=int, default=None, help="progress line every N steps")
-    p.add_argument("--out", required=True, help="run directory")
+    p.add_argument("--checkpoint-every", type=int, default=None,
+                   help="steps between checkpoints (default: once per cycle; 0: none)")
+    p.add_argument("--max-retries", type=int, default=None,
+                   help="time-step halvings tried on a failed step before giving up (default 3)")
+    p.add_argument("--out", default=None, help="run directory (required unless --resume)")
+    p.add_argument("--resume", metavar="DIR", default=None,
+                   help="continue the killed run in DIR from its checkpoint, with the inputs of its "
+                        "run.json (no other case/numerics options allowed)")
     p.add_argument("--no-compare", action="store_true", help="skip the theory comparison")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_simulate)
@@ -59,7 +67,8 @@ def _numerics(args):
                         ("stop_tol", "stop_tol"), ("inlet", "inlet"), ("solid", "solid"),
                         ("stations", "n_stations"), ("progress_every", "progress_every"),
                         ("scheme", "scheme"), ("newton", "newton"), ("lu_method", "lu_method"),
-                        ("inner_rtol", "inner_rtol")):
+                        ("inner_rtol", "inner_rtol"), ("checkpoint_every", "checkpoint_every"),
+                        ("max_retries", "max_retries")):
         v = getattr(args, flag)
         if v is not None:
             kw[field] = v
@@ -88,13 +97,42 @@ def _case(args):
                                    **kw)
 
 
+_CASE_AND_NUMERICS = ("Wo", "gamma", "beta", "nu", "eps", "mesh", "resolution", "nz", "ny_fluid",
+                      "ny_solid", "steps_per_cycle", "cycles", "stop_tol", "scheme", "newton",
+                      "lu_method", "inner_rtol", "inlet", "solid", "stations", "xdmf_phases",
+                      "progress_every", "checkpoint_every", "max_retries", "out")
+
+
 def _cmd_simulate(args):
     import json
-    case = _case(args)
-    numerics = _numerics(args)
+    from pathlib import Path
+    from .cli import CLIError
+    if args.resume is not None:
+        given = [f"--{k.replace('_', '-')}" for k in _CASE_AND_NUMERICS if getattr(args, k) is not None]
+        if given or args.preset != "fast":
+            raise CLIError(f"--resume takes the case and numerics from DIR/run.json; drop {' '.join(given) or '--preset'}")
+        from .checkpoint import CheckpointError, read_run_input
+        d = Path(args.resume)
+        if (d / "summary.json").is_file():
+            print(f"alefsi: {d} holds a complete run (summary.json); nothing to resume")
+            return 0
+        try:
+            case, numerics = read_run_input(d)
+        except CheckpointError as exc:
+            raise CLIError(str(exc))
+        out, resume = d, True
+    else:
+        missing = [f"--{k}" for k in ("Wo", "gamma", "out") if getattr(args, k) is None]
+        if missing:
+            raise CLIError(f"the following arguments are required: {', '.join(missing)} (or --resume DIR)")
+        case, numerics, out, resume = _case(args), _numerics(args), args.out, False
+    from .checkpoint import CheckpointError
     from .solver import SolverError, simulate        # imports dolfin lazily
     try:
-        res = simulate(case, numerics, out=args.out, quiet=args.quiet, compare=not args.no_compare)
+        res = simulate(case, numerics, out=out, quiet=args.quiet, compare=not args.no_compare,
+                       resume=resume)
+    except CheckpointError as exc:
+        raise CLIError(str(exc))
     except SolverError as exc:
         print(f"alefsi: simulation failed: {exc}")
         return 1

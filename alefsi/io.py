@@ -1,5 +1,8 @@
 """Run directory: summary.json, series.npz, snapshot_T0.npz (atomic writes), run.log, optional XDMF.
 
+summary.json is written last and atomically: its presence marks a complete run.  run.json (inputs)
+and checkpoint.npz (while running) are written by alefsi.checkpoint.
+
 XDMF fields are on the REFERENCE mesh y; to see the deformed configuration in ParaView apply
 "Warp By Vector" with the field `uhat` (scale factor 1, or ~1/beta to exaggerate).
 """
@@ -29,6 +32,12 @@ def json_default(obj):
     raise TypeError(f"not JSON serialisable: {type(obj)}")
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def _atomic(path: Path, write):
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -36,6 +45,7 @@ def _atomic(path: Path, write):
     try:
         with os.fdopen(fd, "wb") as fh:
             write(fh)
+        os.chmod(tmp, 0o666 & ~_umask())          # mkstemp makes 0600; honour the umask instead
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -61,6 +71,7 @@ class RunDir:
         self.quiet = quiet
         self._log = open(self.path / "run.log", "a", buffering=1)
         self._xdmf = None
+        self.fields_name = "fields.xdmf"     # a resumed run writes to a new file (see timeloop)
 
     def log(self, msg: str) -> None:
         self._log.write(msg + "\n")
@@ -80,7 +91,7 @@ class RunDir:
     def write_fields(self, t: float, functions) -> None:
         import dolfin
         if self._xdmf is None:
-            self._xdmf = dolfin.XDMFFile(str(self.path / "fields.xdmf"))
+            self._xdmf = dolfin.XDMFFile(str(self.path / self.fields_name))
             self._xdmf.parameters["functions_share_mesh"] = True
             self._xdmf.parameters["flush_output"] = True
         for f in functions:

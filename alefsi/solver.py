@@ -5,7 +5,8 @@ for the mesh motion uhat, repeated until the assembled fluid-structure residual 
 l2 norm) drops below coupling_rtol times its value at the start of the step (or below an absolute
 floor scaled by the inlet load).  Failures raise `SolverError`; nothing falls through silently.
 
-Public API: `simulate(case, numerics=None, out=None, quiet=False, compare=True) -> RunResult`.
+Public API: `simulate(case, numerics=None, out=None, quiet=False, compare=True, resume=False)
+-> RunResult` and `resume(run_dir)`; the time loop itself is alefsi.timeloop.
 """
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ import numpy as np
 from .case import Case, Numerics, PRESETS
 from .mesh import Ids
 
-__all__ = ["SolverError", "RunResult", "simulate", "FSISolver"]
+__all__ = ["SolverError", "RunResult", "simulate", "resume", "FSISolver"]
 
 
 class SolverError(RuntimeError):
@@ -330,27 +331,144 @@ class FSISolver:
         return {"fs": self.fs_solver.n_factorizations, "mesh": self.mesh_solver.n_factorizations}
 
     def _set_scheme(self, n: int) -> None:
-        coeffs = self.scheme.coefficients(n)
+        self._set_coefficients(self.scheme.coefficients(n))
+
+    def _set_coefficients(self, coeffs) -> None:
         if any(float(c) != v for c, v in zip(self.a, coeffs)):
             for c, v in zip(self.a, coeffs):
                 c.assign(v)
             if self.reuse:                     # the Jacobian changed (a0 enters it)
                 self.fs_solver.invalidate()
 
-    def step(self, n: int, t: float) -> dict:
-        """Advance from t - dt to t; returns iteration counts and the residual history."""
-        num = self.num
-        self.p_in.assign(self.case.p0 * math.cos(t))
-        self._set_scheme(n)
+    # ------------------------------------------------------------------ state (checkpoints, retries)
+    def get_state(self) -> dict:
+        """Copies of every time level (alefsi.checkpoint.STATE_FIELDS) as numpy arrays."""
+        from .checkpoint import STATE_FIELDS
+        return {f: getattr(self, f).vector().get_local().copy() for f in STATE_FIELDS}
+
+    def set_state(self, state: dict) -> None:
+        from .checkpoint import STATE_FIELDS
+        for f in STATE_FIELDS:
+            vec = getattr(self, f).vector()
+            vec.set_local(np.asarray(state[f], dtype=float))
+            vec.apply("insert")
+
+    def state_sizes(self) -> dict:
+        from .checkpoint import STATE_FIELDS
+        return {f: getattr(self, f).vector().local_size() for f in STATE_FIELDS}
+
+    def invalidate(self) -> None:
+        """Renew kept LU factors at the next solve (checkpoints, after dt changes)."""
+        if self.reuse:
+            self.fs_solver.invalidate()
+            self.mesh_solver.invalidate()
+
+    def set_counters(self, c: dict) -> None:
+        if self.reuse and c:
+            self.fs_solver.n_factorizations = int(c.get("fs", 0))
+            self.mesh_solver.n_factorizations = int(c.get("mesh", 0))
+
+    def min_det_F(self):
+        """(min over cells of det F, cell index, its midpoint) for x = y + uhat.
+
+        P1 mesh displacement: F = I + grad uhat is constant per triangle and det F is the ratio of
+        the deformed to the reference signed area, exact.  Fluid and solid alike (uhat = u_s on the
+        solid)."""
+        if not hasattr(self, "_tri"):
+            import dolfin
+            mesh = self.cm.mesh
+            self._tri = mesh.cells().astype(np.int64)
+            self._y = mesh.coordinates().copy()
+            self._v2d = dolfin.vertex_to_dof_map(self.Vm).reshape(-1, 2)
+            self._area0 = self._signed_area(self._y)
+        u = self.uhat.vector().get_local()[self._v2d]
+        J = self._signed_area(self._y + u) / self._area0
+        i = int(np.argmin(J))
+        return float(J[i]), i, self._y[self._tri[i]].mean(axis=0)
+
+    def _signed_area(self, x):
+        a, b, c = x[self._tri[:, 0]], x[self._tri[:, 1]], x[self._tri[:, 2]]
+        return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+
+    def check_state(self, n: int, t: float, history) -> float:
+        """NaN/Inf in (v, p) or uhat, or an inverted element (det F <= 0): SolverError at this step."""
+        for name, f in (("velocity/pressure", self.vp), ("mesh displacement", self.uhat)):
+            x = f.vector().get_local()
+            if not np.all(np.isfinite(x)):
+                raise SolverError(f"{name} holds {int(np.sum(~np.isfinite(x)))} NaN/Inf values", n, t,
+                                  history)
+        J, i, mid = self.min_det_F()
+        if not J > 0.0:
+            where = "solid" if mid[1] > self.case.h0 else "fluid"
+            raise SolverError(f"inverted element: det F = {J:.3e} in {where} cell {i} at (z, y) = "
+                              f"({mid[0]:.4g}, {mid[1]:.4g}) h0", n, t, history)
+        return J
+
+    # ------------------------------------------------------------------ time steps
+    def _shift_history(self) -> None:
         self.vp_old2.assign(self.vp_old)
         self.vp_old.assign(self.vp)
         self.uhat_old2.assign(self.uhat_old)
         self.uhat_old.assign(self.uhat)
+
+    def _predict_mesh(self) -> None:
+        """Mesh predictor: linear extrapolation uhat = 2 uhat_n - uhat_{n-1} (saves ~1 coupling
+        iteration; the converged state does not depend on it)."""
+        self.uhat.vector().axpy(1.0, self.uhat_old.vector())
+        self.uhat.vector().axpy(-1.0, self.uhat_old2.vector())
+
+    def step(self, n: int, t: float) -> dict:
+        """Advance from t - dt to t; returns iteration counts, the residual history and min det F."""
+        self.p_in.assign(self.case.p0 * math.cos(t))
+        self._set_scheme(n)
+        self._shift_history()
         if n > 1:
-            # mesh predictor: linear extrapolation uhat = 2 uhat_n - uhat_{n-1} (saves ~1 coupling
-            # iteration; the converged state does not depend on it)
-            self.uhat.vector().axpy(1.0, self.uhat_old.vector())
-            self.uhat.vector().axpy(-1.0, self.uhat_old2.vector())
+            self._predict_mesh()
+        info = self._couple(n, t)
+        info["min_det_F"] = self.check_state(n, t, info["history"])
+        return info
+
+    def substeps(self, n: int, t: float, m: int) -> dict:
+        """Recovery of step n: m backward-Euler sub-steps of dt/m from t - dt to t.
+
+        Afterwards the history levels are those of a regular step (vp_old = state at t - dt), so the
+        next regular step of the scheme (BDF2 included) sees uniformly spaced levels."""
+        dt = self.num.dt
+        vp_prev = self.vp.vector().copy()
+        uhat_prev = self.uhat.vector().copy()
+        t0 = t - dt
+        self.dt.assign(dt / m)
+        self._set_coefficients(self.scheme_be)
+        self.invalidate()
+        total = {"coupling": 0, "newton_fs": 0, "newton_mesh": 0, "history": [], "substeps": m,
+                 "min_det_F": float("inf")}
+        try:
+            for j in range(1, m + 1):
+                tj = t0 + j * dt / m
+                self.p_in.assign(self.case.p0 * math.cos(tj))
+                self._shift_history()
+                if j > 1:
+                    self._predict_mesh()
+                info = self._couple(n, tj)
+                total["min_det_F"] = min(total["min_det_F"], self.check_state(n, tj, info["history"]))
+                for k in ("coupling", "newton_fs", "newton_mesh"):
+                    total[k] += info[k]
+                total["history"] += info["history"]
+        finally:
+            self.dt.assign(dt)
+            self.invalidate()
+        self.vp_old.vector().zero(); self.vp_old.vector().axpy(1.0, vp_prev)
+        self.uhat_old.vector().zero(); self.uhat_old.vector().axpy(1.0, uhat_prev)
+        return total
+
+    @property
+    def scheme_be(self) -> tuple:
+        from .schemes import SCHEMES
+        return SCHEMES["be"].a
+
+    def _couple(self, n: int, t: float) -> dict:
+        """Quasi-direct coupling iterations at the current p_in, dt and scheme coefficients."""
+        num = self.num
         # reuse-lu: the fluid-structure solver's own residual evaluation serves the coupling test and
         # the next Newton start (one assembly fewer per coupling iteration); with a Dirichlet inlet
         # pressure the iterate changes when the conditions are applied, so no sharing there.
@@ -359,6 +477,9 @@ class FSISolver:
         kw = {"residual_current": True} if share else {}
         r0 = resid()
         history = [r0]
+        if not math.isfinite(r0):
+            raise SolverError("fluid-structure residual is not finite at the start of the step", n, t,
+                              history)
         # Newton absolute tolerance scaled to this step's residual: later coupling iterations start
         # close to convergence, where a relative test alone would stall at round-off.
         fs_atol = max(num.newton_atol * self.r_scale, num.newton_rtol * r0, 10.0 * self.r_floor)
@@ -384,161 +505,23 @@ class FSISolver:
 
 
 def simulate(case: Case, numerics: Optional[Numerics] = None, out=None, quiet: bool = False,
-             compare: bool = True) -> RunResult:
+             compare: bool = True, resume: bool = False) -> RunResult:
     """Run the ALE-FSI model for `case` with `numerics` (default preset 'coarse'; preset 'fast' is the
     fast path: BDF2, kept LU factors, stop on cycle convergence).
 
-    out: run directory (summary.json, series.npz, run.log, fields.xdmf); None writes nothing.
+    out: run directory (run.json, summary.json, series.npz, snapshot_T0.npz, run.log, checkpoint.npz
+         while running, fields*.xdmf if asked); None writes nothing.
     compare: add theory-vs-simulation RMSEs (alefsi.compare) to the summary.
+    resume: continue the killed run in `out` from its checkpoint (case and numerics must be those of
+         its run.json; `alefsi.resume(out)` reads them for you).
+    The time loop, checkpoints and step recovery are in alefsi.timeloop.
     """
-    import dolfin
-    from .io import RunDir
-    from .sampling import Sampler, cycle_mean, first_harmonic
-    if not isinstance(case, Case):
-        raise TypeError(f"case must be an alefsi.case.Case (got {type(case).__name__})")
-    num = PRESETS["coarse"] if numerics is None else numerics
-    if not isinstance(num, Numerics):
-        raise TypeError(f"numerics must be an alefsi.case.Numerics (got {type(num).__name__})")
-    dolfin.set_log_level(dolfin.LogLevel.WARNING)
-    rd = RunDir(out, quiet=quiet) if out is not None else None
+    from .timeloop import run
+    return run(case, numerics, out=out, quiet=quiet, compare=compare, resume=resume)
 
-    def log(msg):
-        if rd is not None:
-            rd.log(msg)
-        elif not quiet:
-            print(msg, flush=True)
 
-    t_start = time.time()
-    from .validate import resolution_warnings
-    resolution = resolution_warnings(case, num)      # before any mesh is built
-    for msg in resolution:
-        log(f"[alefsi] warning: {msg}")
-    try:
-        solver = FSISolver(case, num)
-        if num.init == "theory":
-            solver.set_theory_state()
-        sampler = Sampler(solver.cm, solver.W, solver.Vm, num.n_stations)
-        t_setup = time.time() - t_start
-        log(f"[alefsi] {case.label or 'case'}: Wo={case.groups.Wo:.4g} gamma={case.groups.gamma:.4g} "
-            f"beta={case.beta:.4g}; mesh {num.mesh} {solver.sizes['cells']} cells, "
-            f"{solver.sizes['dofs_fs']} fs dofs; dt=2pi/{num.steps_per_cycle}, {num.cycles} cycles; "
-            f"setup {t_setup:.1f} s")
-        spc, N = num.steps_per_cycle, num.n_steps
-        nst = num.n_stations
-        P = np.zeros((N, nst)); UY = np.zeros((N, nst)); UZ = np.zeros((N, nst))
-        Qio = np.zeros((N, 2))
-        coupling_its = np.zeros(N, dtype=int); newton_fs = np.zeros(N, dtype=int)
-        newton_mesh = np.zeros(N, dtype=int)
-        p0, beta, l = case.p0, case.beta, case.length
-        u_scale = beta * case.h0
-        q_scale = p0 * case.h0 ** 3 / (l * case.mu_f)
-        xdmf_steps = {int(round(ph / num.dt)) % spc for ph in num.xdmf_phases}
-        cycle_change = []
-        stopped_early = False
-        t_loop = time.time()
-        n_done = 0
-        for n in range(1, N + 1):
-            t = n * num.dt
-            try:
-                info = solver.step(n, t)
-            except SolverError as exc:
-                log(f"[alefsi] FAILED: {exc}")
-                if rd is not None:          # keep what was computed, for diagnosis
-                    rd.write_series(Z=sampler.Z, times=num.dt * np.arange(1, n_done + 1),
-                                    P=P[:n_done], UY=UY[:n_done], UZ=UZ[:n_done],
-                                    Q_in=Qio[:n_done, 0], Q_out=Qio[:n_done, 1],
-                                    failed_step=n, residual_history=np.array(exc.history))
-                raise
-            coupling_its[n - 1] = info["coupling"]
-            newton_fs[n - 1], newton_mesh[n - 1] = info["newton_fs"], info["newton_mesh"]
-            x = solver.vp.vector().get_local()
-            m = solver.uhat.vector().get_local()
-            P[n - 1] = sampler.pressure(x) / p0
-            uy, uz = sampler.interface(m)
-            UY[n - 1], UZ[n - 1] = uy / u_scale, uz / u_scale
-            Qio[n - 1] = sampler.flow_rates(x) / q_scale
-            n_done = n
-            if rd is not None and xdmf_steps and (n % spc) in xdmf_steps:
-                v_f, p_f = solver.vp.split(deepcopy=True)
-                v_f.rename("v", "velocity"); p_f.rename("p", "pressure")
-                rd.write_fields(t, [v_f, p_f, solver.uhat])
-            if num.progress_every and n % num.progress_every == 0 and n % spc:
-                log(f"  step {n}/{N} t={t:.4f} coupling {info['coupling']} newton "
-                    f"{info['newton_fs']}+{info['newton_mesh']}")
-            if n % spc == 0:
-                c = n // spc
-                change = float("nan")
-                if c >= 2:
-                    change = float(np.max(np.abs(P[n - spc:n].mean(0) - P[n - 2 * spc:n - spc].mean(0))))
-                    cycle_change.append(change)
-                el = time.time() - t_loop
-                sl = slice(n - spc, n)
-                log(f"  cycle {c}/{num.cycles} step {n} t={t:.4f}: coupling its mean "
-                    f"{coupling_its[sl].mean():.2f} max {coupling_its[sl].max()}, newton fs "
-                    f"{newton_fs[sl].sum()} mesh {newton_mesh[sl].sum()}; max|d<P>/p0| {change:.3e}; "
-                    f"wall {el:.1f} s ({el / n:.3f} s/step)")
-                if num.stop_tol is not None and c >= 2 and change < num.stop_tol:
-                    log(f"  stop: cycle-averaged pressure changed by {change:.3e} < stop_tol "
-                        f"{num.stop_tol:g}")
-                    stopped_early = True
-                    break
-        wall_loop = time.time() - t_loop
-        N = n_done
-        P, UY, UZ, Qio = P[:N], UY[:N], UZ[:N], Qio[:N]
-        times = num.dt * np.arange(1, N + 1)
-        if N < spc:
-            raise SolverError("fewer steps than one cycle: no reductions possible", N, times[-1])
-        result = RunResult(run_dir=rd.path if rd else None, summary={}, Z=sampler.Z, times=times,
-                           P=P, UY=UY, UZ=UZ, Q_in=Qio[:, 0], Q_out=Qio[:, 1])
-        result.P1_sim = cycle_mean(P, spc) / beta
-        result.P0_sim = first_harmonic(P, times, spc)
-        result.UY1_sim = cycle_mean(UY, spc) / beta
-        result.UZ1_sim = cycle_mean(UZ, spc) / beta
-        result.UY_T0, result.UZ_T0 = UY[-1].copy(), UZ[-1].copy()
-        wall = time.time() - t_start
-        summary = {
-            "case": case.metadata(), "numerics": num.as_dict(), "mesh": solver.sizes,
-            "steps": N, "warnings": resolution, "cycles_completed": N // spc, "stopped_early": stopped_early,
-            "cycle_change_P": cycle_change,
-            "wall_time_s": wall, "setup_time_s": t_setup, "loop_time_s": wall_loop,
-            "wall_per_step_s": wall_loop / N,
-            "iterations": {"coupling_total": int(coupling_its[:N].sum()),
-                           "coupling_max": int(coupling_its[:N].max()),
-                           "coupling_mean": float(coupling_its[:N].mean()),
-                           "newton_fs_total": int(newton_fs[:N].sum()),
-                           "newton_mesh_total": int(newton_mesh[:N].sum())},
-            "scheme": num.scheme, "newton": num.newton,
-            "factorizations": solver.factorizations,
-            "residual_scale": solver.r_scale, "residual_roundoff_floor": solver.r_floor,
-            "scalings": {"P": "p/p0 (height-averaged over the reference line)",
-                         "U": "u/(beta h0) at y = h0", "Q": "q l mu_f/(p0 h0^3)",
-                         "P1_sim": "<P>/(beta p0), last cycle", "UY1_sim": "<u_y>/(beta^2 h0)"},
-            "Z": sampler.Z, "P1_sim": result.P1_sim, "P0_sim_re": result.P0_sim.real,
-            "P0_sim_im": result.P0_sim.imag, "UY1_sim": result.UY1_sim, "UZ1_sim": result.UZ1_sim,
-            "UY_T0_sim": result.UY_T0, "UZ_T0_sim": result.UZ_T0,
-            "Q_in_harmonic": list(np.array([first_harmonic(Qio[:, 0], times, spc)]).view(float)),
-            "Q_out_harmonic": list(np.array([first_harmonic(Qio[:, 1], times, spc)]).view(float)),
-        }
-        if compare:
-            from .compare import compare_with_theory
-            try:
-                summary["rmse"] = compare_with_theory(case, result)
-            except ImportError as exc:        # theory not available yet: say so in the summary
-                summary["rmse"] = {"error": f"theory unavailable: {exc}"}
-                log(f"  warning: no theory comparison ({exc})")
-        result.summary = summary
-        if rd is not None:
-            rd.write_series(Z=sampler.Z, times=times, P=P, UY=UY, UZ=UZ, Q_in=Qio[:, 0],
-                            Q_out=Qio[:, 1], coupling_its=coupling_its[:N], newton_fs=newton_fs[:N],
-                            newton_mesh=newton_mesh[:N])
-            snap = solver.snapshot()
-            snap["t"] = np.array(times[-1])
-            rd.write_snapshot(**snap)
-            rd.write_summary(summary)
-            rm = {k: round(v, 5) for k, v in summary.get("rmse", {}).items()
-                  if k.startswith("rmse") and isinstance(v, float)}
-            log(f"[alefsi] done: {N} steps in {wall:.1f} s ({wall_loop / N:.3f} s/step); rmse {rm}")
-        return result
-    finally:
-        if rd is not None:
-            rd.close()
+def resume(run_dir, quiet: bool = False, compare: bool = True) -> RunResult:
+    """Continue a killed run from run_dir/checkpoint.npz with the inputs of run_dir/run.json."""
+    from .checkpoint import read_run_input
+    case, num = read_run_input(run_dir)
+    return simulate(case, num, out=run_dir, quiet=quiet, compare=compare, resume=True)

@@ -21,11 +21,16 @@ from alefsi.case import Case, preset  # noqa: E402
 pytestmark = [pytest.mark.dolfin]
 BUNDLE = Path(__file__).parent / "data" / "tiny_paper_Wo2_gamma1.zip"
 TOL = 1e-4
+# Numerics fields added after the bundle was written, with no effect on this (faithful, BE) run:
+# checkpoints only renew kept LU factors (the faithful Newton keeps none), retries act on failures.
+ADDED_LATER = {"checkpoint_every", "max_retries"}
 
 
 def test_tiny_run_matches_archived_bundle(tmp_path):
     ref = archive.read_bundle(BUNDLE)
-    assert ref.meta["numerics"] == preset("tiny").as_dict(), "the tiny preset changed: regenerate"
+    now, then = preset("tiny").as_dict(), ref.meta["numerics"]
+    assert set(now) - set(then) <= ADDED_LATER, "new numerics fields: decide if they matter here"
+    assert {k: now[k] for k in then} == then, "the tiny preset changed: regenerate"
     alefsi.simulate(Case.paper(2.0, 1.0), preset("tiny"), out=tmp_path / "run", quiet=True)
     new = archive.reduce_run_dir(tmp_path / "run")
     np.testing.assert_allclose(new.Z, ref.Z)

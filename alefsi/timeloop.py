@@ -1,0 +1,332 @@
+"""The time loop of one run: steps, step recovery, checkpoints, cycle stop, reductions, outputs.
+
+Per step n (t_n = n dt):
+  1. the state before the step is kept in memory;
+  2. FSISolver.step: coupling iterations, then NaN/Inf and inverted-element (det F <= 0) checks;
+  3. on SolverError: restore the state and redo the step as 2^k backward-Euler sub-steps,
+     k = 1 .. max_retries (the outputs stay on the uniform grid t_n; the next regular step sees
+     uniformly spaced history levels), logged and listed in summary["recoveries"]; when every retry
+     fails: the state before the step is saved as checkpoint.npz, the partial series is written and
+     SolverError says step, time, residual history and where the last good state is;
+  4. reduced outputs sampled (pressure, interface displacement, flow rates);
+  5. every checkpoint_interval steps: checkpoint.npz (temp file + rename) and the kept LU factors
+     are renewed, so a resumed run repeats the uninterrupted arithmetic exactly;
+  6. at the end of each cycle: cycle change of <P>, optional early stop.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .case import Numerics, PRESETS
+from .solver import FSISolver, RunResult, SolverError
+
+__all__ = ["run"]
+
+
+class _Series:
+    """Reduced outputs per step, preallocated for the whole run."""
+    names = ("P", "UY", "UZ", "Q_in", "Q_out", "coupling_its", "newton_fs", "newton_mesh", "substeps")
+
+    def __init__(self, N: int, nst: int):
+        self.P, self.UY, self.UZ = (np.zeros((N, nst)) for _ in range(3))
+        self.Q_in, self.Q_out = np.zeros(N), np.zeros(N)
+        self.coupling_its, self.newton_fs, self.newton_mesh, self.substeps = (
+            np.zeros(N, dtype=int) for _ in range(4))
+
+    def upto(self, n: int) -> dict:
+        return {k: getattr(self, k)[:n] for k in self.names}
+
+    def load(self, arrays: dict, n: int) -> None:
+        for k in self.names:
+            if k not in arrays or len(arrays[k]) != n:
+                from .checkpoint import CheckpointError
+                raise CheckpointError(f"checkpoint series {k!r} missing or of the wrong length")
+            getattr(self, k)[:n] = arrays[k]
+
+
+def run(case, numerics=None, out=None, quiet=False, compare=True, resume=False) -> RunResult:
+    import dolfin
+    from .case import Case
+    from .io import RunDir
+    if not isinstance(case, Case):
+        raise TypeError(f"case must be an alefsi.case.Case (got {type(case).__name__})")
+    num = PRESETS["coarse"] if numerics is None else numerics
+    if not isinstance(num, Numerics):
+        raise TypeError(f"numerics must be an alefsi.case.Numerics (got {type(num).__name__})")
+    if resume and out is None:
+        raise ValueError("resume=True needs the run directory (out)")
+    dolfin.set_log_level(dolfin.LogLevel.WARNING)
+    rd = RunDir(out, quiet=quiet) if out is not None else None
+    try:
+        return _Run(case, num, rd, quiet, compare).execute(resume)
+    finally:
+        if rd is not None:
+            rd.close()
+
+
+class _Run:
+    def __init__(self, case, num, rd, quiet, compare):
+        self.case, self.num, self.rd, self.quiet, self.compare = case, num, rd, quiet, compare
+        from .checkpoint import run_key
+        self.key = run_key(case, num)
+        self.recoveries = []
+        self.cycle_change = []
+        self.checkpoints = 0
+        self.resumed_from = None
+        self.min_det_F = float("inf")
+        self.loop_time_before = 0.0       # loop time of the run(s) before a resume
+
+    def log(self, msg):
+        if self.rd is not None:
+            self.rd.log(msg)
+        elif not self.quiet:
+            print(msg, flush=True)
+
+    # ------------------------------------------------------------------ set-up
+    def execute(self, resume: bool) -> RunResult:
+        from .checkpoint import CHECKPOINT, load_checkpoint, write_run_input
+        from .sampling import Sampler
+        from .validate import resolution_warnings
+        case, num, rd = self.case, self.num, self.rd
+        t_start = time.time()
+        self.resolution = resolution_warnings(case, num)      # before any mesh is built
+        for msg in self.resolution:
+            self.log(f"[alefsi] warning: {msg}")
+        if rd is not None and not resume:
+            for name in ("summary.json", CHECKPOINT):         # a stale summary must not look current
+                if (rd.path / name).exists():
+                    (rd.path / name).unlink()
+                    self.log(f"[alefsi] removed {name} of an earlier run in {rd.path}")
+            write_run_input(rd.path, case, num)
+        self.solver = solver = FSISolver(case, num)
+        self.sampler = Sampler(solver.cm, solver.W, solver.Vm, num.n_stations)
+        self.series = _Series(num.n_steps, num.n_stations)
+        n_start = 0
+        if resume:
+            n_start, state, arrays, info = load_checkpoint(rd.path, self.key, solver.state_sizes())
+            solver.set_state(state)
+            solver.invalidate()                # as the uninterrupted run did after writing it
+            solver.set_counters(info.get("factorizations", {}))
+            self.series.load(arrays, n_start)
+            self.cycle_change = list(info.get("cycle_change", []))
+            self.recoveries = list(info.get("recoveries", []))
+            self.checkpoints = int(info.get("checkpoints", 0))
+            self.min_det_F = float(info.get("min_det_F", float("inf")))
+            self.loop_time_before = float(info.get("loop_time_s", 0.0))
+            self.resumed_from = n_start
+            rd.fields_name = f"fields_resumed_step{n_start}.xdmf"
+            for tmp in rd.path.glob(".*.tmp"):                # half-written files of the killed run
+                tmp.unlink()
+        elif num.init == "theory":
+            solver.set_theory_state()
+        self.t_setup = time.time() - t_start
+        self.log(f"[alefsi] {case.label or 'case'}: Wo={case.groups.Wo:.4g} gamma={case.groups.gamma:.4g} "
+                 f"beta={case.beta:.4g}; mesh {num.mesh} {solver.sizes['cells']} cells, "
+                 f"{solver.sizes['dofs_fs']} fs dofs; dt=2pi/{num.steps_per_cycle}, {num.cycles} cycles; "
+                 f"setup {self.t_setup:.1f} s" + (f"; RESUMED from step {n_start}" if resume else ""))
+        self.t_start = t_start
+        return self._loop(n_start)
+
+    # ------------------------------------------------------------------ loop
+    def _loop(self, n_start: int) -> RunResult:
+        num, solver, rd = self.num, self.solver, self.rd
+        spc, N = num.steps_per_cycle, num.n_steps
+        ck = num.checkpoint_interval
+        xdmf_steps = {int(round(ph / num.dt)) % spc for ph in num.xdmf_phases}
+        self.stopped_early = False
+        t_loop = time.time()
+        n_done = n_start
+        for n in range(n_start + 1, N + 1):
+            t = n * num.dt
+            info = self._advance(n, t)
+            self._record(n, info)
+            n_done = n
+            if rd is not None and xdmf_steps and (n % spc) in xdmf_steps:
+                v_f, p_f = solver.vp.split(deepcopy=True)
+                v_f.rename("v", "velocity"); p_f.rename("p", "pressure")
+                rd.write_fields(t, [v_f, p_f, solver.uhat])
+            if num.progress_every and n % num.progress_every == 0 and n % spc:
+                self.log(f"  step {n}/{N} t={t:.4f} coupling {info['coupling']} newton "
+                         f"{info['newton_fs']}+{info['newton_mesh']}")
+            if n % spc == 0 and self._end_of_cycle(n, time.time() - t_loop):
+                self.stopped_early = True
+                break
+            if ck and n % ck == 0 and n < N:
+                self._checkpoint(n, time.time() - t_loop)
+        self.wall_loop = self.loop_time_before + time.time() - t_loop
+        return self._finish(n_done)
+
+    def _advance(self, n: int, t: float) -> dict:
+        """One step with recovery by time-step halving."""
+        solver, num = self.solver, self.num
+        before = solver.get_state()
+        try:
+            return solver.step(n, t)
+        except SolverError as exc:
+            first = exc
+            if not num.max_retries:
+                solver.set_state(before)
+                self._fail(n, exc, None, before)
+            self.log(f"  step {n} t={t:.4f} failed: {exc}; retrying with smaller steps")
+        last = first
+        for k in range(1, num.max_retries + 1):
+            solver.set_state(before)
+            m = 2 ** k
+            try:
+                info = solver.substeps(n, t, m)
+            except SolverError as exc:
+                last = exc
+                self.log(f"  step {n}: {m} sub-steps of dt/{m} failed too: {exc}")
+                continue
+            self.recoveries.append({"step": n, "t": t, "substeps": m, "halvings": k,
+                                    "reason": str(first)})
+            self.log(f"  step {n} recovered with {m} backward-Euler sub-steps of dt/{m}; "
+                     f"step size restored")
+            return info
+        solver.set_state(before)
+        self._fail(n, last, first, before)
+
+    def _fail(self, n, exc, first, before=None):
+        """Save the last good state and the partial series, then raise with the whole story."""
+        from .checkpoint import save_checkpoint
+        num, rd = self.num, self.rd
+        where = ""
+        if rd is not None:
+            z = self.series.upto(n - 1)
+            rd.write_series(Z=self.sampler.Z, times=num.dt * np.arange(1, n), failed_step=n,
+                            residual_history=np.array(exc.history), **z)
+            if before is not None:
+                path = save_checkpoint(rd.path, self.key, n - 1, before, z,
+                                       self._ck_info(0.0, failed_step=n))
+                where = f"; last good state (step {n - 1}) saved in {path}"
+        tries = (f" after {num.max_retries} time-step halvings (first failure: {first})"
+                 if first is not None else "")
+        err = SolverError(f"{exc.args[0].split(' (step')[0]}{tries}{where}", exc.step, exc.time,
+                          exc.history)
+        self.log(f"[alefsi] FAILED: {err}")
+        raise err from None
+
+    def _record(self, n: int, info: dict) -> None:
+        s, smp, case = self.series, self.sampler, self.case
+        i = n - 1
+        s.coupling_its[i], s.newton_fs[i], s.newton_mesh[i] = (info["coupling"], info["newton_fs"],
+                                                                info["newton_mesh"])
+        s.substeps[i] = info.get("substeps", 1)
+        self.min_det_F = min(self.min_det_F, info["min_det_F"])
+        x = self.solver.vp.vector().get_local()
+        m = self.solver.uhat.vector().get_local()
+        u_scale = case.beta * case.h0
+        q_scale = case.p0 * case.h0 ** 3 / (case.length * case.mu_f)
+        s.P[i] = smp.pressure(x) / case.p0
+        uy, uz = smp.interface(m)
+        s.UY[i], s.UZ[i] = uy / u_scale, uz / u_scale
+        s.Q_in[i], s.Q_out[i] = smp.flow_rates(x) / q_scale
+
+    def _end_of_cycle(self, n: int, elapsed: float) -> bool:
+        """Log the cycle; True when the cycle-stop criterion is met."""
+        num, s = self.num, self.series
+        spc = num.steps_per_cycle
+        c = n // spc
+        change = float("nan")
+        if c >= 2:
+            change = float(np.max(np.abs(s.P[n - spc:n].mean(0) - s.P[n - 2 * spc:n - spc].mean(0))))
+            self.cycle_change.append(change)
+        sl = slice(n - spc, n)
+        self.log(f"  cycle {c}/{num.cycles} step {n} t={n * num.dt:.4f}: coupling its mean "
+                 f"{s.coupling_its[sl].mean():.2f} max {s.coupling_its[sl].max()}, newton fs "
+                 f"{s.newton_fs[sl].sum()} mesh {s.newton_mesh[sl].sum()}; max|d<P>/p0| {change:.3e}; "
+                 f"wall {elapsed:.1f} s")
+        if num.stop_tol is not None and c >= 2 and change < num.stop_tol:
+            self.log(f"  stop: cycle-averaged pressure changed by {change:.3e} < stop_tol "
+                     f"{num.stop_tol:g}")
+            return True
+        return False
+
+    def _ck_info(self, elapsed: float, **extra) -> dict:
+        return {"cycle_change": self.cycle_change, "recoveries": self.recoveries,
+                "checkpoints": self.checkpoints, "min_det_F": self.min_det_F,
+                "factorizations": self.solver.factorizations,
+                "loop_time_s": self.loop_time_before + elapsed, **extra}
+
+    def _checkpoint(self, n: int, elapsed: float) -> None:
+        from .checkpoint import save_checkpoint
+        # renewed kept factors at every checkpoint, written or not: the arithmetic of a run does not
+        # depend on whether it had a run directory, and a resumed run (fresh factors) repeats it
+        self.solver.invalidate()
+        if self.rd is None:
+            return
+        self.checkpoints += 1
+        save_checkpoint(self.rd.path, self.key, n, self.solver.get_state(), self.series.upto(n),
+                        self._ck_info(elapsed))
+        self.log(f"  checkpoint step {n}")
+
+    # ------------------------------------------------------------------ reductions and outputs
+    def _finish(self, N: int) -> RunResult:
+        from .checkpoint import CHECKPOINT
+        from .sampling import cycle_mean, first_harmonic
+        case, num, rd, solver = self.case, self.num, self.rd, self.solver
+        spc = num.steps_per_cycle
+        z = self.series.upto(N)
+        times = num.dt * np.arange(1, N + 1)
+        if N < spc:
+            raise SolverError("fewer steps than one cycle: no reductions possible", N,
+                              times[-1] if N else 0.0)
+        beta = case.beta
+        result = RunResult(run_dir=rd.path if rd else None, summary={}, Z=self.sampler.Z, times=times,
+                           P=z["P"], UY=z["UY"], UZ=z["UZ"], Q_in=z["Q_in"], Q_out=z["Q_out"])
+        result.P1_sim = cycle_mean(z["P"], spc) / beta
+        result.P0_sim = first_harmonic(z["P"], times, spc)
+        result.UY1_sim = cycle_mean(z["UY"], spc) / beta
+        result.UZ1_sim = cycle_mean(z["UZ"], spc) / beta
+        result.UY_T0, result.UZ_T0 = z["UY"][-1].copy(), z["UZ"][-1].copy()
+        wall = time.time() - self.t_start
+        its = z["coupling_its"]
+        summary = {
+            "case": case.metadata(), "numerics": num.as_dict(), "key": self.key, "mesh": solver.sizes,
+            "steps": N, "warnings": self.resolution, "cycles_completed": N // spc,
+            "stopped_early": self.stopped_early, "cycle_change_P": self.cycle_change,
+            "wall_time_s": wall, "setup_time_s": self.t_setup, "loop_time_s": self.wall_loop,
+            "wall_per_step_s": self.wall_loop / N,
+            "resumed_from_step": self.resumed_from, "checkpoints_written": self.checkpoints,
+            "recoveries": self.recoveries, "min_det_F": self.min_det_F,
+            "iterations": {"coupling_total": int(its.sum()), "coupling_max": int(its.max()),
+                           "coupling_mean": float(its.mean()),
+                           "newton_fs_total": int(z["newton_fs"].sum()),
+                           "newton_mesh_total": int(z["newton_mesh"].sum())},
+            "scheme": num.scheme, "newton": num.newton,
+            "factorizations": solver.factorizations,
+            "residual_scale": solver.r_scale, "residual_roundoff_floor": solver.r_floor,
+            "scalings": {"P": "p/p0 (height-averaged over the reference line)",
+                         "U": "u/(beta h0) at y = h0", "Q": "q l mu_f/(p0 h0^3)",
+                         "P1_sim": "<P>/(beta p0), last cycle", "UY1_sim": "<u_y>/(beta^2 h0)"},
+            "Z": self.sampler.Z, "P1_sim": result.P1_sim, "P0_sim_re": result.P0_sim.real,
+            "P0_sim_im": result.P0_sim.imag, "UY1_sim": result.UY1_sim, "UZ1_sim": result.UZ1_sim,
+            "UY_T0_sim": result.UY_T0, "UZ_T0_sim": result.UZ_T0,
+            "Q_in_harmonic": list(np.array([first_harmonic(z["Q_in"], times, spc)]).view(float)),
+            "Q_out_harmonic": list(np.array([first_harmonic(z["Q_out"], times, spc)]).view(float)),
+        }
+        if self.compare:
+            from .compare import compare_with_theory
+            try:
+                summary["rmse"] = compare_with_theory(case, result)
+            except ImportError as exc:        # theory not available: say so in the summary
+                summary["rmse"] = {"error": f"theory unavailable: {exc}"}
+                self.log(f"  warning: no theory comparison ({exc})")
+        result.summary = summary
+        if rd is not None:
+            rd.write_series(Z=self.sampler.Z, times=times, **z)
+            snap = solver.snapshot()
+            snap["t"] = np.array(times[-1])
+            rd.write_snapshot(**snap)
+            rd.write_summary(summary)              # last: its presence marks a complete run
+            ckp = rd.path / CHECKPOINT
+            if ckp.exists():
+                ckp.unlink()
+            rm = {k: round(v, 5) for k, v in summary.get("rmse", {}).items()
+                  if k.startswith("rmse") and isinstance(v, float)}
+            self.log(f"[alefsi] done: {N} steps in {wall:.1f} s ({self.wall_loop / N:.3f} s/step); "
+                     f"rmse {rm}")
+        return result
