@@ -41,11 +41,24 @@ def module(n: int):
     return importlib.import_module(f".{FIGURES[n]}", __name__)
 
 
+def _compute(case, num, run_dir, quiet: bool) -> None:
+    """Run into run_dir; a run killed earlier (checkpoint.npz of the same inputs) is resumed."""
+    from ..checkpoint import CHECKPOINT, CheckpointError
+    from ..solver import simulate                # dolfin only now
+    if (Path(run_dir) / CHECKPOINT).exists():
+        try:
+            simulate(case, num, out=run_dir, quiet=quiet, resume=True)
+            return
+        except CheckpointError as exc:
+            print(f"[reproduce] cannot resume {run_dir} ({exc}); starting again", file=sys.stderr,
+                  flush=True)
+    simulate(case, num, out=run_dir, quiet=quiet)
+
+
 def _simulate_one(Wo: float, gamma: float, preset_name: str, run_dir: str, quiet: bool) -> str:
     """One cached run (a top-level function so that a process pool can call it)."""
     from ..case import Case, preset
-    from ..solver import simulate
-    simulate(Case.paper(Wo, gamma), preset(preset_name), out=run_dir, quiet=quiet)
+    _compute(Case.paper(Wo, gamma), preset(preset_name), run_dir, quiet)
     return run_dir
 
 
@@ -122,8 +135,7 @@ class RunCache:
             if self.progress:
                 print(f"[reproduce] simulating Wo={Wo:g} gamma={gamma:g} (preset {self.preset}) -> {d}",
                       file=sys.stderr, flush=True)
-            from ..solver import simulate            # dolfin only now
-            simulate(case, num, out=d, quiet=not self.progress)
+            _compute(case, num, d, quiet=not self.progress)
             self._note(d, True)
         data = load_run(d)
         self._mem[(Wo, gamma)] = data
