@@ -35,6 +35,8 @@ def add_simulate_parser(sub):
                    default=None, help="LU package for --newton reuse-lu")
     p.add_argument("--inner-rtol", type=float, default=None,
                    help="residual reduction of each Newton solve inside a coupling iteration")
+    p.add_argument("--init", choices=["rest", "theory"], default=None,
+                   help="start from rest (the paper's) or from the theory's periodic primary state")
     p.add_argument("--inlet", choices=["neumann", "dirichlet-p"], default=None)
     p.add_argument("--solid", choices=["neohookean", "svk"], default=None)
     p.add_argument("--stations", type=int, default=None, help="sampling stations along Z (default 201)")
@@ -68,7 +70,7 @@ def _numerics(args):
                         ("stations", "n_stations"), ("progress_every", "progress_every"),
                         ("scheme", "scheme"), ("newton", "newton"), ("lu_method", "lu_method"),
                         ("inner_rtol", "inner_rtol"), ("checkpoint_every", "checkpoint_every"),
-                        ("max_retries", "max_retries")):
+                        ("max_retries", "max_retries"), ("init", "init")):
         v = getattr(args, flag)
         if v is not None:
             kw[field] = v
@@ -100,7 +102,7 @@ def _case(args):
 _CASE_AND_NUMERICS = ("Wo", "gamma", "beta", "nu", "eps", "mesh", "resolution", "nz", "ny_fluid",
                       "ny_solid", "steps_per_cycle", "cycles", "stop_tol", "scheme", "newton",
                       "lu_method", "inner_rtol", "inlet", "solid", "stations", "xdmf_phases",
-                      "progress_every", "checkpoint_every", "max_retries", "out")
+                      "progress_every", "checkpoint_every", "max_retries", "init", "out")
 
 
 def _cmd_simulate(args):
@@ -136,6 +138,8 @@ def _cmd_simulate(args):
     except SolverError as exc:
         print(f"alefsi: simulation failed: {exc}")
         return 1
+    if res.run_dir is None and out is not None:       # an MPI rank other than 0: rank 0 reports
+        return 0
     s = res.summary
     rm = {k: v for k, v in s.get("rmse", {}).items() if k.startswith("rmse") and isinstance(v, float)}
     print(json.dumps({"run_dir": str(res.run_dir), "steps": s["steps"], "cells": s["mesh"]["cells"],

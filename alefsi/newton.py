@@ -50,6 +50,14 @@ class ReusedLUNewton:
         import numpy as np
         rows = [np.fromiter(bc.get_boundary_values().keys(), dtype=np.intc) for bc in self.bcs]
         self.bc_rows = np.unique(np.concatenate(rows)) if rows else np.zeros(0, dtype=np.intc)
+        if dolfin.MPI.size(u.function_space().mesh().mpi_comm()) > 1:
+            # under MPI a rank's boundary values may miss owned dofs of facets held by another rank;
+            # bc.apply gathers them: the rows it zeroes in a vector of ones (owned, local indexing)
+            ones = dolfin.Function(u.function_space()).vector()
+            ones[:] = 1.0
+            for bc in self.bcs_hom:
+                bc.apply(ones)
+            self.bc_rows = np.nonzero(ones.get_local() == 0.0)[0].astype(np.intc)
         self.rtol, self.atol, self.max_iter = rtol, atol, max_iter
         self.refactor_ratio, self.max_age = refactor_ratio, max_age
         self.A = dolfin.PETScMatrix()

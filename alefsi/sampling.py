@@ -1,8 +1,10 @@
 """Precomputed sampling operators (scipy.sparse) and cycle reductions.
 
-A sampling operator is a sparse matrix M with `M @ u.vector().get_local()` giving values at stations.
-They are built once from the dof coordinates of the space (P1: barycentric weights inside the cell
-that contains the point), so a step costs a few sparse mat-vecs, not Python point evaluations.
+A sampling operator is a sparse matrix M with `M @ values` giving values at stations, where `values`
+are the local dof values (`Sampler.values(f)`; serial: `f.vector().get_local()`).  They are built once
+from the dof coordinates of the space (P1: barycentric weights inside the cell that contains the
+point), so a step costs a few sparse mat-vecs, not Python point evaluations.  Under MPI each point
+belongs to the lowest rank whose cells contain it; the partial results are summed over ranks.
 
 Height-averaged pressure at station Z: (1/h0) int_0^h0 p(Z, y) dy along the vertical line of the
 REFERENCE domain (exact for P1: 2-point Gauss between edge crossings).  The mesh moves by O(beta h0), and dp/dy = O(eps^2),
@@ -17,35 +19,46 @@ __all__ = ["point_operator", "line_average_operator", "Sampler", "cycle_mean", "
 
 
 def _locate(mesh, pts):
+    """Local cell containing each point, -1 where this rank has none (or another rank owns it)."""
     import dolfin
+    from .parallel import Par
+    par = Par(mesh.mpi_comm())
     tree = mesh.bounding_box_tree()
-    cells = np.empty(len(pts), dtype=np.int64)
+    cells = np.full(len(pts), -1, dtype=np.int64)
     for i, (z, y) in enumerate(pts):
         c = tree.compute_first_entity_collision(dolfin.Point(float(z), float(y)))
-        if c >= mesh.num_cells():
-            raise RuntimeError(f"sampling point ({z:.6g}, {y:.6g}) lies outside the mesh")
-        cells[i] = c
+        if c < mesh.num_cells():
+            cells[i] = c
+    owner = par.min_array(np.where(cells >= 0, par.rank, par.size).astype(np.int64))
+    if np.any(owner == par.size):
+        z, y = pts[int(np.argmax(owner == par.size))]
+        raise RuntimeError(f"sampling point ({z:.6g}, {y:.6g}) lies outside the mesh")
+    cells[owner != par.rank] = -1
     return cells
 
 
-def point_operator(space, dof_coords, pts, cells=None):
-    """Sparse (npts x ndofs) matrix evaluating the P1 (sub)space `space` at points `pts`."""
+def point_operator(space, ncols, pts, cells=None):
+    """Sparse (npts x local dofs) matrix evaluating the P1 (sub)space `space` at points `pts`
+    (rows of points owned by another rank are zero)."""
     mesh = space.mesh()
     if cells is None:
         cells = _locate(mesh, pts)
     dm = space.dofmap()
+    xy, cv = mesh.coordinates(), mesh.cells()
     rows, cols, vals = [], [], []
     for i, (c, pt) in enumerate(zip(cells, pts)):
+        if c < 0:
+            continue
         dofs = np.asarray(dm.cell_dofs(int(c)))
         if len(dofs) != 3:
             raise ValueError("point_operator expects a scalar P1 (sub)space on triangles")
-        X = dof_coords[dofs]                       # 3 x 2
+        X = xy[cv[int(c)]]                          # P1: local dof j sits at the cell's vertex j
         A = np.array([[X[0, 0], X[1, 0], X[2, 0]], [X[0, 1], X[1, 1], X[2, 1]], [1.0, 1.0, 1.0]])
         lam = np.linalg.solve(A, np.array([pt[0], pt[1], 1.0]))
         rows += [i, i, i]
         cols += list(dofs)
         vals += list(lam)
-    return sp.csr_matrix((vals, (rows, cols)), shape=(len(pts), dof_coords.shape[0]))
+    return sp.csr_matrix((vals, (rows, cols)), shape=(len(pts), ncols))
 
 
 def _crossings(mesh, z, y0, y1):
@@ -63,12 +76,14 @@ def _crossings(mesh, z, y0, y1):
     sl = hit & ~flat
     s_ = (z - za[sl]) / (zb[sl] - za[sl])
     ys += list(ya[sl] + s_ * (yb[sl] - ya[sl]))
-    ys = np.unique(np.clip(np.array(ys), y0, y1))
+    from .parallel import Par
+    ys = Par(mesh.mpi_comm()).allgather_concat(np.array(ys, dtype=float))   # crossings on every rank
+    ys = np.unique(np.clip(ys, y0, y1))
     keep = np.concatenate([[True], np.diff(ys) > 1e-12 * (y1 - y0)])
     return ys[keep]
 
 
-def line_average_operator(space, dof_coords, Zs, y0, y1):
+def line_average_operator(space, ncols, Zs, y0, y1):
     """Sparse (nZ x ndofs): (1/(y1-y0)) int_y0^y1 f(Z, y) dy, exact for P1 (2-point Gauss on each
     piece between the crossings of the line with mesh edges)."""
     mesh = space.mesh()
@@ -81,7 +96,7 @@ def line_average_operator(space, dof_coords, Zs, y0, y1):
         pts += [(z, y) for y in ys]
         wts += list(np.repeat(half, 2) / (y1 - y0))
         rows += [k] * len(ys)
-    P = point_operator(space, dof_coords, np.array(pts))
+    P = point_operator(space, ncols, np.array(pts))
     R = sp.csr_matrix((wts, (rows, np.arange(len(pts)))), shape=(len(Zs), len(pts)))
     return (R @ P).tocsr()
 
@@ -94,8 +109,11 @@ class Sampler:
         tol = 1e-9 * l
         self.Z = np.linspace(0.0, 1.0, n_stations)
         zs = np.clip(self.Z * l, tol, l - tol)
-        wc = W.tabulate_dof_coordinates().reshape(-1, 2)
-        mc = Vm.tabulate_dof_coordinates().reshape(-1, 2)
+        from .parallel import Par
+        self.par = Par(cm.mesh.mpi_comm())
+        # columns: every local dof, owned and ghost (serial: all dofs)
+        wc = len(W.dofmap().tabulate_local_to_global_dofs())
+        mc = len(Vm.dofmap().tabulate_local_to_global_dofs())
         self.P_avg = line_average_operator(W.sub(1), wc, zs, 0.0, h0)
         self.Q_ends = h0 * line_average_operator(W.sub(0).sub(0), wc, np.array([tol, l - tol]),
                                                  0.0, h0)
@@ -103,14 +121,18 @@ class Sampler:
         self.Uz = point_operator(Vm.sub(0), mc, ipts)
         self.Uy = point_operator(Vm.sub(1), mc, ipts)
 
-    def pressure(self, vp_vec):
-        return self.P_avg @ vp_vec
+    def values(self, function):
+        """Local dof values (owned and ghost) of a Function: the argument of the methods below."""
+        return self.par.local_values(function)
 
-    def flow_rates(self, vp_vec):
-        return self.Q_ends @ vp_vec
+    def pressure(self, vp_values):
+        return self.par.sum(self.P_avg @ vp_values)
 
-    def interface(self, uhat_vec):
-        return self.Uy @ uhat_vec, self.Uz @ uhat_vec
+    def flow_rates(self, vp_values):
+        return self.par.sum(self.Q_ends @ vp_values)
+
+    def interface(self, uhat_values):
+        return self.par.sum(self.Uy @ uhat_values), self.par.sum(self.Uz @ uhat_values)
 
 
 # --------------------------------------------------------------------------- reductions

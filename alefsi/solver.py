@@ -74,8 +74,13 @@ class FSISolver:
         from .mesh import build_mesh
         self.case, self.num = case, numerics
         self.fcp = {"quadrature_degree": numerics.quadrature_degree, "optimize": True}
+        from .parallel import Par
         self.cm = cm = build_mesh(case, numerics)
         mesh = cm.mesh
+        self.par = par = Par(mesh.mpi_comm())
+        if not par.serial and numerics.newton == "reuse-lu" and numerics.lu_method not in ("mumps",):
+            raise ValueError(f"lu_method {numerics.lu_method!r} is a serial LU package: under MPI use "
+                             f"lu_method='mumps' (--lu-method mumps)")
         cell = mesh.ufl_cell()
         V_el = dolfin.VectorElement("CG", cell, 1)
         Q_el = dolfin.FiniteElement("CG", cell, 1)
@@ -119,8 +124,8 @@ class FSISolver:
         self.bcs_mesh = [dolfin.DirichletBC(Vm, zero2, cm.facets, i)
                          for i in (Ids.BOTTOM, Ids.INLET, Ids.OUTLET)]
         self.bcs_mesh.append(dolfin.DirichletBC(Vm, self.us_target, solid_closure, "pointwise"))
-        n_pinned = len(self.bcs_fs[4].get_boundary_values())
-        n_solid_mesh = len(self.bcs_mesh[-1].get_boundary_values())
+        n_pinned = par.isum(len(self.bcs_fs[4].get_boundary_values()))
+        n_solid_mesh = par.isum(len(self.bcs_mesh[-1].get_boundary_values()))
         if n_pinned == 0 or n_solid_mesh == 0:
             raise RuntimeError(f"boundary conditions found no dofs (pressure pin {n_pinned}, "
                                f"solid mesh dofs {n_solid_mesh})")
@@ -165,11 +170,13 @@ class FSISolver:
                 for sol in (self.fs_solver, self.mesh_solver):
                     sol.parameters["newton_solver"]["relative_tolerance"] = numerics.inner_rtol
         self.r_floor = self._roundoff_floor()
-        self.sizes = {"cells": mesh.num_cells(), "vertices": mesh.num_vertices(),
-                      "cells_fluid": int(np.sum(cm.cells.array() == Ids.FLUID)),
-                      "cells_solid": int(np.sum(cm.cells.array() == Ids.SOLID)),
-                      "dofs_fs": W.dim(), "dofs_mesh": Vm.dim(), "hmin": mesh.hmin(),
-                      "hmax": mesh.hmax()}
+        self.sizes = {"cells": par.isum(mesh.num_cells()),
+                      "cells_fluid": par.isum(np.sum(cm.cells.array() == Ids.FLUID)),
+                      "cells_solid": par.isum(np.sum(cm.cells.array() == Ids.SOLID)),
+                      "dofs_fs": W.dim(), "dofs_mesh": Vm.dim(), "hmin": par.min(mesh.hmin()),
+                      "hmax": -par.min(-mesh.hmax()), "mpi_ranks": par.size}
+        if par.serial:
+            self.sizes["vertices"] = mesh.num_vertices()
 
     def _roundoff_floor(self) -> float:
         if self.reuse:
@@ -244,17 +251,29 @@ class FSISolver:
         prm["report"] = False
         return solver
 
-    def snapshot(self) -> dict:
-        """Vertex values on the reference mesh (scaled units): p, v_z, v_y, u_z, u_y + topology."""
+    def snapshot(self):
+        """Vertex values on the reference mesh (scaled units): p, v_z, v_y, u_z, u_y + topology.
+
+        Collective under MPI: rank 0 gets every rank's part (vertices on partition boundaries appear
+        once per rank, which triangulation plots do not mind); other ranks get None."""
         mesh = self.cm.mesh
         nv = mesh.num_vertices()
         v_f, p_f = self.vp.split(deepcopy=True)
         vv = v_f.compute_vertex_values(mesh).reshape(2, nv)
         uu = self.uhat.compute_vertex_values(mesh).reshape(2, nv)
-        return {"coordinates": mesh.coordinates().copy(), "triangles": mesh.cells().copy(),
+        snap = {"coordinates": mesh.coordinates().copy(), "triangles": mesh.cells().astype(np.int64),
                 "cell_domain": self.cm.cells.array().astype(np.int64),
                 "p": p_f.compute_vertex_values(mesh), "vz": vv[0], "vy": vv[1],
                 "uz": uu[0], "uy": uu[1]}
+        if self.par.serial:
+            return snap
+        parts = self.par.comm.gather(snap, root=0)
+        if not self.par.root:
+            return None
+        offsets = np.cumsum([0] + [len(q["coordinates"]) for q in parts[:-1]])
+        out = {k: np.concatenate([q[k] for q in parts]) for k in snap if k != "triangles"}
+        out["triangles"] = np.concatenate([q["triangles"] + o for q, o in zip(parts, offsets)])
+        return out
 
     def fs_residual_norm(self) -> float:
         import dolfin
@@ -301,18 +320,22 @@ class FSISolver:
             p = np.where(fluid, p0 * P.real, 0.0)
             return uz, uy, vz, vy, p
 
+        # owned dofs: dofs() are global indices, get_local/tabulate_dof_coordinates start at the
+        # first owned one (offset 0 in serial)
         W, Vm = self.W, self.Vm
         X = W.tabulate_dof_coordinates().reshape(-1, 2)
         x = self.vp.vector().get_local()
+        off = self.vp.vector().local_range()[0]
         for (i, j, k) in ((0, 0, 2), (0, 1, 3), (1, None, 4)):
             sub = W.sub(i) if j is None else W.sub(i).sub(j)
-            dofs = np.asarray(sub.dofmap().dofs())
+            dofs = np.asarray(sub.dofmap().dofs()) - off
             x[dofs] = fields(X[dofs])[k]
         self.vp.vector().set_local(x); self.vp.vector().apply("insert")
         Xm = Vm.tabulate_dof_coordinates().reshape(-1, 2)
         m = self.uhat.vector().get_local()
+        off = self.uhat.vector().local_range()[0]
         for j in (0, 1):
-            dofs = np.asarray(Vm.sub(j).dofmap().dofs())
+            dofs = np.asarray(Vm.sub(j).dofmap().dofs()) - off
             m[dofs] = fields(Xm[dofs])[j]
         self.uhat.vector().set_local(m); self.uhat.vector().apply("insert")
         from .mesh import Ids
@@ -381,10 +404,13 @@ class FSISolver:
             self._y = mesh.coordinates().copy()
             self._v2d = dolfin.vertex_to_dof_map(self.Vm).reshape(-1, 2)
             self._area0 = self._signed_area(self._y)
-        u = self.uhat.vector().get_local()[self._v2d]
+        u = self.par.local_values(self.uhat)[self._v2d]
         J = self._signed_area(self._y + u) / self._area0
         i = int(np.argmin(J))
-        return float(J[i]), i, self._y[self._tri[i]].mean(axis=0)
+        J_min, mid = float(J[i]), self._y[self._tri[i]].mean(axis=0)
+        if not self.par.serial:                # the global minimum and where it is
+            J_min, i, mid = min(self.par.comm.allgather((J_min, i, tuple(mid))))
+        return J_min, i, np.asarray(mid)
 
     def _signed_area(self, x):
         a, b, c = x[self._tri[:, 0]], x[self._tri[:, 1]], x[self._tri[:, 2]]
@@ -393,10 +419,9 @@ class FSISolver:
     def check_state(self, n: int, t: float, history) -> float:
         """NaN/Inf in (v, p) or uhat, or an inverted element (det F <= 0): SolverError at this step."""
         for name, f in (("velocity/pressure", self.vp), ("mesh displacement", self.uhat)):
-            x = f.vector().get_local()
-            if not np.all(np.isfinite(x)):
-                raise SolverError(f"{name} holds {int(np.sum(~np.isfinite(x)))} NaN/Inf values", n, t,
-                                  history)
+            bad = self.par.isum(np.sum(~np.isfinite(f.vector().get_local())))   # same on every rank
+            if bad:
+                raise SolverError(f"{name} holds {bad} NaN/Inf values", n, t, history)
         J, i, mid = self.min_det_F()
         if not J > 0.0:
             where = "solid" if mid[1] > self.case.h0 else "fluid"

@@ -59,7 +59,13 @@ def run(case, numerics=None, out=None, quiet=False, compare=True, resume=False) 
     if resume and out is None:
         raise ValueError("resume=True needs the run directory (out)")
     dolfin.set_log_level(dolfin.LogLevel.WARNING)
-    rd = RunDir(out, quiet=quiet) if out is not None else None
+    nranks = dolfin.MPI.size(dolfin.MPI.comm_world)
+    if resume and nranks > 1:
+        raise ValueError("resume is serial only (checkpoints are not written under MPI)")
+    root = dolfin.MPI.rank(dolfin.MPI.comm_world) == 0
+    # under MPI only rank 0 writes and prints; all ranks compute the same reduced outputs
+    rd = RunDir(out, quiet=quiet) if out is not None and root else None
+    quiet = quiet or not root
     try:
         return _Run(case, num, rd, quiet, compare).execute(resume)
     finally:
@@ -102,6 +108,9 @@ class _Run:
                     self.log(f"[alefsi] removed {name} of an earlier run in {rd.path}")
             write_run_input(rd.path, case, num)
         self.solver = solver = FSISolver(case, num)
+        if not solver.par.serial and num.checkpoint_interval:
+            self.log(f"[alefsi] warning: checkpoints are not written under MPI ({solver.par.size} "
+                     f"ranks); a killed MPI run starts again")
         self.sampler = Sampler(solver.cm, solver.W, solver.Vm, num.n_stations)
         self.series = _Series(num.n_steps, num.n_stations)
         n_start = 0
@@ -196,6 +205,8 @@ class _Run:
         where = ""
         if rd is not None:
             z = self.series.upto(n - 1)
+            if not self.solver.par.serial:
+                before = None                      # other ranks' parts are not gathered
             rd.write_series(Z=self.sampler.Z, times=num.dt * np.arange(1, n), failed_step=n,
                             residual_history=np.array(exc.history), **z)
             if before is not None:
@@ -216,8 +227,8 @@ class _Run:
                                                                 info["newton_mesh"])
         s.substeps[i] = info.get("substeps", 1)
         self.min_det_F = min(self.min_det_F, info["min_det_F"])
-        x = self.solver.vp.vector().get_local()
-        m = self.solver.uhat.vector().get_local()
+        x = smp.values(self.solver.vp)
+        m = smp.values(self.solver.uhat)
         u_scale = case.beta * case.h0
         q_scale = case.p0 * case.h0 ** 3 / (case.length * case.mu_f)
         s.P[i] = smp.pressure(x) / case.p0
@@ -256,7 +267,7 @@ class _Run:
         # renewed kept factors at every checkpoint, written or not: the arithmetic of a run does not
         # depend on whether it had a run directory, and a resumed run (fresh factors) repeats it
         self.solver.invalidate()
-        if self.rd is None:
+        if self.rd is None or not self.solver.par.serial:
             return
         self.checkpoints += 1
         save_checkpoint(self.rd.path, self.key, n, self.solver.get_state(), self.series.upto(n),
@@ -316,9 +327,9 @@ class _Run:
                 summary["rmse"] = {"error": f"theory unavailable: {exc}"}
                 self.log(f"  warning: no theory comparison ({exc})")
         result.summary = summary
+        snap = solver.snapshot()                   # collective under MPI
         if rd is not None:
             rd.write_series(Z=self.sampler.Z, times=times, **z)
-            snap = solver.snapshot()
             snap["t"] = np.array(times[-1])
             rd.write_snapshot(**snap)
             rd.write_summary(summary)              # last: its presence marks a complete run
