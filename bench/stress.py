@@ -5,6 +5,7 @@
 
 grid:   beta in {0.0034, 0.01, 0.03, 0.05} x Wo in {0.5, 1, 3, 6, 10} x gamma in {0.25, 1, 5}, preset
         `fast` (Case.from_dimensionless: eps = the paper's h0/l at this gamma, nu = 0.45).
+refined: the Wo in {6, 10} x gamma in {0.25, 1} corners with 3x the fluid rows (numerics or model?).
 coarse: deliberately bad settings on the corners Wo in {1, 10} x gamma in {1, 5} x beta in
         {0.0034, 0.05}: a 32 x (2 + 2) mesh, 8 and 4 steps per cycle, and 4 steps per cycle with at
         most 2 coupling iterations (forces failed steps, i.e. the recovery path).
@@ -33,6 +34,8 @@ COARSE = {
     "4 steps/cycle": {"steps_per_cycle": 4},
     "4 steps, <=2 coupling": {"steps_per_cycle": 4, "coupling_max_iter": 2},
 }
+# numerics or model?  the high-Wo corners again with the Stokes layer resolved (3x fluid rows)
+REFINED = {"fast, 3x fluid rows": {"ny_fluid": 24}}
 
 
 def cases(only=None):
@@ -42,6 +45,9 @@ def cases(only=None):
     if only in (None, "coarse"):
         out += [(c, kw, b, w, g) for c, kw in COARSE.items() for b in (0.0034, 0.05)
                 for w in (1.0, 10.0) for g in (1.0, 5.0)]
+    if only in (None, "refined"):
+        out += [(c, kw, 0.0034, w, g) for c, kw in REFINED.items() for w in (6.0, 10.0)
+                for g in (0.25, 1.0)]
     return out
 
 
@@ -174,7 +180,7 @@ def main(argv=None):
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run")
     r.add_argument("--jobs", type=int, default=1)
-    r.add_argument("--only", choices=["grid", "coarse"], default=None)
+    r.add_argument("--only", choices=["grid", "coarse", "refined"], default=None)
     sub.add_parser("report")
     args = ap.parse_args(argv)
     {"run": cmd_run, "report": cmd_report}[args.cmd](args)
