@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-DEBS="python3-dolfin python3-mshr python3-scipy python3-matplotlib python3-venv python3-pip"
+DEBS="python3-dolfin python3-mshr python3-scipy python3-matplotlib python3-venv python3-pip openmpi-bin"
 missing=""
 for p in $DEBS; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done
 if [ -n "$missing" ]; then
