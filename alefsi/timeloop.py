@@ -285,6 +285,14 @@ class _Run:
         if N < spc:
             raise SolverError("fewer steps than one cycle: no reductions possible", N,
                               times[-1] if N else 0.0)
+        warnings = list(self.resolution)
+        if num.stop_tol is not None and not self.stopped_early:
+            last = self.cycle_change[-1] if self.cycle_change else float("nan")
+            msg = (f"not periodic yet: the cycle-averaged pressure still changed by {last:.3e} p0 in "
+                   f"the last cycle (stop_tol {num.stop_tol:g}) after {N // spc} cycles; the "
+                   f"streaming results carry that transient (raise cycles)")
+            warnings.append(msg)
+            self.log(f"[alefsi] warning: {msg}")
         beta = case.beta
         result = RunResult(run_dir=rd.path if rd else None, summary={}, Z=self.sampler.Z, times=times,
                            P=z["P"], UY=z["UY"], UZ=z["UZ"], Q_in=z["Q_in"], Q_out=z["Q_out"])
@@ -297,7 +305,7 @@ class _Run:
         its = z["coupling_its"]
         summary = {
             "case": case.metadata(), "numerics": num.as_dict(), "key": self.key, "mesh": solver.sizes,
-            "steps": N, "warnings": self.resolution, "cycles_completed": N // spc,
+            "steps": N, "warnings": warnings, "cycles_completed": N // spc,
             "stopped_early": self.stopped_early, "cycle_change_P": self.cycle_change,
             "wall_time_s": wall, "setup_time_s": self.t_setup, "loop_time_s": self.wall_loop,
             "wall_per_step_s": self.wall_loop / N,

@@ -35,7 +35,7 @@ COARSE = {
     "4 steps, <=2 coupling": {"steps_per_cycle": 4, "coupling_max_iter": 2},
 }
 # numerics or model?  the high-Wo corners again with the Stokes layer resolved (3x fluid rows)
-REFINED = {"fast, 3x fluid rows": {"ny_fluid": 24}}
+REFINED = {"fast, 3x fluid rows, <= 10 cycles": {"ny_fluid": 24, "cycles": 10}}
 
 
 def cases(only=None):
@@ -112,6 +112,15 @@ def _load():
     return [json.loads(p.read_text()) for p in sorted(OUT.glob("*.json"))]
 
 
+def periodic(r) -> bool:
+    """Reached the stop criterion (cycle change of <P>/p0 < 1e-4) within its cycles."""
+    return bool(r.get("stopped_early")) or bool(r.get("cycle_change") and r["cycle_change"][-1] < 1e-4)
+
+
+def resolution(r) -> list:
+    return [w for w in r.get("warnings", []) if not w.startswith("not periodic")]
+
+
 def cmd_report(args):
     recs = _load()
     if not recs:
@@ -121,8 +130,10 @@ def cmd_report(args):
              "Machine: 2 cores; produced by `bench/stress.py run` then `report`.  Preset `fast` unless "
              "stated (8,192-cell structured mesh, BDF2 50 steps/cycle, kept LU, <= 4 cycles, stop at "
              "1e-4).  Status: C = converged, R<k> = recovered (k steps redone with halved steps), "
-             "F = failed.  `!` = the run logged resolution warnings (the Stokes layer or the axial "
-             "pressure length under-resolved, beta > 0.05, too few steps).", ""]
+             "F = failed; the number is rmse(<P>/beta vs the O(beta) theory).  `u` = not periodic "
+             "yet after the preset's 4 cycles (cycle change of <P>/p0 >= 1e-4: the streaming value "
+             "still carries the start-up transient).  `!` = resolution warnings (the Stokes layer or "
+             "the axial pressure length under-resolved, beta > 0.05, too few steps).", ""]
     counts = {}
     for r in recs:
         counts.setdefault(r["config"], {}).setdefault(r["status"], 0)
@@ -141,7 +152,7 @@ def cmd_report(args):
         if r["status"] == "failed":
             return "F"
         st = "C" if r["status"] == "converged" else f"R{r['recoveries']}"
-        return f"{st} {r['rmse_P1']:.4f}{' !' if r['warnings'] else ''}"
+        return f"{st} {r['rmse_P1']:.4f}{' u' if not periodic(r) else ''}{' !' if resolution(r) else ''}"
 
     for w in WOS:
         for g in GAMMAS:
@@ -153,7 +164,7 @@ def cmd_report(args):
             lines.append(f"| {w:g} | {g:g} | " + " | ".join(cell(r) for r in row) +
                          f" | {r0['wall_s']:.1f} | {cm} | {min(dets):.4f} |" if r0 and dets else
                          f"| {w:g} | {g:g} | " + " | ".join(cell(r) for r in row) + " | - | - | - |")
-    lines += ["", "## Deliberately coarse settings", "",
+    lines += ["", "## Other settings: deliberately coarse, and the high-Wo corners refined", "",
               "| config | beta | Wo | gamma | status | steps | coupling mean/max | rmse_P | rmse_P1 | wall s | note |",
               "|---|---|---|---|---|---|---|---|---|---|---|"]
     for (c, b, w, g), r in sorted(key.items()):

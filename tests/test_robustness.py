@@ -182,3 +182,12 @@ def test_sigkill_mid_cycle_then_resume_gives_identical_outputs(tmp_path, extra):
         assert sa[k] == sb[k], k
     assert sa["factorizations"] == sb["factorizations"]
     assert _cli("simulate", "--resume", str(killed)).stdout.startswith("alefsi:")   # complete: no-op
+
+
+def test_run_that_misses_stop_tol_says_so():
+    res = alefsi.simulate(CASE, preset("tiny", stop_tol=1e-12), quiet=True, compare=False)
+    assert not res.summary["stopped_early"]
+    msg = [w for w in res.summary["warnings"] if w.startswith("not periodic yet")]
+    assert len(msg) == 1 and f"{res.summary['cycle_change_P'][-1]:.3e}" in msg[0]
+    ok = alefsi.simulate(CASE, preset("tiny"), quiet=True, compare=False)      # no stop_tol: no claim
+    assert not any(w.startswith("not periodic") for w in ok.summary["warnings"])
