@@ -20,7 +20,7 @@ import numpy as np
 
 from .io import json_default, write_json_atomic, write_npz_atomic
 
-__all__ = ["STATE_FIELDS", "run_key", "write_run_input", "read_run_input", "save_checkpoint",
+__all__ = ["STATE_FIELDS", "NON_ARITHMETIC", "run_key", "write_run_input", "read_run_input", "save_checkpoint",
            "load_checkpoint", "CheckpointError", "CHECKPOINT", "RUN_INPUT"]
 
 CHECKPOINT = "checkpoint.npz"
@@ -34,9 +34,14 @@ class CheckpointError(ValueError):
     """A checkpoint or run.json that cannot be used to resume (missing, other inputs, corrupt)."""
 
 
+# Numerics fields that do not change the arithmetic of a successful step (a resume may change them)
+NON_ARITHMETIC = ("max_retries", "progress_every")
+
+
 def run_key(case, numerics) -> str:
-    """sha256 of the inputs that determine the arithmetic of a run."""
-    blob = json.dumps({"case": case.metadata(), "numerics": numerics.as_dict()}, sort_keys=True,
+    """sha256 of the inputs that determine the arithmetic of a run (all but NON_ARITHMETIC)."""
+    num = {k: v for k, v in numerics.as_dict().items() if k not in NON_ARITHMETIC}
+    blob = json.dumps({"case": case.metadata(), "numerics": num}, sort_keys=True,
                       default=json_default)
     return hashlib.sha256(blob.encode()).hexdigest()
 

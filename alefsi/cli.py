@@ -414,7 +414,44 @@ def _writable_home() -> None:
         os.environ["HOME"] = new
 
 
+def _mpi_ranks() -> int:
+    """Ranks of the MPI job this process was started in (1 outside mpirun), from the launcher's
+    environment (Open MPI, MPICH/Hydra), without initialising MPI."""
+    import os
+    for k in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE"):
+        try:
+            return max(1, int(os.environ[k]))
+        except (KeyError, ValueError):
+            pass
+    return 1
+
+
 def main(argv=None) -> int:
+    if _mpi_ranks() > 1:
+        return _main_mpi(argv)
+    return _main(argv)
+
+
+def _main_mpi(argv) -> int:
+    """Under mpirun a rank that stops while the others wait in a collective would hang the job:
+    any failure (an exception or a non-zero exit code on any rank) aborts every rank."""
+    import traceback
+    try:
+        code = _main(argv)
+    except SystemExit as exc:                  # argparse errors: the same on every rank
+        code = exc.code if isinstance(exc.code, int) else 2
+    except BaseException:
+        traceback.print_exc()
+        code = 1
+    if code:
+        from mpi4py import MPI
+        sys.stderr.flush()
+        sys.stdout.flush()
+        MPI.COMM_WORLD.Abort(int(code))
+    return 0
+
+
+def _main(argv=None) -> int:
     _writable_home()
     parser = build_parser()
     args = parser.parse_args(argv)

@@ -49,8 +49,8 @@ def add_simulate_parser(sub):
                    help="time-step halvings tried on a failed step before giving up (default 3)")
     p.add_argument("--out", default=None, help="run directory (required unless --resume)")
     p.add_argument("--resume", metavar="DIR", default=None,
-                   help="continue the killed run in DIR from its checkpoint, with the inputs of its "
-                        "run.json (no other case/numerics options allowed)")
+                   help="continue the killed (or failed) run in DIR from its checkpoint, with the "
+                        "inputs of its run.json; only --max-retries and --progress-every may change")
     p.add_argument("--no-compare", action="store_true", help="skip the theory comparison")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_simulate)
@@ -105,12 +105,17 @@ _CASE_AND_NUMERICS = ("Wo", "gamma", "beta", "nu", "eps", "mesh", "resolution", 
                       "progress_every", "checkpoint_every", "max_retries", "init", "out")
 
 
+# Numerics fields that may differ on --resume (alefsi.checkpoint.NON_ARITHMETIC)
+RESUME_OVERRIDES = ("max_retries", "progress_every")
+
+
 def _cmd_simulate(args):
     import json
     from pathlib import Path
     from .cli import CLIError
     if args.resume is not None:
-        given = [f"--{k.replace('_', '-')}" for k in _CASE_AND_NUMERICS if getattr(args, k) is not None]
+        given = [f"--{k.replace('_', '-')}" for k in _CASE_AND_NUMERICS
+                 if k not in RESUME_OVERRIDES and getattr(args, k) is not None]
         if given or args.preset != "fast":
             raise CLIError(f"--resume takes the case and numerics from DIR/run.json; drop {' '.join(given) or '--preset'}")
         from .checkpoint import CheckpointError, read_run_input
@@ -122,6 +127,10 @@ def _cmd_simulate(args):
             case, numerics = read_run_input(d)
         except CheckpointError as exc:
             raise CLIError(str(exc))
+        # settings that do not change the arithmetic may be changed on resume
+        over = {k: getattr(args, k) for k in RESUME_OVERRIDES if getattr(args, k) is not None}
+        if over:
+            numerics = numerics.with_(**over)
         out, resume = d, True
     else:
         missing = [f"--{k}" for k in ("Wo", "gamma", "out") if getattr(args, k) is None]
@@ -136,7 +145,9 @@ def _cmd_simulate(args):
     except CheckpointError as exc:
         raise CLIError(str(exc))
     except SolverError as exc:
-        print(f"alefsi: simulation failed: {exc}")
+        import dolfin
+        if dolfin.MPI.rank(dolfin.MPI.comm_world) == 0:
+            print(f"alefsi: simulation failed: {exc}")
         return 1
     if res.run_dir is None and out is not None:       # an MPI rank other than 0: rank 0 reports
         return 0

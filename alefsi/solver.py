@@ -406,10 +406,13 @@ class FSISolver:
             self._area0 = self._signed_area(self._y)
         u = self.par.local_values(self.uhat)[self._v2d]
         J = self._signed_area(self._y + u) / self._area0
-        i = int(np.argmin(J))
-        J_min, mid = float(J[i]), self._y[self._tri[i]].mean(axis=0)
+        if len(J):
+            i = int(np.argmin(J))
+            J_min, mid = float(J[i]), tuple(self._y[self._tri[i]].mean(axis=0))
+        else:                                  # a rank without cells
+            i, J_min, mid = -1, float("inf"), (float("nan"), float("nan"))
         if not self.par.serial:                # the global minimum and where it is
-            J_min, i, mid = min(self.par.comm.allgather((J_min, i, tuple(mid))))
+            J_min, i, mid = min(self.par.comm.allgather((J_min, i, mid)))
         return J_min, i, np.asarray(mid)
 
     def _signed_area(self, x):
@@ -425,7 +428,7 @@ class FSISolver:
         J, i, mid = self.min_det_F()
         if not J > 0.0:
             where = "solid" if mid[1] > self.case.h0 else "fluid"
-            raise SolverError(f"inverted element: det F = {J:.3e} in {where} cell {i} at (z, y) = "
+            raise SolverError(f"inverted element: det F = {J:.3e} in a {where} cell at (z, y) = "
                               f"({mid[0]:.4g}, {mid[1]:.4g}) h0", n, t, history)
         return J
 
@@ -459,8 +462,8 @@ class FSISolver:
         Afterwards the history levels are those of a regular step (vp_old = state at t - dt), so the
         next regular step of the scheme (BDF2 included) sees uniformly spaced levels."""
         dt = self.num.dt
-        vp_prev = self.vp.vector().copy()
-        uhat_prev = self.uhat.vector().copy()
+        vp_prev, vp_prev2 = self.vp.vector().copy(), self.vp_old.vector().copy()
+        uhat_prev, uhat_prev2 = self.uhat.vector().copy(), self.uhat_old.vector().copy()
         t0 = t - dt
         self.dt.assign(dt / m)
         self._set_coefficients(self.scheme_be)
@@ -482,8 +485,11 @@ class FSISolver:
         finally:
             self.dt.assign(dt)
             self.invalidate()
-        self.vp_old.vector().zero(); self.vp_old.vector().axpy(1.0, vp_prev)
-        self.uhat_old.vector().zero(); self.uhat_old.vector().axpy(1.0, uhat_prev)
+        # the levels a regular step would leave: u^{n-1} and u^{n-2}
+        for f, v in ((self.vp_old, vp_prev), (self.vp_old2, vp_prev2), (self.uhat_old, uhat_prev),
+                     (self.uhat_old2, uhat_prev2)):
+            f.vector().zero()
+            f.vector().axpy(1.0, v)
         return total
 
     @property

@@ -62,6 +62,8 @@ def run(case, numerics=None, out=None, quiet=False, compare=True, resume=False) 
     nranks = dolfin.MPI.size(dolfin.MPI.comm_world)
     if resume and nranks > 1:
         raise ValueError("resume is serial only (checkpoints are not written under MPI)")
+    if num.xdmf_phases and nranks > 1:
+        raise ValueError("xdmf_phases (full-field XDMF output) is serial only: drop it under MPI")
     root = dolfin.MPI.rank(dolfin.MPI.comm_world) == 0
     # under MPI only rank 0 writes and prints; all ranks compute the same reduced outputs
     rd = RunDir(out, quiet=quiet) if out is not None and root else None
@@ -102,7 +104,8 @@ class _Run:
         for msg in self.resolution:
             self.log(f"[alefsi] warning: {msg}")
         if rd is not None and not resume:
-            for name in ("summary.json", CHECKPOINT):         # a stale summary must not look current
+            # outputs of an earlier run here must not look like this run's
+            for name in ("summary.json", CHECKPOINT, "series.npz", "snapshot_T0.npz"):
                 if (rd.path / name).exists():
                     (rd.path / name).unlink()
                     self.log(f"[alefsi] removed {name} of an earlier run in {rd.path}")
@@ -146,7 +149,7 @@ class _Run:
         ck = num.checkpoint_interval
         xdmf_steps = {int(round(ph / num.dt)) % spc for ph in num.xdmf_phases}
         self.stopped_early = False
-        t_loop = time.time()
+        self.t_loop = t_loop = time.time()
         n_done = n_start
         for n in range(n_start + 1, N + 1):
             t = n * num.dt
@@ -178,7 +181,7 @@ class _Run:
             first = exc
             if not num.max_retries:
                 solver.set_state(before)
-                self._fail(n, exc, None, before)
+                self._fail(n, None, exc, before)
             self.log(f"  step {n} t={t:.4f} failed: {exc}; retrying with smaller steps")
         last = first
         for k in range(1, num.max_retries + 1):
@@ -196,27 +199,32 @@ class _Run:
                      f"step size restored")
             return info
         solver.set_state(before)
-        self._fail(n, last, first, before)
+        self._fail(n, last if last is not first else None, first, before)
 
-    def _fail(self, n, exc, first, before=None):
-        """Save the last good state and the partial series, then raise with the whole story."""
+    def _fail(self, n, last, first, before=None):
+        """Save the last good state and the partial series, then raise with the whole story.
+
+        first: the failure of the full step (its time and residual history are reported); last: the
+        failure of the last retry with 2^max_retries sub-steps (None when no retry was made)."""
         from .checkpoint import save_checkpoint
         num, rd = self.num, self.rd
         where = ""
         if rd is not None:
             z = self.series.upto(n - 1)
-            if not self.solver.par.serial:
-                before = None                      # other ranks' parts are not gathered
             rd.write_series(Z=self.sampler.Z, times=num.dt * np.arange(1, n), failed_step=n,
-                            residual_history=np.array(exc.history), **z)
-            if before is not None:
+                            residual_history=np.array(first.history), **z)
+            if not self.solver.par.serial:
+                where = "; no state saved (checkpoints are not written under MPI)"
+            elif before is not None:
                 path = save_checkpoint(rd.path, self.key, n - 1, before, z,
-                                       self._ck_info(0.0, failed_step=n))
-                where = f"; last good state (step {n - 1}) saved in {path}"
-        tries = (f" after {num.max_retries} time-step halvings (first failure: {first})"
-                 if first is not None else "")
-        err = SolverError(f"{exc.args[0].split(' (step')[0]}{tries}{where}", exc.step, exc.time,
-                          exc.history)
+                                       self._ck_info(time.time() - self.t_loop, failed_step=n))
+                where = (f"; last good state (step {n - 1}) saved in {path}: `alefsi simulate --resume "
+                         f"{rd.path} --max-retries K` tries more halvings, other numerics start anew")
+        msg = first.args[0].split(" (step")[0]
+        if last is not None:
+            msg += (f"; {num.max_retries} time-step halvings failed too (last, {2 ** num.max_retries} "
+                    f"sub-steps: {last.args[0].split(' (step')[0]} at t = {last.time:.6g})")
+        err = SolverError(msg + where, n, n * num.dt, first.history)
         self.log(f"[alefsi] FAILED: {err}")
         raise err from None
 

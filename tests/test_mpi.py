@@ -53,3 +53,17 @@ def test_two_ranks_equal_serial(tmp_path, extra):
     assert s["iterations"] == ser.summary["iterations"]
     snap = np.load(out / "snapshot_T0.npz")                  # gathered from both ranks
     assert len(snap["triangles"]) == s["mesh"]["cells"]
+
+
+def test_failure_on_one_rank_aborts_the_job_instead_of_hanging(tmp_path):
+    """--out is a file: only rank 0 (the writer) fails; the job must end, not wait forever."""
+    blocker = tmp_path / "not_a_dir"
+    blocker.write_text("x")
+    cmd = ["mpirun", "-n", "2", "--oversubscribe", ALEFSI, "simulate", "--Wo", "2", "--gamma", "1",
+           "--preset", "tiny", "--out", str(blocker), "--quiet"]
+    if os.geteuid() == 0:
+        cmd.insert(1, "--allow-run-as-root")
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "PMI_"))}
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode != 0
+    assert "FileExistsError" in r.stderr or "File exists" in r.stderr + r.stdout

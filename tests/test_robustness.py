@@ -110,7 +110,8 @@ def test_unrecoverable_step_fails_with_history_and_leaves_last_good_state(monkey
         alefsi.simulate(CASE, num, out=run, quiet=True, compare=False)
     msg = str(ei.value)
     assert calls[5] == 3                                          # full step + 2 and 4 sub-steps
-    assert "after 2 time-step halvings" in msg and "step 5" in msg and "[1.000e+00, 2.000e+00]" in msg
+    assert "2 time-step halvings failed too (last, 4 sub-steps" in msg
+    assert f"(step 5, t = {5 * num.dt}" in msg and "[1.000e+00, 2.000e+00]" in msg
     assert str(run / "checkpoint.npz") in msg
     assert not (run / "summary.json").exists()
     case, num2 = read_run_input(run)
@@ -120,6 +121,32 @@ def test_unrecoverable_step_fails_with_history_and_leaves_last_good_state(monkey
     step, state, arrays, info = load_checkpoint(run, run_key(case, num2), solver.state_sizes())
     assert step == 4 and arrays["P"].shape == (4, num.n_stations) and info["failed_step"] == 5
     assert np.load(run / "series.npz")["failed_step"] == 5
+    # the saved state is usable: a resume with more retries (here: no injected failure) completes
+    monkeypatch.undo()
+    res = alefsi.simulate(case, num2.with_(max_retries=3), out=run, quiet=True, compare=False,
+                          resume=True)
+    assert res.summary["resumed_from_step"] == 4 and res.summary["steps"] == num.n_steps
+
+
+def test_nan_inside_a_step_is_caught_by_the_step_and_recovered(monkeypatch):
+    orig = FSISolver._couple
+    hit = []
+
+    def couple(self, n, t):
+        info = orig(self, n, t)
+        if n == 3 and not hit:                  # the converged state of step 3 goes bad once
+            hit.append(1)
+            x = self.vp.vector().get_local()
+            x[0] = np.inf
+            self.vp.vector().set_local(x)
+            self.vp.vector().apply("insert")
+        return info
+
+    monkeypatch.setattr(FSISolver, "_couple", couple)
+    res = alefsi.simulate(CASE, preset("tiny", cycles=1), quiet=True, compare=False)
+    rec = res.summary["recoveries"]
+    assert [r["step"] for r in rec] == [3] and "NaN/Inf" in rec[0]["reason"]
+    assert np.all(np.isfinite(res.P))
 
 
 def test_resume_refuses_other_inputs(tmp_path):
@@ -130,6 +157,17 @@ def test_resume_refuses_other_inputs(tmp_path):
     with pytest.raises(CheckpointError, match="nothing to resume"):
         alefsi.simulate(CASE, preset("tiny", cycles=1, checkpoint_every=4), out=run, quiet=True,
                         resume=True)
+    # a checkpoint of other inputs, and a damaged one, are refused
+    from alefsi.checkpoint import STATE_FIELDS, run_key, save_checkpoint
+    num = preset("tiny", cycles=1, checkpoint_every=4)
+    sizes = FSISolver(CASE, num).state_sizes()
+    state = {f: np.zeros(sizes[f]) for f in STATE_FIELDS}
+    save_checkpoint(run, "another-key", 4, state, {}, {})
+    with pytest.raises(CheckpointError, match="belongs to other inputs"):
+        load_checkpoint(run, run_key(CASE, num), sizes)
+    (run / "checkpoint.npz").write_bytes(b"PK\x03\x04 truncated")
+    with pytest.raises(CheckpointError, match="damaged"):
+        load_checkpoint(run, run_key(CASE, num), sizes)
     d = json.loads((run / "run.json").read_text())
     d["numerics"]["nz"] = 64
     (run / "run.json").write_text(json.dumps(d))
@@ -151,8 +189,9 @@ def test_cli_resume_usage_errors(tmp_path):
 
 
 @pytest.mark.parametrize("extra", [[], ["--scheme", "bdf2", "--newton", "reuse-lu", "--lu-method",
-                                        "superlu", "--inner-rtol", "0.01"]],
-                         ids=["be-faithful", "bdf2-reuse-lu"])
+                                        "superlu", "--inner-rtol", "0.01"],
+                                   ["--scheme", "bdf2", "--newton", "reuse-lu", "--lu-method", "mumps"]],
+                         ids=["be-faithful", "bdf2-superlu", "bdf2-mumps"])
 def test_sigkill_mid_cycle_then_resume_gives_identical_outputs(tmp_path, extra):
     args = ["simulate", "--Wo", "2", "--gamma", "1", "--preset", "tiny", "--cycles", "8",
             "--checkpoint-every", "20", "--no-compare", "--quiet", *extra]
@@ -171,7 +210,7 @@ def test_sigkill_mid_cycle_then_resume_gives_identical_outputs(tmp_path, extra):
     p.wait()
     assert p.returncode == -signal.SIGKILL
     assert not (killed / "summary.json").exists()
-    r = _cli("simulate", "--resume", str(killed), "--no-compare", "--quiet")
+    r = _cli("simulate", "--resume", str(killed), "--max-retries", "5", "--no-compare", "--quiet")
     assert r.returncode == 0, r.stdout + r.stderr
     a, b = np.load(full / "series.npz"), np.load(killed / "series.npz")
     for k in ("P", "UY", "UZ", "Q_in", "Q_out", "coupling_its", "newton_fs", "newton_mesh"):
