@@ -4,6 +4,9 @@
     .venv/bin/python bench/simulation.py levers      # faithful + each lever alone (timed steps, extrapolated)
     .venv/bin/python bench/simulation.py reference   # refined FEM references of the 3 bench cases
     .venv/bin/python bench/simulation.py variants    # fast with one lever undone (rest start), full runs
+    .venv/bin/python bench/simulation.py budget [CONFIG ...]   # error budget at gamma = 1, Wo = 2 (BUDGET)
+    .venv/bin/python bench/simulation.py run CONFIG GAMMA WO   # one full run of any named config
+                     # (BUDGET, CANDIDATES, "fast", "reference", "finer" = the reference check)
     .venv/bin/python bench/simulation.py report      # tables -> bench/results/simulation.md + PNG
 
 Raw results (one JSON per run) go to bench/results/sim_runs/.  Wall times are measured on this
@@ -45,6 +48,41 @@ REFERENCE = ("fast", {"nz": 512, "ny_fluid": 16, "ny_solid": 16, "steps_per_cycl
                       "stop_tol": None, "init": "rest"})
 # Wo = 3 relaxes slowly (cycle change 5e-5 p0 after 3 cycles from rest): theory start and 4 cycles
 REFERENCE_CASE = {(1.5, 3.0): {"init": "theory", "cycles": 4}}
+# error budget (gamma = 1, Wo = 2 unless a case is given): fast with ONE direction refined 2x
+BUDGET = {
+    "fast, nz 512": ("fast", {"nz": 512}),
+    "fast, ny_fluid 16": ("fast", {"ny_fluid": 16}),
+    "fast, ny_solid 16": ("fast", {"ny_solid": 16}),
+    "fast, 2x steps": VARIANTS["fast, 2x steps"],
+    # 4x in one direction: observed order of convergence per direction
+    "fast, nz 1024": ("fast", {"nz": 1024}),
+    "fast, ny_fluid 32": ("fast", {"ny_fluid": 32}),
+    "fast, 4x steps": ("fast", {"steps_per_cycle": 200}),
+    # solver tolerances (time levers): what the looser coupling test costs in accuracy
+    "fast, coupling_rtol 1e-5": ("fast", {"coupling_rtol": 1e-5}),
+    "fast, coupling_rtol 1e-4": ("fast", {"coupling_rtol": 1e-4}),
+    "fast, coupling_rtol 1e-3": ("fast", {"coupling_rtol": 1e-3}),
+    "fast, coupling_rtol 1e-4, inner_rtol 0.1": ("fast", {"coupling_rtol": 1e-4, "inner_rtol": 0.1}),
+}
+# candidate fast presets and finer runs checking the reference (filled in by the measurements)
+TOL = {"coupling_rtol": 1e-4, "inner_rtol": 0.1}
+# the recommended new `fast` values (best compromise within 30 s, see docs/simulation.md)
+RECOMMENDED = "C: ny_fluid 12, loose tol"
+ACCEPT_CANDIDATES = ["fast, loose tol", RECOMMENDED]    # run on all 12 paper cases
+CANDIDATES = {
+    "A: ny_fluid 16, loose tol": ("fast", {"ny_fluid": 16, **TOL}),
+    "C: ny_fluid 12, loose tol": ("fast", {"ny_fluid": 12, **TOL}),
+    "fast, loose tol": ("fast", dict(TOL)),
+    "B: nz 384, ny_fluid 12, loose tol": ("fast", {"nz": 384, "ny_fluid": 12, **TOL}),
+    "D: nz 384, loose tol": ("fast", {"nz": 384, **TOL}),
+    # single directions at (1.5, 3), loose tolerances
+    "fast, loose tol, nz 512": ("fast", {"nz": 512, **TOL}),
+    "fast, loose tol, 2x steps": ("fast", {"steps_per_cycle": 100, **TOL}),
+}
+# convergence check of the reference at (1, 2): 4x fast (2x reference) in the directions that matter
+# (nz, ny_fluid, steps); ny_solid stays at the reference's 16 (its 2x effect on fast is 4e-4 / 6e-5)
+FINER = ("fast", {"nz": 1024, "ny_fluid": 32, "ny_solid": 16, "steps_per_cycle": 200, "cycles": 3,
+                  "stop_tol": None, "init": "theory"})
 
 
 def _name(cfg, g, w):
@@ -134,6 +172,30 @@ def cmd_reference():
         _run("reference", g, w, REFERENCE[0], {**REFERENCE[1], **REFERENCE_CASE.get((g, w), {})})
 
 
+def _all_configs():
+    return {**{k: v[:2] for k, v in LEVERS.items()}, **VARIANTS, **BUDGET, **CANDIDATES,
+            "fast": ("fast", {}), "reference": REFERENCE, "finer": FINER}
+
+
+def cmd_budget():
+    """bench/simulation.py budget [CONFIG ...]: budget configs at gamma = 1, Wo = 2."""
+    names = sys.argv[2:] or list(BUDGET)
+    for cfg in names:
+        p, ov = BUDGET[cfg]
+        warm(p, ov)
+        _run(cfg, 1.0, 2.0, p, ov)
+
+
+def cmd_run():
+    """bench/simulation.py run CONFIG GAMMA WO: one full run of any named configuration."""
+    cfg, g, w = sys.argv[2], float(sys.argv[3]), float(sys.argv[4])
+    p, ov = _all_configs()[cfg]
+    if cfg == "reference":
+        ov = {**ov, **REFERENCE_CASE.get((g, w), {})}
+    warm(p, ov)
+    _run(cfg, g, w, p, ov)
+
+
 def _load(cfg, g, w):
     f = RUNS / (_name(cfg, g, w) + ".json")
     return json.loads(f.read_text()) if f.exists() else None
@@ -145,6 +207,61 @@ def _diff(a, b):
     P0 = np.sqrt(np.mean((np.array(a["P0_re"]) - np.array(b["P0_re"])) ** 2
                          + (np.array(a["P0_im"]) - np.array(b["P0_im"])) ** 2))
     return float(P0), float(P1)
+
+
+def _pct(d, r):
+    return f"{d:.2e} ({100 * d / r:.0f} %)"
+
+
+def _budget_lines():
+    """Error budget at (1, 2) against the reference and the finer run; candidates on the bench cases."""
+    out = []
+    ref, fin, fast = _load("reference", 1.0, 2.0), _load("finer", 1.0, 2.0), _load("fast", 1.0, 2.0)
+    if ref is None or fast is None:
+        return out
+    out += ["", "## Error budget, gamma = 1, Wo = 2", "",
+            "Each row: one full run.  d_ref / d_finer = RMS difference from the reference / from the "
+            "finer run, in brackets as % of that run's own FEM-vs-theory rmse_P (for P0) or rmse_P1 "
+            "(for P1).  effect = RMS change from `fast` (what 2x or 4x refinement of that one direction "
+            f"moves).  finer = `{FINER[0]}` with {FINER[1]}.", "",
+            "| config | nz | ny f+s | steps/cycle | cells | steps | wall s | rmse_P | rmse_P1 | effect P0 "
+            "| effect P1 | d_ref P0 | d_ref P1 | d_finer P0 | d_finer P1 |", "|" + "---|" * 15]
+    cfgs = ["fast", *BUDGET, "fast, 2x mesh", *CANDIDATES, "reference", "finer"]
+    for cfg in dict.fromkeys(cfgs):
+        r = _load(cfg, 1.0, 2.0)
+        if r is None:
+            continue
+        n = r["numerics"]
+        e0, e1 = _diff(r, fast)
+        cells = []
+        for other in (ref, fin):
+            if other is None or other is r or cfg in ("reference", "finer") and other["config"] == cfg:
+                cells += ["-", "-"]
+                continue
+            d0, d1 = _diff(r, other)
+            cells += [_pct(d0, other["rmse"]["rmse_P"]), _pct(d1, other["rmse"]["rmse_P1"])]
+        out.append(f"| {cfg} | {n['nz']} | {n['ny_fluid']}+{n['ny_solid']} | {n['steps_per_cycle']} "
+                   f"| {r['cells']} | {r['steps']} | {r['wall_time_s']:.1f} | {r['rmse']['rmse_P']:.4f} "
+                   f"| {r['rmse']['rmse_P1']:.4f} | {e0:.2e} | {e1:.2e} | " + " | ".join(cells) + " |")
+    if CANDIDATES:
+        out += ["", "## Candidate `fast` presets on the 3 bench cases", "",
+                "| config | overrides | gamma | Wo | cells | steps | wall s | rmse_P | rmse_P1 | d_ref P0 "
+                "| d_ref P1 | d_finer P0 | d_finer P1 |", "|" + "---|" * 13]
+        for cfg in ["fast", *CANDIDATES]:
+            ov = CANDIDATES.get(cfg, ("fast", {}))[1]
+            for g, w in BENCH_CASES:
+                r, rf = _load(cfg, g, w), _load("reference", g, w)
+                if r is None or rf is None:
+                    continue
+                d0, d1 = _diff(r, rf)
+                f = _load("finer", g, w)
+                fd = ["-", "-"] if f is None else [_pct(x, f["rmse"][k]) for x, k in
+                                                   zip(_diff(r, f), ("rmse_P", "rmse_P1"))]
+                out.append(f"| {cfg} | {ov} | {g:g} | {w:g} | {r['cells']} | {r['steps']} "
+                           f"| {r['wall_time_s']:.1f} | {r['rmse']['rmse_P']:.4f} | {r['rmse']['rmse_P1']:.4f} "
+                           f"| {_pct(d0, rf['rmse']['rmse_P'])} | {_pct(d1, rf['rmse']['rmse_P1'])} | "
+                           + " | ".join(fd) + " |")
+    return out
 
 
 def cmd_report():
@@ -159,7 +276,6 @@ def cmd_report():
              "| LU fact. | rmse_P | rmse_UY0 | rmse_UZ0 | rmse_P1 | UY0 int | UZ0 int | d_ref P0 | d_ref P1 "
              "| ref-vs-theory P / P1 |",
              "|" + "---|" * 20]
-    pts = {}
     for g, w in BENCH_CASES:
         ref = _load("reference", g, w)
         faith = _load("faithful", g, w)
@@ -176,7 +292,6 @@ def cmd_report():
             if rm and ref and cfg != "reference":
                 d0, d1 = _diff(r, ref)
                 dref = f"{d0:.2e} | {d1:.2e}"
-                pts.setdefault(cfg, []).append((r["wall_time_s"], d1, f"({g:g},{w:g})"))
             else:
                 dref = "- | -"
             refth = f"{ref['rmse']['rmse_P']:.4f} / {ref['rmse']['rmse_P1']:.4f}" if ref else "-"
@@ -185,17 +300,48 @@ def cmd_report():
                          f"| {r['per_step_s']:.3f} | {sp:.1f} | {it['coupling_total']} | "
                          f"{it['newton_fs_total']}+{it['newton_mesh_total']} | {fact} | {rms} | {dref} | {refth} |")
     lines += ["", "d_ref: RMS over Z of the difference from the reference (P0: complex first harmonic of "
-              "P/p0; P1: <P>/(beta p0)).", "", "## Acceptance: the 12 paper cases, preset `fast`", "",
-              "| gamma | Wo | wall s | steps | rmse_P | rmse_P1 | <= 30 s | rmse_P <= 0.015 |", "|---|---|---|---|---|---|---|---|"]
+              "P/p0; P1: <P>/(beta p0))."]
+    lines += _budget_lines()
+    lines += ["", "## Acceptance: the 12 paper cases, preset `fast`", "",
+              "stop_tol column: the value the run was made with (older records used 3e-4; the preset "
+              "now has 1e-4).", "",
+              "| gamma | Wo | stop_tol | wall s | steps | rmse_P | rmse_P1 | <= 30 s | rmse_P <= 0.015 |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for g, w in ALL_CASES:
         r = _load("fast", g, w)
         if r is None:
-            lines.append(f"| {g:g} | {w:g} | not run | | | | | |")
+            lines.append(f"| {g:g} | {w:g} | | not run | | | | | |")
             continue
         ok_t = "yes" if r["wall_time_s"] <= 30 else "NO"
         ok_p = "yes" if r["rmse"]["rmse_P"] <= 0.015 else "NO"
-        lines.append(f"| {g:g} | {w:g} | {r['wall_time_s']:.1f} | {r['steps']} | {r['rmse']['rmse_P']:.4f} "
+        lines.append(f"| {g:g} | {w:g} | {r['numerics']['stop_tol']:g} | {r['wall_time_s']:.1f} | {r['steps']} | {r['rmse']['rmse_P']:.4f} "
                      f"| {r['rmse']['rmse_P1']:.4f} | {ok_t} | {ok_p} |")
+    for cand in ACCEPT_CANDIDATES:
+        lines += ["", f"## Acceptance of the candidate `{cand}` "
+                  f"(`fast` with {CANDIDATES[cand][1]}), the 12 paper cases", "",
+                  "| gamma | Wo | wall s | steps | cells | rmse_P | rmse_P1 | <= 30 s | rmse_P <= 0.015 |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for g, w in ALL_CASES:
+            r = _load(cand, g, w)
+            if r is None:
+                lines.append(f"| {g:g} | {w:g} | not run | | | | | | |")
+                continue
+            lines.append(f"| {g:g} | {w:g} | {r['wall_time_s']:.1f} | {r['steps']} | {r['cells']} "
+                         f"| {r['rmse']['rmse_P']:.4f} | {r['rmse']['rmse_P1']:.4f} "
+                         f"| {'yes' if r['wall_time_s'] <= 30 else 'NO'} "
+                         f"| {'yes' if r['rmse']['rmse_P'] <= 0.015 else 'NO'} |")
+    # error-vs-time points of every full run with a reference (bench cases)
+    pts0 = {}
+    pts = {}
+    for cfg in dict.fromkeys(["fast", *VARIANTS, *BUDGET, *CANDIDATES]):
+        for g, w in BENCH_CASES:
+            r, ref = _load(cfg, g, w), _load("reference", g, w)
+            if r is None or ref is None or not r["full_run"]:
+                continue
+            d0, d1 = _diff(r, ref)
+            lab = f"({g:g},{w:g})"
+            pts.setdefault(cfg, []).append((r["wall_time_s"], d1 / ref["rmse"]["rmse_P1"], lab))
+            pts0.setdefault(cfg, []).append((r["wall_time_s"], d0 / ref["rmse"]["rmse_P"], lab))
     text = "\n".join(lines) + "\n"
     out = ROOT / "bench" / "results" / "simulation.md"
     out.write_text(text)
@@ -204,20 +350,26 @@ def cmd_report():
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(figsize=(6, 4))
-        for cfg, p in pts.items():
-            p = sorted(p)
-            ax.loglog([a for a, _, _ in p], [b for _, b, _ in p], "o", label=cfg)
-            for a, b, lab in p:
-                ax.annotate(lab, (a, b), fontsize=6)
-        ax.set_xlabel("wall time [s] (2 cores)")
-        ax.set_ylabel("RMS |<P>/beta - reference|")
-        ax.set_title("full runs only (faithful and lever-alone runs were extrapolated)", fontsize=8)
-        ax.legend(fontsize=7)
+        fig, axes = plt.subplots(1, 2, figsize=(12, 5))
+        markers = "os^vD<>phx*+"
+        for ax, data, what in ((axes[0], pts, "<P>/beta (P1), % of reference rmse_P1"),
+                               (axes[1], pts0, "first harmonic P0, % of reference rmse_P")):
+            for i, (cfg, p) in enumerate(data.items()):
+                p = sorted(p)
+                ax.loglog([a for a, _, _ in p], [100 * b for _, b, _ in p], markers[i % len(markers)],
+                          label=cfg, alpha=0.8)
+                for a, b, lab in p:
+                    ax.annotate(lab, (a, 100 * b), fontsize=5)
+            ax.axhline(10, color="k", lw=0.8, ls="--")
+            ax.axvline(30, color="k", lw=0.8, ls=":")
+            ax.set_xlabel("wall time [s] (2 cores, other core partly busy)")
+            ax.set_ylabel(f"RMS difference from the 2x reference: {what}")
+        axes[0].set_title("full runs on the 3 bench cases; dashed: 10 % goal, dotted: 30 s", fontsize=8)
+        axes[1].legend(fontsize=6, loc="upper right")
         fig.tight_layout()
         fig.savefig(ROOT / "bench" / "results" / "error_vs_time.png", dpi=120)
 
 
 if __name__ == "__main__":
     {"accept": cmd_accept, "levers": cmd_levers, "reference": cmd_reference, "variants": cmd_variants,
-     "report": cmd_report}[sys.argv[1]]()
+     "report": cmd_report, "budget": cmd_budget, "run": cmd_run}[sys.argv[1]]()
