@@ -67,14 +67,14 @@ BUDGET = {
 # candidate fast presets and finer runs checking the reference (filled in by the measurements)
 TOL = {"coupling_rtol": 1e-4, "inner_rtol": 0.1}
 # the recommended new `fast` values (best compromise within 30 s, see docs/simulation.md)
-RECOMMENDED = "C: ny_fluid 12, loose tol"
+RECOMMENDED = "C, ny_fluid 12, loose tol"
 ACCEPT_CANDIDATES = ["fast, loose tol", RECOMMENDED]    # run on all 12 paper cases
 CANDIDATES = {
-    "A: ny_fluid 16, loose tol": ("fast", {"ny_fluid": 16, **TOL}),
-    "C: ny_fluid 12, loose tol": ("fast", {"ny_fluid": 12, **TOL}),
+    "A, ny_fluid 16, loose tol": ("fast", {"ny_fluid": 16, **TOL}),
+    "C, ny_fluid 12, loose tol": ("fast", {"ny_fluid": 12, **TOL}),
     "fast, loose tol": ("fast", dict(TOL)),
-    "B: nz 384, ny_fluid 12, loose tol": ("fast", {"nz": 384, "ny_fluid": 12, **TOL}),
-    "D: nz 384, loose tol": ("fast", {"nz": 384, **TOL}),
+    "B, nz 384, ny_fluid 12, loose tol": ("fast", {"nz": 384, "ny_fluid": 12, **TOL}),
+    "D, nz 384, loose tol": ("fast", {"nz": 384, **TOL}),
     # single directions at (1.5, 3), loose tolerances
     "fast, loose tol, nz 512": ("fast", {"nz": 512, **TOL}),
     "fast, loose tol, 2x steps": ("fast", {"steps_per_cycle": 100, **TOL}),
@@ -352,8 +352,8 @@ def cmd_report():
         import matplotlib.pyplot as plt
         fig, axes = plt.subplots(1, 2, figsize=(12, 5))
         markers = "os^vD<>phx*+"
-        for ax, data, what in ((axes[0], pts, "<P>/beta (P1), % of reference rmse_P1"),
-                               (axes[1], pts0, "first harmonic P0, % of reference rmse_P")):
+        for ax, data, what in ((axes[0], pts, "P1 (<P>/beta): d_ref, % of ref. rmse_P1"),
+                               (axes[1], pts0, "P0 (1st harmonic): d_ref, % of ref. rmse_P")):
             for i, (cfg, p) in enumerate(data.items()):
                 p = sorted(p)
                 ax.loglog([a for a, _, _ in p], [100 * b for _, b, _ in p], markers[i % len(markers)],
@@ -363,7 +363,7 @@ def cmd_report():
             ax.axhline(10, color="k", lw=0.8, ls="--")
             ax.axvline(30, color="k", lw=0.8, ls=":")
             ax.set_xlabel("wall time [s] (2 cores, other core partly busy)")
-            ax.set_ylabel(f"RMS difference from the 2x reference: {what}")
+            ax.set_ylabel(what)
         axes[0].set_title("full runs on the 3 bench cases; dashed: 10 % goal, dotted: 30 s", fontsize=8)
         axes[1].legend(fontsize=6, loc="upper right")
         fig.tight_layout()
