@@ -37,32 +37,32 @@ LEVERS = {
 }
 # full runs of the fast preset with one lever undone
 VARIANTS = {
-    "fast, rest start": ("fast", {"init": "rest"}),
+    "fast, rest start": ("fast v1", {"init": "rest"}),
     # which error dominates (gamma = 1, Wo = 2 only): time step halved / mesh doubled
-    "fast, 2x steps": ("fast", {"steps_per_cycle": 100}),
-    "fast, 2x mesh": ("fast", {"nz": 512, "ny_fluid": 16, "ny_solid": 16}),
+    "fast, 2x steps": ("fast v1", {"steps_per_cycle": 100}),
+    "fast, 2x mesh": ("fast v1", {"nz": 512, "ny_fluid": 16, "ny_solid": 16}),
 }
 VARIANT_CASES = {"fast, 2x steps": [(1.0, 2.0)], "fast, 2x mesh": [(1.0, 2.0)]}
 # refined reference: 2x mesh in each direction, 2x the fast preset's steps per cycle, 3 cycles
-REFERENCE = ("fast", {"nz": 512, "ny_fluid": 16, "ny_solid": 16, "steps_per_cycle": 100, "cycles": 3,
+REFERENCE = ("fast v1", {"nz": 512, "ny_fluid": 16, "ny_solid": 16, "steps_per_cycle": 100, "cycles": 3,
                       "stop_tol": None, "init": "rest"})
 # Wo = 3 relaxes slowly (cycle change 5e-5 p0 after 3 cycles from rest): theory start and 4 cycles
 REFERENCE_CASE = {(1.5, 3.0): {"init": "theory", "cycles": 4}}
 # error budget (gamma = 1, Wo = 2 unless a case is given): fast with ONE direction refined 2x
 BUDGET = {
-    "fast, nz 512": ("fast", {"nz": 512}),
-    "fast, ny_fluid 16": ("fast", {"ny_fluid": 16}),
-    "fast, ny_solid 16": ("fast", {"ny_solid": 16}),
+    "fast, nz 512": ("fast v1", {"nz": 512}),
+    "fast, ny_fluid 16": ("fast v1", {"ny_fluid": 16}),
+    "fast, ny_solid 16": ("fast v1", {"ny_solid": 16}),
     "fast, 2x steps": VARIANTS["fast, 2x steps"],
     # 4x in one direction: observed order of convergence per direction
-    "fast, nz 1024": ("fast", {"nz": 1024}),
-    "fast, ny_fluid 32": ("fast", {"ny_fluid": 32}),
-    "fast, 4x steps": ("fast", {"steps_per_cycle": 200}),
+    "fast, nz 1024": ("fast v1", {"nz": 1024}),
+    "fast, ny_fluid 32": ("fast v1", {"ny_fluid": 32}),
+    "fast, 4x steps": ("fast v1", {"steps_per_cycle": 200}),
     # solver tolerances (time levers): what the looser coupling test costs in accuracy
-    "fast, coupling_rtol 1e-5": ("fast", {"coupling_rtol": 1e-5}),
-    "fast, coupling_rtol 1e-4": ("fast", {"coupling_rtol": 1e-4}),
-    "fast, coupling_rtol 1e-3": ("fast", {"coupling_rtol": 1e-3}),
-    "fast, coupling_rtol 1e-4, inner_rtol 0.1": ("fast", {"coupling_rtol": 1e-4, "inner_rtol": 0.1}),
+    "fast, coupling_rtol 1e-5": ("fast v1", {"coupling_rtol": 1e-5}),
+    "fast, coupling_rtol 1e-4": ("fast v1", {"coupling_rtol": 1e-4}),
+    "fast, coupling_rtol 1e-3": ("fast v1", {"coupling_rtol": 1e-3}),
+    "fast, coupling_rtol 1e-4, inner_rtol 0.1": ("fast v1", {"coupling_rtol": 1e-4, "inner_rtol": 0.1}),
 }
 # candidate fast presets and finer runs checking the reference (filled in by the measurements)
 TOL = {"coupling_rtol": 1e-4, "inner_rtol": 0.1}
@@ -70,19 +70,34 @@ TOL = {"coupling_rtol": 1e-4, "inner_rtol": 0.1}
 RECOMMENDED = "C, ny_fluid 12, loose tol"
 ACCEPT_CANDIDATES = ["fast, loose tol", RECOMMENDED]    # run on all 12 paper cases
 CANDIDATES = {
-    "A, ny_fluid 16, loose tol": ("fast", {"ny_fluid": 16, **TOL}),
-    "C, ny_fluid 12, loose tol": ("fast", {"ny_fluid": 12, **TOL}),
-    "fast, loose tol": ("fast", dict(TOL)),
-    "B, nz 384, ny_fluid 12, loose tol": ("fast", {"nz": 384, "ny_fluid": 12, **TOL}),
-    "D, nz 384, loose tol": ("fast", {"nz": 384, **TOL}),
+    "A, ny_fluid 16, loose tol": ("fast v1", {"ny_fluid": 16, **TOL}),
+    "C, ny_fluid 12, loose tol": ("fast v1", {"ny_fluid": 12, **TOL}),
+    "fast, loose tol": ("fast v1", dict(TOL)),
+    "B, nz 384, ny_fluid 12, loose tol": ("fast v1", {"nz": 384, "ny_fluid": 12, **TOL}),
+    "D, nz 384, loose tol": ("fast v1", {"nz": 384, **TOL}),
     # single directions at (1.5, 3), loose tolerances
-    "fast, loose tol, nz 512": ("fast", {"nz": 512, **TOL}),
-    "fast, loose tol, 2x steps": ("fast", {"steps_per_cycle": 100, **TOL}),
+    "fast, loose tol, nz 512": ("fast v1", {"nz": 512, **TOL}),
+    "fast, loose tol, 2x steps": ("fast v1", {"steps_per_cycle": 100, **TOL}),
 }
 # convergence check of the reference at (1, 2): 4x fast (2x reference) in the directions that matter
 # (nz, ny_fluid, steps); ny_solid stays at the reference's 16 (its 2x effect on fast is 4e-4 / 6e-5)
-FINER = ("fast", {"nz": 1024, "ny_fluid": 32, "ny_solid": 16, "steps_per_cycle": 200, "cycles": 3,
+FINER = ("fast v1", {"nz": 1024, "ny_fluid": 32, "ny_solid": 16, "steps_per_cycle": 200, "cycles": 3,
                   "stop_tol": None, "init": "theory"})
+
+
+# The `fast` preset as it was when the configurations above were measured (2026-12-12/13).  The
+# error-budget and candidate configurations are defined relative to it, so that their records keep
+# their meaning after the preset changed (it is now candidate C: ny_fluid 12, loose tolerances).
+FAST_V1 = dict(mesh="structured", nz=256, ny_fluid=8, ny_solid=8, steps_per_cycle=50, cycles=4,
+               stop_tol=1e-4, scheme="bdf2", newton="reuse-lu", lu_method="superlu", inner_rtol=1e-2,
+               init="theory")
+
+
+def _numerics(preset_name, **overrides):
+    from alefsi.case import Numerics, preset
+    if preset_name == "fast v1":
+        return Numerics(**{**FAST_V1, **overrides})
+    return preset(preset_name, **overrides)
 
 
 def _name(cfg, g, w):
@@ -93,7 +108,7 @@ def _run(cfg, g, w, preset_name, overrides, timed_steps=None):
     import alefsi
     from alefsi.case import Case, preset
     case = Case.paper(w, g)
-    num = preset(preset_name, **overrides)
+    num = _numerics(preset_name, **overrides)
     full_steps = num.n_steps
     if timed_steps is not None:
         num = num.with_(cycles=1, steps_per_cycle=num.steps_per_cycle, stop_tol=None)
@@ -139,7 +154,7 @@ def warm(preset_name, overrides):
     """Compile the forms of a configuration (2 steps of the tiny case's mesh are enough)."""
     from alefsi.case import Case, preset
     from alefsi.solver import FSISolver
-    num = preset(preset_name, **overrides).with_(nz=32, ny_fluid=4, ny_solid=3)
+    num = _numerics(preset_name, **overrides).with_(nz=32, ny_fluid=4, ny_solid=3)
     s = FSISolver(Case.paper(2.0, 1.0), num)
     s.step(1, num.dt); s.step(2, 2 * num.dt)
 
@@ -174,7 +189,7 @@ def cmd_reference():
 
 def _all_configs():
     return {**{k: v[:2] for k, v in LEVERS.items()}, **VARIANTS, **BUDGET, **CANDIDATES,
-            "fast": ("fast", {}), "reference": REFERENCE, "finer": FINER}
+            "fast": ("fast", {}), "fast v1": ("fast v1", {}), "reference": REFERENCE, "finer": FINER}
 
 
 def cmd_budget():
@@ -216,17 +231,17 @@ def _pct(d, r):
 def _budget_lines():
     """Error budget at (1, 2) against the reference and the finer run; candidates on the bench cases."""
     out = []
-    ref, fin, fast = _load("reference", 1.0, 2.0), _load("finer", 1.0, 2.0), _load("fast", 1.0, 2.0)
+    ref, fin, fast = _load("reference", 1.0, 2.0), _load("finer", 1.0, 2.0), _load("fast v1", 1.0, 2.0)
     if ref is None or fast is None:
         return out
     out += ["", "## Error budget, gamma = 1, Wo = 2", "",
             "Each row: one full run.  d_ref / d_finer = RMS difference from the reference / from the "
             "finer run, in brackets as % of that run's own FEM-vs-theory rmse_P (for P0) or rmse_P1 "
-            "(for P1).  effect = RMS change from `fast` (what 2x or 4x refinement of that one direction "
+            "(for P1).  effect = RMS change from `fast v1` (the preset before the change; what 2x or 4x refinement of that one direction "
             f"moves).  finer = `{FINER[0]}` with {FINER[1]}.", "",
             "| config | nz | ny f+s | steps/cycle | cells | steps | wall s | rmse_P | rmse_P1 | effect P0 "
             "| effect P1 | d_ref P0 | d_ref P1 | d_finer P0 | d_finer P1 |", "|" + "---|" * 15]
-    cfgs = ["fast", *BUDGET, "fast, 2x mesh", *CANDIDATES, "reference", "finer"]
+    cfgs = ["fast v1", "fast", *BUDGET, "fast, 2x mesh", *CANDIDATES, "reference", "finer"]
     for cfg in dict.fromkeys(cfgs):
         r = _load(cfg, 1.0, 2.0)
         if r is None:
@@ -247,7 +262,7 @@ def _budget_lines():
         out += ["", "## Candidate `fast` presets on the 3 bench cases", "",
                 "| config | overrides | gamma | Wo | cells | steps | wall s | rmse_P | rmse_P1 | d_ref P0 "
                 "| d_ref P1 | d_finer P0 | d_finer P1 |", "|" + "---|" * 13]
-        for cfg in ["fast", *CANDIDATES]:
+        for cfg in ["fast v1", "fast", *CANDIDATES]:
             ov = CANDIDATES.get(cfg, ("fast", {}))[1]
             for g, w in BENCH_CASES:
                 r, rf = _load(cfg, g, w), _load("reference", g, w)
@@ -269,7 +284,8 @@ def cmd_report():
              "Machine: 2 cores, one run at a time, form cache warm.  `faithful` = preset `coarse` "
              "(BE, 100 steps/cycle, 4 cycles, dolfin Newton re-factorising every iteration); its time "
              "and the lever-alone times are MEASURED PER STEP over the first 20 steps and EXTRAPOLATED "
-             "to the full run (marked *).  `fast` = preset `fast`, full runs.  Reference = "
+             "to the full run (marked *).  `fast` = the current preset `fast` (= candidate C below), `fast v1` = "
+             "the preset before (8,192 cells, inner_rtol 1e-2, coupling_rtol 1e-6), full runs.  Reference = "
              f"`{REFERENCE[0]}` with {REFERENCE[1]} (2x mesh in each direction, 2x steps); "
              f"per case: {REFERENCE_CASE}.", "",
              "| config | gamma | Wo | cells | steps | wall s | s/step | speed-up | coupling | newton fs+mesh "
@@ -279,8 +295,8 @@ def cmd_report():
     for g, w in BENCH_CASES:
         ref = _load("reference", g, w)
         faith = _load("faithful", g, w)
-        for cfg in ["faithful", "bdf2 only", "reuse-lu only", "coarser mesh only", *VARIANTS, "fast",
-                    "reference"]:
+        for cfg in ["faithful", "bdf2 only", "reuse-lu only", "coarser mesh only", *VARIANTS, "fast v1",
+                    "fast", "reference"]:
             r = _load(cfg, g, w)
             if r is None:
                 continue
@@ -333,7 +349,7 @@ def cmd_report():
     # error-vs-time points of every full run with a reference (bench cases)
     pts0 = {}
     pts = {}
-    for cfg in dict.fromkeys(["fast", *VARIANTS, *BUDGET, *CANDIDATES]):
+    for cfg in dict.fromkeys(["fast v1", "fast", *VARIANTS, *BUDGET, *CANDIDATES]):
         for g, w in BENCH_CASES:
             r, ref = _load(cfg, g, w), _load("reference", g, w)
             if r is None or ref is None or not r["full_run"]:

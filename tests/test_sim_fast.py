@@ -117,7 +117,9 @@ def test_theory_start_gives_the_rest_start_answer():
     this mesh (and 4e-4 at gamma = 1.5, Wo = 3 on the fast mesh after 4 cycles, where the rest start
     still carried 5e-5)."""
     case = Case.paper(2.0, 1.0)
-    num = preset("fast", nz=32, ny_fluid=4, ny_solid=4, n_stations=33, cycles=4, stop_tol=None)
+    # the preset's levers with tight solver tolerances, so that the bound below is sharp
+    num = preset("fast", nz=32, ny_fluid=4, ny_solid=4, n_stations=33, cycles=4, stop_tol=None,
+                 coupling_rtol=1e-6, inner_rtol=1e-2)
     rest = alefsi.simulate(case, num.with_(init="rest"), compare=False, quiet=True)
     th = alefsi.simulate(case, num.with_(init="theory"), compare=False, quiet=True)
     c_rest, c_th = rest.summary["cycle_change_P"], th.summary["cycle_change_P"]
