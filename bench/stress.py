@@ -128,8 +128,10 @@ def cmd_report(args):
     key = {(r["config"], r["beta"], r["Wo"], r["gamma"]): r for r in recs}
     lines = ["# Stress grid (issue 6)", "",
              "Machine: 2 cores; produced by `bench/stress.py run` then `report`.  Preset `fast` unless "
-             "stated (8,192-cell structured mesh, BDF2 50 steps/cycle, kept LU, <= 4 cycles, stop at "
-             "1e-4).  Status: C = converged, R<k> = recovered (k steps redone with halved steps), "
+             "stated (as of 2026-12-13 morning: 8,192-cell structured mesh, BDF2 50 steps/cycle, kept LU, "
+             "<= 4 cycles, stop at 1e-4; the preset has since moved to 12 fluid rows and looser "
+             "coupling, which changes <P>/beta by ~1e-3).  Wall times were taken with the second core "
+             "busy (other benchmarks), so they are ~1.5-2x a quiet machine's.  Status: C = converged, R<k> = recovered (k steps redone with halved steps), "
              "F = failed; the number is rmse(<P>/beta vs the O(beta) theory).  `u` = not periodic "
              "yet after the preset's 4 cycles (cycle change of <P>/p0 >= 1e-4: the streaming value "
              "still carries the start-up transient).  `!` = resolution warnings (the Stokes layer or "
@@ -142,9 +144,11 @@ def cmd_report(args):
     for c, d in counts.items():
         lines.append(f"| {c} | {d.get('converged', 0)} | {d.get('recovered', 0)} | {d.get('failed', 0)} |")
     lines += ["", "## Grid, preset fast: status, rmse(<P>/beta vs O(beta) theory)", "",
-              "| Wo | gamma | " + " | ".join(f"beta={b:g}" for b in BETAS) + " | wall s (beta=0.0034) | "
-              "coupling mean/max | min det F |",
-              "|---|---|" + "---|" * len(BETAS) + "---|---|---|"]
+              "eps Wo^2 = eps_f Wo^2 is the reduced Reynolds number of the lubrication theory (eps_f = "
+              "h0/l, the paper's value at this gamma): the theory needs it small.", "",
+              "| Wo | gamma | eps Wo^2 | " + " | ".join(f"beta={b:g}" for b in BETAS) +
+              " | wall s (beta=0.0034) | coupling mean/max | min det F (beta=0.0034 / 0.05) |",
+              "|---|---|---|" + "---|" * len(BETAS) + "---|---|---|"]
 
     def cell(r):
         if r is None:
@@ -154,16 +158,19 @@ def cmd_report(args):
         st = "C" if r["status"] == "converged" else f"R{r['recoveries']}"
         return f"{st} {r['rmse_P1']:.4f}{' u' if not periodic(r) else ''}{' !' if resolution(r) else ''}"
 
+    from theory.params import paper_eps
     for w in WOS:
         for g in GAMMAS:
             row = [key.get(("fast", b, w, g)) for b in BETAS]
+            re_ = f"{float(paper_eps(g)) * w ** 2:.3g}"
             r0 = row[0]
             cm = (f"{r0['coupling_mean']:.2f}/{r0['coupling_max']}" if r0 and r0["status"] != "failed"
                   else "-")
-            dets = [r["min_det_F"] for r in row if r and r["status"] != "failed"]
-            lines.append(f"| {w:g} | {g:g} | " + " | ".join(cell(r) for r in row) +
-                         f" | {r0['wall_s']:.1f} | {cm} | {min(dets):.4f} |" if r0 and dets else
-                         f"| {w:g} | {g:g} | " + " | ".join(cell(r) for r in row) + " | - | - | - |")
+            dets = [f"{r['min_det_F']:.4f}" if r and r["status"] != "failed" else "-"
+                    for r in (row[0], row[-1])]
+            lines.append(f"| {w:g} | {g:g} | {re_} | " + " | ".join(cell(r) for r in row) +
+                         f" | {r0['wall_s']:.1f} | {cm} | {' / '.join(dets)} |" if r0 else
+                         f"| {w:g} | {g:g} | {re_} | " + " | ".join(cell(r) for r in row) + " | - | - | - |")
     lines += ["", "## Other settings: deliberately coarse, and the high-Wo corners refined", "",
               "| config | beta | Wo | gamma | status | steps | coupling mean/max | rmse_P | rmse_P1 | wall s | note |",
               "|---|---|---|---|---|---|---|---|---|---|---|"]
