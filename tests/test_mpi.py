@@ -28,20 +28,25 @@ FAST = {"scheme": "bdf2", "newton": "reuse-lu", "lu_method": "mumps", "inner_rto
         "init": "theory"}
 
 
+def _mpirun_simulate(*args):
+    """`mpirun -n 2 alefsi simulate ARGS` in a clean MPI environment."""
+    cmd = ["mpirun", "-n", "2", "--oversubscribe", ALEFSI, "simulate", *args]
+    if os.geteuid() == 0:
+        cmd.insert(1, "--allow-run-as-root")
+    # this process has initialised MPI (dolfin) as a singleton: its Open MPI/PMIx variables would
+    # make mpirun's children join it
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "PMI_"))}
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
+
+
 @pytest.mark.parametrize("extra", [{}, FAST], ids=["be-faithful", "bdf2-reuse-lu-theory-start"])
 def test_two_ranks_equal_serial(tmp_path, extra):
     num = preset("tiny", **extra)
     ser = alefsi.simulate(Case.paper(2.0, 1.0), num, quiet=True, compare=False)
     flags = [a for k, v in extra.items() for a in (f"--{k.replace('_', '-')}", str(v))]
     out = tmp_path / "mpi"
-    cmd = ["mpirun", "-n", "2", "--oversubscribe", ALEFSI, "simulate", "--Wo", "2", "--gamma", "1",
-           "--preset", "tiny", *flags, "--out", str(out), "--no-compare", "--quiet"]
-    if os.geteuid() == 0:
-        cmd.insert(1, "--allow-run-as-root")
-    # this process has initialised MPI (dolfin) as a singleton: its Open MPI/PMIx variables would
-    # make mpirun's children join it
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "PMI_"))}
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
+    r = _mpirun_simulate("--Wo", "2", "--gamma", "1", "--preset", "tiny", *flags, "--out", str(out),
+                         "--no-compare", "--quiet")
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     s = json.loads((out / "summary.json").read_text())
     assert s["mesh"]["mpi_ranks"] == 2 and s["mesh"]["cells"] == ser.summary["mesh"]["cells"]
@@ -59,11 +64,7 @@ def test_failure_on_one_rank_aborts_the_job_instead_of_hanging(tmp_path):
     """--out is a file: only rank 0 (the writer) fails; the job must end, not wait forever."""
     blocker = tmp_path / "not_a_dir"
     blocker.write_text("x")
-    cmd = ["mpirun", "-n", "2", "--oversubscribe", ALEFSI, "simulate", "--Wo", "2", "--gamma", "1",
-           "--preset", "tiny", "--out", str(blocker), "--quiet"]
-    if os.geteuid() == 0:
-        cmd.insert(1, "--allow-run-as-root")
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "PMI_"))}
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
+    r = _mpirun_simulate("--Wo", "2", "--gamma", "1", "--preset", "tiny", "--out", str(blocker),
+                         "--quiet")
     assert r.returncode != 0
     assert "FileExistsError" in r.stderr or "File exists" in r.stderr + r.stdout

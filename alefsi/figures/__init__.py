@@ -7,7 +7,6 @@ import dolfin (the RunCache imports the solver lazily, on the first missing run)
 """
 from __future__ import annotations
 
-import hashlib
 import importlib
 import json
 import sys
@@ -76,9 +75,8 @@ class RunCache:
         from ..case import Case, preset
         case = Case.paper(Wo, gamma)
         num = preset(self.preset)
-        blob = json.dumps({"case": case.metadata(), "numerics": num.as_dict()}, sort_keys=True,
-                          default=str)
-        return case, num, hashlib.sha256(blob.encode()).hexdigest()[:16]
+        from ..checkpoint import run_key          # the same key a run directory's run.json holds
+        return case, num, run_key(case, num)[:16]
 
     def run_dir(self, Wo: float, gamma: float) -> Path:
         h = self.key(Wo, gamma)[2]
