@@ -238,6 +238,8 @@ class Numerics:
     refactor_ratio: float = 0.3
     inner_rtol: Optional[float] = None   # None: Newton blocks to newton_rtol (the paper's logic)
     init: str = "rest"
+    grade_z: float = 0.0             # structured: axial cells graded toward inlet/outlet (alefsi.mesh.grade)
+    grade_y: float = 0.0             # structured: fluid rows graded toward the walls y = 0, h0
     checkpoint_every: Optional[int] = None   # None: once per cycle; 0: never
     max_retries: int = 3
 
@@ -269,6 +271,11 @@ class Numerics:
             check_positive(name, getattr(self, name))
         if self.stop_tol is not None:
             check_positive("stop_tol", self.stop_tol)
+        for name in ("grade_z", "grade_y"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 <= v < 1.0):
+                raise ValueError(f"{name} must lie in [0, 1) (got {v!r}): 0 = uniform, end cells "
+                                 f"(1 - a)/(1 + a) of the middle ones")
         ce = self.checkpoint_every
         if ce is not None and (not isinstance(ce, int) or isinstance(ce, bool) or ce < 0):
             raise ValueError(f"checkpoint_every must be None (once per cycle), 0 (never) or an integer "

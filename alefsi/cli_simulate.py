@@ -23,6 +23,11 @@ def add_simulate_parser(sub):
     p.add_argument("--nz", type=int, default=None, help="structured mesh: cells along Z")
     p.add_argument("--ny-fluid", type=int, default=None, help="structured mesh: rows in the fluid")
     p.add_argument("--ny-solid", type=int, default=None, help="structured mesh: rows in the solid")
+    p.add_argument("--grade-z", type=float, default=None,
+                   help="structured mesh: axial grading toward inlet/outlet, a in [0, 1) (end cells "
+                        "(1-a)/(1+a) of the middle ones)")
+    p.add_argument("--grade-y", type=float, default=None,
+                   help="structured mesh: fluid rows graded toward the walls, a in [0, 1)")
     p.add_argument("--steps-per-cycle", type=int, default=None)
     p.add_argument("--cycles", type=int, default=None)
     p.add_argument("--stop-tol", type=float, default=None,
@@ -70,7 +75,8 @@ def _numerics(args):
                         ("stations", "n_stations"), ("progress_every", "progress_every"),
                         ("scheme", "scheme"), ("newton", "newton"), ("lu_method", "lu_method"),
                         ("inner_rtol", "inner_rtol"), ("checkpoint_every", "checkpoint_every"),
-                        ("max_retries", "max_retries"), ("init", "init")):
+                        ("max_retries", "max_retries"), ("init", "init"), ("grade_z", "grade_z"),
+                        ("grade_y", "grade_y")):
         v = getattr(args, flag)
         if v is not None:
             kw[field] = v
@@ -102,7 +108,7 @@ def _case(args):
 _CASE_AND_NUMERICS = ("Wo", "gamma", "beta", "nu", "eps", "mesh", "resolution", "nz", "ny_fluid",
                       "ny_solid", "steps_per_cycle", "cycles", "stop_tol", "scheme", "newton",
                       "lu_method", "inner_rtol", "inlet", "solid", "stations", "xdmf_phases",
-                      "progress_every", "checkpoint_every", "max_retries", "init", "out")
+                      "progress_every", "checkpoint_every", "max_retries", "init", "grade_z", "grade_y", "out")
 
 
 # Numerics fields that may differ on --resume (alefsi.checkpoint.NON_ARITHMETIC)

@@ -49,9 +49,21 @@ def _structured(case, numerics):
                                 "right")
     xy = mesh.coordinates()
     eta = xy[:, 1]                      # row index as a float, 0..ny
-    xy[:, 1] = np.where(eta <= nyf, eta / nyf * case.h0, case.h0 + (eta - nyf) / nys * case.b0)
+    yf = grade(np.clip(eta / nyf, 0.0, 1.0), numerics.grade_y) * case.h0
+    xy[:, 1] = np.where(eta <= nyf, yf, case.h0 + (eta - nyf) / nys * case.b0)
+    xy[:, 0] = grade(xy[:, 0] / case.length, numerics.grade_z) * case.length
     mesh.bounding_box_tree().build(mesh)
     return mesh
+
+
+def grade(xi, a: float):
+    """Map [0, 1] -> [0, 1] clustering points toward both ends: x = xi - a sin(2 pi xi)/(2 pi).
+
+    dx/dxi = 1 - a cos(2 pi xi): cells at the ends are (1 - a)/(1 + a) times those in the middle
+    (a = 0: uniform; 0 <= a < 1 keeps the map monotone)."""
+    if a == 0.0:
+        return xi
+    return xi - a * np.sin(2 * np.pi * xi) / (2 * np.pi)
 
 
 def _mshr(case, numerics):

@@ -31,8 +31,9 @@ class ResolutionWarning(UserWarning):
 
 def _cell_sizes(case, numerics):
     """(dz, dy_fluid): axial and vertical fluid cell sizes the numerics will produce (scaled units)."""
-    if numerics.mesh == "structured":
-        return case.length / numerics.nz, case.h0 / numerics.ny_fluid
+    if numerics.mesh == "structured":          # graded: the largest cells (middle), 1 + a times uniform
+        return ((1 + numerics.grade_z) * case.length / numerics.nz,
+                (1 + numerics.grade_y) * case.h0 / numerics.ny_fluid)
     # mshr: `resolution` cells across the longest side of the rectangle (mshr's definition)
     h = max(case.length, case.h0 + case.b0) / numerics.resolution
     return h, h

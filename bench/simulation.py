@@ -100,6 +100,16 @@ def _numerics(preset_name, **overrides):
     return preset(preset_name, **overrides)
 
 
+# Axial grading toward inlet/outlet (alefsi.mesh.grade, end cells 1/3 of the middle ones): the
+# graded 2x reference agrees with the uniform 4x `finer` run to 3 % (P1) / 5 % (P0) at (1, 2),
+# so it is the better reference; GRADED = configurations compared against it.
+REFERENCE_GRADED = ("fast", {"nz": 512, "ny_fluid": 24, "ny_solid": 16, "steps_per_cycle": 100,
+                             "cycles": 3, "stop_tol": None, "grade_z": 0.5, "coupling_rtol": 1e-6,
+                             "inner_rtol": 1e-2})
+GRADED = {"fast, grade_z 0.5": ("fast", {"grade_z": 0.5}),
+          "fast, grade_z 0.5, grade_y 0.5": ("fast", {"grade_z": 0.5, "grade_y": 0.5})}
+
+
 def _name(cfg, g, w):
     return f"{cfg.replace(' ', '_')}_g{g:g}_Wo{w:g}"
 
@@ -189,7 +199,8 @@ def cmd_reference():
 
 def _all_configs():
     return {**{k: v[:2] for k, v in LEVERS.items()}, **VARIANTS, **BUDGET, **CANDIDATES,
-            "fast": ("fast", {}), "fast v1": ("fast v1", {}), "reference": REFERENCE, "finer": FINER}
+            "fast": ("fast", {}), "fast v1": ("fast v1", {}), "reference": REFERENCE, "finer": FINER,
+            "reference, graded": REFERENCE_GRADED, **GRADED}
 
 
 def cmd_budget():
@@ -279,6 +290,32 @@ def _budget_lines():
     return out
 
 
+def _graded_lines():
+    """Differences from the graded 2x reference on the bench cases."""
+    out = ["", "## Against the graded reference (nz 512 graded toward the ends, ny 24 + 16, 100 steps/cycle)", "",
+           f"`reference, graded` = `{REFERENCE_GRADED[0]}` with {REFERENCE_GRADED[1]}.  % of its own "
+           "FEM-vs-theory rmse_P1 (P1) and rmse_P (P0).", "",
+           "| config | gamma | Wo | cells | steps | wall s | rmse_P | rmse_P1 | d P0 | d P1 |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    n = 0
+    for g, w in BENCH_CASES:
+        ref = _load("reference, graded", g, w)
+        if ref is None:
+            continue
+        for cfg in ["fast v1", "fast", *GRADED, "reference", "finer"]:
+            r = _load(cfg, g, w)
+            if r is None:
+                continue
+            d0, d1 = _diff(r, ref)
+            n += 1
+            out.append(f"| {cfg} | {g:g} | {w:g} | {r['cells']} | {r['steps']} | {r['wall_time_s']:.1f} "
+                       f"| {r['rmse']['rmse_P']:.4f} | {r['rmse']['rmse_P1']:.4f} "
+                       f"| {_pct(d0, ref['rmse']['rmse_P'])} | {_pct(d1, ref['rmse']['rmse_P1'])} |")
+        out.append(f"| reference, graded | {g:g} | {w:g} | {ref['cells']} | {ref['steps']} "
+                   f"| {ref['wall_time_s']:.1f} | {ref['rmse']['rmse_P']:.4f} | {ref['rmse']['rmse_P1']:.4f} | - | - |")
+    return out if n else []
+
+
 def cmd_report():
     lines = ["# ALE-FSI simulation benchmark (issue 4)", "",
              "Machine: 2 cores, one run at a time, form cache warm.  `faithful` = preset `coarse` "
@@ -318,6 +355,7 @@ def cmd_report():
     lines += ["", "d_ref: RMS over Z of the difference from the reference (P0: complex first harmonic of "
               "P/p0; P1: <P>/(beta p0))."]
     lines += _budget_lines()
+    lines += _graded_lines()
     lines += ["", "## Acceptance: the 12 paper cases, preset `fast`", "",
               "stop_tol column: the value the run was made with (older records used 3e-4; the preset "
               "now has 1e-4).", "",

@@ -22,8 +22,9 @@ pytestmark = [pytest.mark.dolfin]
 BUNDLE = Path(__file__).parent / "data" / "tiny_paper_Wo2_gamma1.zip"
 TOL = 1e-4
 # Numerics fields added after the bundle was written, with no effect on this (faithful, BE) run:
-# checkpoints only renew kept LU factors (the faithful Newton keeps none), retries act on failures.
-ADDED_LATER = {"checkpoint_every", "max_retries"}
+# checkpoints only renew kept LU factors (the faithful Newton keeps none), retries act on failures,
+# grade_z = grade_y = 0 is the uniform mesh the bundle was made with.
+ADDED_LATER = {"checkpoint_every", "max_retries", "grade_z", "grade_y"}
 
 
 def test_tiny_run_matches_archived_bundle(tmp_path):

@@ -201,3 +201,26 @@ def test_stop_criterion_ends_run_after_two_cycles():
     s = res.summary
     assert s["stopped_early"] and s["cycles_completed"] == 2 and s["steps"] == 48
     assert len(s["cycle_change_P"]) == 1 and s["cycle_change_P"][0] < 1.0
+
+
+def test_graded_structured_mesh():
+    """grade_z / grade_y: same topology, ends refined by (1 - a)/(1 + a) against the middle, exact
+    domain, interface rows kept at y = h0, all boundary ids present."""
+    from alefsi.mesh import build_mesh, grade
+    case = Case.from_dimensionless(1.0, 1.0, eps_f=0.1)
+    a = 0.5
+    num = Numerics(mesh="structured", nz=40, ny_fluid=6, ny_solid=2, grade_z=a, grade_y=a)
+    cm = build_mesh(case, num)
+    uni = build_mesh(case, Numerics(mesh="structured", nz=40, ny_fluid=6, ny_solid=2))
+    assert cm.mesh.num_cells() == uni.mesh.num_cells()
+    z = np.unique(np.round(cm.mesh.coordinates()[:, 0], 12))
+    assert len(z) == 41 and z[0] == 0.0 and z[-1] == pytest.approx(case.length, rel=1e-14)
+    dz = np.diff(z)
+    assert np.all(dz > 0)
+    assert dz[0] / dz[20] == pytest.approx((1 - a) / (1 + a), rel=0.02)       # cell sizes ~ dx/dxi
+    y = np.unique(np.round(cm.mesh.coordinates()[:, 1], 12))
+    yf = y[y <= case.h0 + 1e-12]
+    assert len(yf) == 7 and yf[-1] == pytest.approx(case.h0) and np.diff(yf)[0] < np.diff(yf)[3]
+    assert np.allclose(grade(np.array([0.0, 0.5, 1.0]), a), [0.0, 0.5, 1.0])
+    with pytest.raises(ValueError, match="grade_z"):
+        Numerics(grade_z=1.0)
