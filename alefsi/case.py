@@ -327,12 +327,13 @@ PRESETS = {
     "coarse": Numerics(mesh="structured", nz=320, ny_fluid=8, ny_solid=8, steps_per_cycle=100,
                        cycles=4),
     # The fast path (issue 4): structured ~1e4 cells (12 fluid rows: the fluid rows are the second
-    # error source after nz, and cheaper to refine), BDF2, kept LU factors, coupling to 1e-4 with
-    # inexact inner solves (moves <P>/beta by < 6e-5, bench/results/simulation.md), stop on cycle
-    # convergence.  Chosen from the error budget in docs/simulation.md ("candidate C").
-    "fast": Numerics(mesh="structured", nz=256, ny_fluid=12, ny_solid=8, steps_per_cycle=50,
-                     cycles=4, stop_tol=1e-4, scheme="bdf2", newton="reuse-lu", lu_method="superlu",
-                     inner_rtol=0.1, coupling_rtol=1e-4, init="theory"),
+    # error source after nz, and cheaper to refine; axial cells graded toward inlet and outlet,
+    # ends 1/3 of the middle: <P>/beta error down by 1.3-2.2x at no cost), BDF2, kept LU factors,
+    # coupling to 1e-4 with inexact inner solves (moves <P>/beta by < 6e-5), stop on cycle
+    # convergence.  Chosen from the error budget (docs/simulation.md, bench/results/simulation.md).
+    "fast": Numerics(mesh="structured", nz=256, ny_fluid=12, ny_solid=8, grade_z=0.5,
+                     steps_per_cycle=50, cycles=4, stop_tol=1e-4, scheme="bdf2", newton="reuse-lu",
+                     lu_method="superlu", inner_rtol=0.1, coupling_rtol=1e-4, init="theory"),
     # About a minute: smoke runs.
     "quick": Numerics(mesh="structured", nz=128, ny_fluid=4, ny_solid=4, steps_per_cycle=50,
                       cycles=3),

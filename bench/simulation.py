@@ -302,7 +302,7 @@ def _graded_lines():
         ref = _load("reference, graded", g, w)
         if ref is None:
             continue
-        for cfg in ["fast v1", "fast", *GRADED, "reference", "finer"]:
+        for cfg in ["fast v1", RECOMMENDED, "fast", *GRADED, "reference", "finer"]:
             r = _load(cfg, g, w)
             if r is None:
                 continue
@@ -321,7 +321,7 @@ def cmd_report():
              "Machine: 2 cores, one run at a time, form cache warm.  `faithful` = preset `coarse` "
              "(BE, 100 steps/cycle, 4 cycles, dolfin Newton re-factorising every iteration); its time "
              "and the lever-alone times are MEASURED PER STEP over the first 20 steps and EXTRAPOLATED "
-             "to the full run (marked *).  `fast` = the current preset `fast` (= candidate C below), `fast v1` = "
+             "to the full run (marked *).  `fast` = the current preset `fast` (= candidate C below with grade_z 0.5), `fast v1` = "
              "the preset before (8,192 cells, inner_rtol 1e-2, coupling_rtol 1e-6), full runs.  Reference = "
              f"`{REFERENCE[0]}` with {REFERENCE[1]} (2x mesh in each direction, 2x steps); "
              f"per case: {REFERENCE_CASE}.", "",
