@@ -328,7 +328,7 @@ PRESETS = {
                        cycles=4),
     # The fast path (issue 4): structured ~1e4 cells (12 fluid rows: the fluid rows are the second
     # error source after nz, and cheaper to refine; axial cells graded toward inlet and outlet,
-    # ends 1/3 of the middle: <P>/beta error down by 1.3-2.2x at no cost), BDF2, kept LU factors,
+    # ends 1/3 of the middle: <P>/beta error down by 1.25-2.3x at no cost), BDF2, kept LU factors,
     # coupling to 1e-4 with inexact inner solves (moves <P>/beta by < 6e-5), stop on cycle
     # convergence.  Chosen from the error budget (docs/simulation.md, bench/results/simulation.md).
     "fast": Numerics(mesh="structured", nz=256, ny_fluid=12, ny_solid=8, grade_z=0.5,
