@@ -129,7 +129,7 @@ def cmd_report(args):
     lines = ["# Stress grid (issue 6)", "",
              "Machine: 2 cores; produced by `bench/stress.py run` then `report`.  Preset `fast` unless "
              "stated (as of 2026-12-13 morning: 8,192-cell structured mesh, BDF2 50 steps/cycle, kept LU, "
-             "<= 4 cycles, stop at 1e-4; the preset has since moved to 12 fluid rows and looser "
+             "<= 4 cycles, stop at 1e-4; the preset has since moved to 12 fluid rows, axial grading and looser "
              "coupling, which changes <P>/beta by ~1e-3).  Wall times were taken with the second core "
              "busy (other benchmarks), so they are ~1.5-2x a quiet machine's.  Status: C = converged, R<k> = recovered (k steps redone with halved steps), "
              "F = failed; the number is rmse(<P>/beta vs the O(beta) theory).  `u` = not periodic "
