@@ -62,21 +62,25 @@ def add_simulate_parser(sub):
     return p
 
 
+# argparse dest -> Numerics field, for every numerics option (xdmf_phases is parsed separately)
+_NUMERICS_FLAGS = (("mesh", "mesh"), ("resolution", "resolution"), ("nz", "nz"),
+                   ("ny_fluid", "ny_fluid"), ("ny_solid", "ny_solid"), ("grade_z", "grade_z"),
+                   ("grade_y", "grade_y"), ("steps_per_cycle", "steps_per_cycle"),
+                   ("cycles", "cycles"), ("stop_tol", "stop_tol"), ("inlet", "inlet"),
+                   ("solid", "solid"), ("stations", "n_stations"),
+                   ("progress_every", "progress_every"), ("scheme", "scheme"), ("newton", "newton"),
+                   ("lu_method", "lu_method"), ("inner_rtol", "inner_rtol"),
+                   ("checkpoint_every", "checkpoint_every"), ("max_retries", "max_retries"),
+                   ("init", "init"))
+
+
 def _numerics(args):
     from .case import PRESETS, preset
     from .cli import CLIError
     if args.preset not in PRESETS:
         raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {args.preset!r})")
     kw = {}
-    for flag, field in (("mesh", "mesh"), ("resolution", "resolution"), ("nz", "nz"),
-                        ("ny_fluid", "ny_fluid"), ("ny_solid", "ny_solid"),
-                        ("steps_per_cycle", "steps_per_cycle"), ("cycles", "cycles"),
-                        ("stop_tol", "stop_tol"), ("inlet", "inlet"), ("solid", "solid"),
-                        ("stations", "n_stations"), ("progress_every", "progress_every"),
-                        ("scheme", "scheme"), ("newton", "newton"), ("lu_method", "lu_method"),
-                        ("inner_rtol", "inner_rtol"), ("checkpoint_every", "checkpoint_every"),
-                        ("max_retries", "max_retries"), ("init", "init"), ("grade_z", "grade_z"),
-                        ("grade_y", "grade_y")):
+    for flag, field in _NUMERICS_FLAGS:
         v = getattr(args, flag)
         if v is not None:
             kw[field] = v
@@ -105,10 +109,8 @@ def _case(args):
                                    **kw)
 
 
-_CASE_AND_NUMERICS = ("Wo", "gamma", "beta", "nu", "eps", "mesh", "resolution", "nz", "ny_fluid",
-                      "ny_solid", "steps_per_cycle", "cycles", "stop_tol", "scheme", "newton",
-                      "lu_method", "inner_rtol", "inlet", "solid", "stations", "xdmf_phases",
-                      "progress_every", "checkpoint_every", "max_retries", "init", "grade_z", "grade_y", "out")
+_CASE_AND_NUMERICS = ("Wo", "gamma", "beta", "nu", "eps", "xdmf_phases", "out",
+                      *(flag for flag, _ in _NUMERICS_FLAGS))
 
 
 # Numerics fields that may differ on --resume (alefsi.checkpoint.NON_ARITHMETIC)

@@ -76,11 +76,6 @@ def _mshr(case, numerics):
     return mshr.generate_mesh(domain, numerics.resolution)
 
 
-def _isum(mesh, n) -> int:
-    from .parallel import Par
-    return Par(mesh.mpi_comm()).isum(n)
-
-
 def build_mesh(case, numerics) -> ChannelMesh:
     """Mesh of the reference domain with cell and facet markers (raises if not conforming at y=h0)."""
     import dolfin
@@ -88,13 +83,15 @@ def build_mesh(case, numerics) -> ChannelMesh:
         raise ValueError("mshr meshes are generated serially: use mesh='structured' (--mesh structured) "
                          "under MPI")
     mesh = _structured(case, numerics) if numerics.mesh == "structured" else _mshr(case, numerics)
+    from .parallel import Par
+    par = Par(mesh.mpi_comm())                  # under MPI a rank may hold no facet of a boundary
     h0, b0, l = case.h0, case.b0, case.length
     tol = 1e-8 * max(l, h0 + b0)
     xy = mesh.coordinates()
     cv = mesh.cells()
     ymin, ymax = xy[cv, 1].min(axis=1), xy[cv, 1].max(axis=1)
     bad = np.nonzero((ymin < h0 - tol) & (ymax > h0 + tol))[0]
-    if _isum(mesh, bad.size):
+    if par.isum(bad.size):
         raise RuntimeError(f"mesh is not conforming at the interface y = h0: {bad.size} cells cross it")
     cells = dolfin.MeshFunction("size_t", mesh, 2, 0)
     ymid = xy[cv, 1].mean(axis=1)
@@ -120,8 +117,6 @@ def build_mesh(case, numerics) -> ChannelMesh:
     marks[horiz & (np.abs(y - h0) < tol)] = Ids.INTERFACE
     facets = dolfin.MeshFunction("size_t", mesh, 1, 0)
     facets.array()[:] = marks
-    from .parallel import Par
-    par = Par(mesh.mpi_comm())                  # under MPI a rank may hold no facet of a boundary
     for name in ("INLET", "OUTLET", "BOTTOM", "SOLID_LEFT", "SOLID_RIGHT", "SOLID_TOP", "INTERFACE"):
         if par.isum(np.sum(marks == getattr(Ids, name))) == 0:
             raise RuntimeError(f"no facets marked {name}: check the geometry (h0={h0}, b0={b0}, l={l})")
