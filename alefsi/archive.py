@@ -28,7 +28,8 @@ import numpy as np
 
 from .sampling import cycle_mean, first_harmonic
 
-__all__ = ["Reduced", "reduce_published", "write_bundle", "read_bundle", "reduce_run_dir", "BUNDLE_VERSION"]
+__all__ = ["Reduced", "reduce_published", "write_bundle", "read_bundle", "reduce_run_dir", "load_any",
+           "BUNDLE_VERSION"]
 
 BUNDLE_VERSION = 1
 _STEP = re.compile(r"^(pmean|dispdata|qin)(\d+)\.csv$")
@@ -165,21 +166,3 @@ def load_any(path, **published_kw) -> Reduced:
     if (p / "summary.json").exists():
         return reduce_run_dir(p)
     return reduce_published(p, **published_kw)
-
-
-def differences(a: Reduced, b: Reduced) -> dict:
-    """RMS differences of every reduction, on a's stations (b interpolated)."""
-    on_a = lambda y: np.interp(a.Z, b.Z, y)
-    rms = lambda x: float(np.sqrt(np.mean(np.abs(x) ** 2)))
-    return {"P0 (first harmonic of P/p0)": rms(a.P0 - (on_a(b.P0.real) + 1j * on_a(b.P0.imag))),
-            "P1 = <P>/beta": rms(a.P1 - on_a(b.P1)),
-            "U_Y at T=0": rms(a.UY_T0 - on_a(b.UY_T0)), "U_Z at T=0": rms(a.UZ_T0 - on_a(b.UZ_T0)),
-            "<U_Y>/beta": rms(a.UY1 - on_a(b.UY1)), "<U_Z>/beta": rms(a.UZ1 - on_a(b.UZ1))}
-
-
-def theory_reduced(d, Z) -> Reduced:
-    """The theory's counterparts of every reduction for the Dimensionless set d."""
-    import theory
-    th = theory.for_case(d, Z=np.asarray(Z, dtype=float))
-    return Reduced(Z=th["Z"], P0=th["P0a"], P1=th["P1"], UY1=th["UY1"], UZ1=th["UZ1"],
-                   UY_T0=np.real(th["UY0a"]), UZ_T0=np.real(th["UZ0a"]), meta={"source": "theory"})

@@ -16,7 +16,8 @@ from typing import Optional, Tuple
 from theory.params import (PAPER, Dimensionless, PhysicalCase, check_poisson, check_positive,
                            compliances, paper_eps, paper_physical)
 
-__all__ = ["Case", "Numerics", "PRESETS", "preset", "PAPER_RHO_S_SCALED"]
+__all__ = ["Case", "Numerics", "PRESETS", "preset", "PAPER_RHO_S_SCALED", "MESH_KINDS", "INLET_MODES",
+           "SOLID_LAWS", "SCHEMES", "NEWTONS", "LU_METHODS", "INITS"]
 
 # The paper's solid density 1000 kg/m^3 in scaled units rho_s h0^2 omega / mu_f.
 PAPER_RHO_S_SCALED = PAPER.rho_s * PAPER.h0 ** 2 * PAPER.omega / PAPER.mu_f
@@ -174,18 +175,37 @@ def _check_same_groups(a: Dimensionless, b: Dimensionless, rtol: float = 1e-9) -
 
 
 # --------------------------------------------------------------------------- numerics
-_MESH_KINDS = ("structured", "mshr")
-_INLET_MODES = ("neumann", "dirichlet-p")
-_SOLID_LAWS = ("neohookean", "svk")
-_SCHEMES = ("be", "bdf2")
-_NEWTONS = ("faithful", "reuse-lu")
-_LU_METHODS = ("mumps", "umfpack", "superlu", "petsc", "default")
-_INITS = ("rest", "theory")
+MESH_KINDS = ("structured", "mshr")
+INLET_MODES = ("neumann", "dirichlet-p")
+SOLID_LAWS = ("neohookean", "svk")
+SCHEMES = ("be", "bdf2")
+NEWTONS = ("faithful", "reuse-lu")
+LU_METHODS = ("mumps", "umfpack", "superlu", "petsc", "default")
+INITS = ("rest", "theory")
+
+
+def _phases(text: str) -> tuple:
+    """'0,1.2566' -> (0.0, 1.2566) (the --xdmf-phases flag)."""
+    try:
+        return tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise ValueError(f"cannot read {text!r}: use comma-separated phases, e.g. 0,1.2566") from None
+
+
+def _cli(help: str, flag: str = None, choices=None, parse=None) -> dict:
+    """Field metadata: the field is a flag of `alefsi simulate` (alefsi.cli_simulate builds the
+    options from it; flag defaults to --field-name)."""
+    return {"cli": {"help": help, "flag": flag, "choices": choices, "parse": parse}}
+
+
+def _f(default, *args, **kw):
+    return field(default=default, metadata=_cli(*args, **kw))
 
 
 @dataclass(frozen=True)
 class Numerics:
-    """Discretisation and solver settings (validated).
+    """Discretisation and solver settings (validated).  Fields with CLI metadata are flags of
+    `alefsi simulate` (adding a field here adds the flag).
 
     mesh: "structured" (RectangleMesh mapped so that ny_fluid rows fill the fluid, ny_solid the solid)
           or "mshr" (unstructured, solid as a fitted subdomain; `resolution` = mshr resolution).
@@ -210,54 +230,62 @@ class Numerics:
             (inexact block Gauss-Seidel); the step still ends only on the coupling test, so the
             converged state satisfies the same criterion.  None keeps newton_rtol for every solve.
     """
-    mesh: str = "structured"
-    resolution: int = 100
-    nz: int = 320
-    ny_fluid: int = 8
-    ny_solid: int = 8
-    steps_per_cycle: int = 100
-    cycles: int = 4
-    stop_tol: Optional[float] = None
-    inlet: str = "neumann"
-    solid: str = "neohookean"
+    mesh: str = _f("structured", "mesh kind: structured (anisotropic rows) or mshr (unstructured)",
+                   choices=MESH_KINDS)
+    resolution: int = _f(100, "mshr resolution (implies --mesh mshr unless --mesh is given)")
+    nz: int = _f(320, "structured mesh: cells along Z")
+    ny_fluid: int = _f(8, "structured mesh: rows in the fluid")
+    ny_solid: int = _f(8, "structured mesh: rows in the solid")
+    steps_per_cycle: int = _f(100, "time steps per oscillation cycle")
+    cycles: int = _f(4, "cycles to run (at most, with --stop-tol)")
+    stop_tol: Optional[float] = _f(None, "stop when max_Z |<P>_c - <P>_(c-1)|/p0 < tol")
+    inlet: str = _f("neumann", "inlet condition: traction p_in n (the paper's text) or, in addition, "
+                    "Dirichlet p = p_in (the published scripts')", choices=INLET_MODES)
+    solid: str = _f("neohookean", "solid law", choices=SOLID_LAWS)
     coupling_rtol: float = 1e-6
     coupling_atol: float = 1e-10
     coupling_max_iter: int = 30
     newton_rtol: float = 1e-8
     newton_atol: float = 1e-10
     newton_max_iter: int = 20
-    n_stations: int = 201
-    xdmf_phases: Tuple[float, ...] = ()
-    progress_every: int = 0          # 0: one line per cycle
+    n_stations: int = _f(201, "sampling stations along Z", flag="--stations")
+    xdmf_phases: Tuple[float, ...] = _f((), "comma-separated phases T in [0, 2pi) for full XDMF "
+                                        "fields (every cycle)", parse=_phases)
+    progress_every: int = _f(0, "progress line every N steps (0: one line per cycle)")
     linear_solver: str = "default"
     C_I: float = 36.0                # inverse-estimate constant of the stabilisation (linear triangles)
     quadrature_degree: int = 2       # exact for the P1 mass terms; nonlinear laws would otherwise get ~8
-    scheme: str = "be"
-    newton: str = "faithful"
-    lu_method: str = "mumps"
+    scheme: str = _f("be", "time scheme (be: the paper's backward Euler)", choices=SCHEMES)
+    newton: str = _f("faithful", "Newton: faithful (new LU every iteration) or reuse-lu (kept LU "
+                     "factors)", choices=NEWTONS)
+    lu_method: str = _f("mumps", "LU package for --newton reuse-lu", choices=LU_METHODS)
     refactor_ratio: float = 0.3
-    inner_rtol: Optional[float] = None   # None: Newton blocks to newton_rtol (the paper's logic)
-    init: str = "rest"
-    grade_z: float = 0.0             # structured: axial cells graded toward inlet/outlet (alefsi.mesh.grade)
-    grade_y: float = 0.0             # structured: fluid rows graded toward the walls y = 0, h0
-    checkpoint_every: Optional[int] = None   # None: once per cycle; 0: never
-    max_retries: int = 3
+    inner_rtol: Optional[float] = _f(None, "residual reduction of each Newton solve inside a "
+                                     "coupling iteration")
+    init: str = _f("rest", "start from rest (the paper's) or from the theory's periodic primary "
+                   "state", choices=INITS)
+    grade_z: float = _f(0.0, "structured mesh: axial grading toward inlet/outlet, a in [0, 1) (end "
+                        "cells (1-a)/(1+a) of the middle ones)")
+    grade_y: float = _f(0.0, "structured mesh: fluid rows graded toward the walls, a in [0, 1)")
+    checkpoint_every: Optional[int] = _f(None, "steps between checkpoints (default: once per cycle; "
+                                         "0: none)")
+    max_retries: int = _f(3, "time-step halvings tried on a failed step before giving up")
 
     def __post_init__(self):
-        if self.mesh not in _MESH_KINDS:
-            raise ValueError(f"mesh must be one of {_MESH_KINDS} (got {self.mesh!r})")
-        if self.inlet not in _INLET_MODES:
-            raise ValueError(f"inlet must be one of {_INLET_MODES} (got {self.inlet!r})")
-        if self.solid not in _SOLID_LAWS:
-            raise ValueError(f"solid must be one of {_SOLID_LAWS} (got {self.solid!r})")
-        if self.scheme not in _SCHEMES:
-            raise ValueError(f"scheme must be one of {_SCHEMES} (got {self.scheme!r})")
-        if self.newton not in _NEWTONS:
-            raise ValueError(f"newton must be one of {_NEWTONS} (got {self.newton!r})")
-        if self.init not in _INITS:
-            raise ValueError(f"init must be one of {_INITS} (got {self.init!r})")
-        if self.lu_method not in _LU_METHODS:
-            raise ValueError(f"lu_method must be one of {_LU_METHODS} (got {self.lu_method!r})")
+        if self.mesh not in MESH_KINDS:
+            raise ValueError(f"mesh must be one of {MESH_KINDS} (got {self.mesh!r})")
+        if self.inlet not in INLET_MODES:
+            raise ValueError(f"inlet must be one of {INLET_MODES} (got {self.inlet!r})")
+        if self.solid not in SOLID_LAWS:
+            raise ValueError(f"solid must be one of {SOLID_LAWS} (got {self.solid!r})")
+        if self.scheme not in SCHEMES:
+            raise ValueError(f"scheme must be one of {SCHEMES} (got {self.scheme!r})")
+        if self.newton not in NEWTONS:
+            raise ValueError(f"newton must be one of {NEWTONS} (got {self.newton!r})")
+        if self.init not in INITS:
+            raise ValueError(f"init must be one of {INITS} (got {self.init!r})")
+        if self.lu_method not in LU_METHODS:
+            raise ValueError(f"lu_method must be one of {LU_METHODS} (got {self.lu_method!r})")
         if not (0.0 < self.refactor_ratio < 1.0):
             raise ValueError(f"refactor_ratio must lie in (0, 1) (got {self.refactor_ratio!r})")
         for name, lo in (("resolution", 4), ("nz", 2), ("ny_fluid", 1), ("ny_solid", 1),

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import CheckpointError
 from .io import json_default, write_json_atomic, write_npz_atomic
 
 __all__ = ["STATE_FIELDS", "NON_ARITHMETIC", "run_key", "write_run_input", "read_run_input", "save_checkpoint",
@@ -28,10 +29,6 @@ RUN_INPUT = "run.json"
 # the solver's time levels (FSISolver attribute names)
 STATE_FIELDS = ("vp", "vp_old", "vp_old2", "uhat", "uhat_old", "uhat_old2")
 FORMAT = 1
-
-
-class CheckpointError(ValueError):
-    """A checkpoint or run.json that cannot be used to resume (missing, other inputs, corrupt)."""
 
 
 # Numerics fields that do not change the arithmetic of a successful step (a resume may change them)

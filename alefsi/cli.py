@@ -9,9 +9,8 @@ import argparse
 import json
 import sys
 
-
-class CLIError(Exception):
-    """A usage error: printed as one line, exit code 2."""
+from .errors import CLIError
+from .io import json_default
 
 
 # --------------------------------------------------------------------------- helpers
@@ -32,17 +31,6 @@ def parse_range(text: str):
         return np.array([float(text)])
     except ValueError:
         raise CLIError(f"cannot read {text!r}: use a number, a list 'a,b,c' or a range 'start:stop:count'")
-
-
-def _json_default(obj):
-    import numpy as np
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (np.floating, np.integer)):
-        return obj.item()
-    if isinstance(obj, complex):
-        return [obj.real, obj.imag]
-    raise TypeError(f"not JSON serialisable: {type(obj)}")
 
 
 # --------------------------------------------------------------------------- theory commands
@@ -140,7 +128,7 @@ def _cmd_theory_streaming(args):
                "Q1": float(r.Q1), "Q1_slip": float(r.Q1_slip), "Q1_inertia": float(r.Q1_inertia),
                "Z": r.Z, "P1": r.P1}
         if args.json:
-            print(json.dumps(out, default=_json_default))
+            print(json.dumps(out, default=json_default))
         else:
             print(f"Wo={Wo[0]:g} gamma={gamma[0]:g} theta={theta[0]:.5g} vartheta={vartheta[0]:.5g} "
                   f"control={args.control} method={args.method}")
@@ -177,7 +165,7 @@ def _cmd_theory_primary(args):
            "P0a_re": r.P0a.real, "P0a_im": r.P0a.imag, "UY0a_re": r.UY0a.real, "UY0a_im": r.UY0a.imag,
            "UZ0a_re": r.UZ0a.real, "UZ0a_im": r.UZ0a.imag}
     if args.json:
-        print(json.dumps(out, default=_json_default))
+        print(json.dumps(out, default=json_default))
     else:
         _write_csv(args, ["Z", "P0a_re", "P0a_im", "UY0a_re", "UY0a_im", "UZ0a_re", "UZ0a_im"],
                    np.column_stack([r.Z, r.P0a.real, r.P0a.imag, r.UY0a.real, r.UY0a.imag,
@@ -199,7 +187,7 @@ def _cmd_theory_params(args):
                            + " (or use --paper WO GAMMA)")
         pc = PhysicalCase(**kw)
     print(json.dumps({"physical": pc.as_dict(), "dimensionless": pc.dimensionless().as_dict()},
-                     indent=2, default=_json_default))
+                     indent=2, default=json_default))
     return 0
 
 
@@ -212,11 +200,6 @@ def _add_simulate(sub):
 
 # --------------------------------------------------------------------------- figures
 QUICK_CASE = (2.0, 1.0)          # (Wo, gamma) of the one simulation in `reproduce --quick`
-# the paper's stated maxima; displacements also without the clamped-end layers (Z in [0.15, 0.85]),
-# which the theory does not model (paper Sec. V.A.2)
-PAPER_RMSE = {"rmse_P": 0.006, "rmse_UY0": 0.007, "rmse_UY0_interior": 0.007, "rmse_UZ0": 0.007,
-              "rmse_UZ0_interior": 0.007, "rmse_P1": 0.03, "rmse_UY1": 0.02, "rmse_UY1_interior": 0.02,
-              "rmse_UZ1": 0.02, "rmse_UZ1_interior": 0.02}
 
 
 def _add_figures(sub):
@@ -255,6 +238,7 @@ def _cmd_figure(args):
 
 
 def _rmse_table(rows):
+    from .compare import PAPER_RMSE
     lines = ["| run | quantity | RMSE theory vs simulation | paper | pass |", "|---|---|---|---|---|"]
     ok = True
     for label, rm in rows:
@@ -333,7 +317,7 @@ def _groups_of(red, case_arg):
 
 def _cmd_compare(args):
     from pathlib import Path
-    from . import archive
+    from . import archive, compare
     from theory.params import paper_physical
     src = Path(args.archive)
     if not src.exists():
@@ -347,14 +331,14 @@ def _cmd_compare(args):
                   steps_per_cycle=args.steps_per_cycle)
     red = archive.load_any(src, **kw)
     d = _groups_of(red, args.case)
-    th = archive.theory_reduced(d, red.Z)
+    th = compare.theory_reduced(d, red.Z)
     others = [("theory", th)]
     if args.against:
         others.append((args.against, archive.load_any(args.against)))
     print(f"archive {src} ({red.meta.get('layout')}): {red.Z.size} stations; "
           f"Wo={d.Wo:.4g} gamma={d.gamma:.4g} beta={d.beta:.4g}")
     cols = [name for name, _ in others]
-    diffs = [archive.differences(red, o) for _, o in others]
+    diffs = [compare.differences(red, o) for _, o in others]
     print("| RMS difference | " + " | ".join(f"vs {c}" for c in cols) + " |")
     print("|---|" + "---|" * len(cols))
     for key in diffs[0]:

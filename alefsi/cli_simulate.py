@@ -1,5 +1,36 @@
-"""`alefsi simulate` argument parsing. dolfin is imported only inside the command handler."""
+"""`alefsi simulate` argument parsing. dolfin is imported only inside the command handler.
+
+The numerics flags are built from the fields of alefsi.case.Numerics that carry CLI metadata (one
+table: the dataclass), so a new Numerics field is a new flag without touching this module.
+"""
 from __future__ import annotations
+
+import dataclasses
+import typing
+
+from .errors import CLIError
+
+
+def numerics_flags():
+    """(argparse dest, Numerics field, its CLI metadata) for every numerics flag."""
+    from .case import Numerics
+    out = []
+    for f in dataclasses.fields(Numerics):
+        meta = f.metadata.get("cli")
+        if meta is None:
+            continue
+        flag = meta["flag"] or "--" + f.name.replace("_", "-")
+        out.append((flag[2:].replace("-", "_"), f, meta))
+    return out
+
+
+def _arg_type(f, meta):
+    if meta["parse"] is not None:
+        return meta["parse"]
+    from .case import Numerics
+    t = typing.get_type_hints(Numerics)[f.name]
+    args = [a for a in typing.get_args(t) if a is not type(None)]
+    return args[0] if args else t
 
 
 def add_simulate_parser(sub):
@@ -15,43 +46,12 @@ def add_simulate_parser(sub):
     p.add_argument("--eps", type=float, default=None,
                    help="aspect ratio eps_f = eps_s (default: the paper's h0/l at this gamma)")
     p.add_argument("--preset", default="fast",
-                   help="numerics preset: fast (default: BDF2, kept LU factors, ~8e3 cells, stops on "
+                   help="numerics preset: fast (default: BDF2, kept LU factors, ~1e4 cells, stops on "
                         "cycle convergence), paper (the published, faithful setting), coarse, quick, tiny")
-    p.add_argument("--mesh", choices=["structured", "mshr"], default=None)
-    p.add_argument("--resolution", type=int, default=None,
-                   help="mshr resolution (implies --mesh mshr unless --mesh is given)")
-    p.add_argument("--nz", type=int, default=None, help="structured mesh: cells along Z")
-    p.add_argument("--ny-fluid", type=int, default=None, help="structured mesh: rows in the fluid")
-    p.add_argument("--ny-solid", type=int, default=None, help="structured mesh: rows in the solid")
-    p.add_argument("--grade-z", type=float, default=None,
-                   help="structured mesh: axial grading toward inlet/outlet, a in [0, 1) (end cells "
-                        "(1-a)/(1+a) of the middle ones)")
-    p.add_argument("--grade-y", type=float, default=None,
-                   help="structured mesh: fluid rows graded toward the walls, a in [0, 1)")
-    p.add_argument("--steps-per-cycle", type=int, default=None)
-    p.add_argument("--cycles", type=int, default=None)
-    p.add_argument("--stop-tol", type=float, default=None,
-                   help="stop when max_Z |<P>_c - <P>_(c-1)|/p0 < tol")
-    p.add_argument("--scheme", choices=["be", "bdf2"], default=None,
-                   help="time scheme (be: the paper's backward Euler)")
-    p.add_argument("--newton", choices=["faithful", "reuse-lu"], default=None,
-                   help="Newton: faithful (new LU every iteration) or reuse-lu (kept LU factors)")
-    p.add_argument("--lu-method", choices=["mumps", "umfpack", "superlu", "petsc", "default"],
-                   default=None, help="LU package for --newton reuse-lu")
-    p.add_argument("--inner-rtol", type=float, default=None,
-                   help="residual reduction of each Newton solve inside a coupling iteration")
-    p.add_argument("--init", choices=["rest", "theory"], default=None,
-                   help="start from rest (the paper's) or from the theory's periodic primary state")
-    p.add_argument("--inlet", choices=["neumann", "dirichlet-p"], default=None)
-    p.add_argument("--solid", choices=["neohookean", "svk"], default=None)
-    p.add_argument("--stations", type=int, default=None, help="sampling stations along Z (default 201)")
-    p.add_argument("--xdmf-phases", default=None,
-                   help="comma-separated phases T in [0, 2pi) for full XDMF fields (every cycle)")
-    p.add_argument("--progress-every", type=int, default=None, help="progress line every N steps")
-    p.add_argument("--checkpoint-every", type=int, default=None,
-                   help="steps between checkpoints (default: once per cycle; 0: none)")
-    p.add_argument("--max-retries", type=int, default=None,
-                   help="time-step halvings tried on a failed step before giving up (default 3)")
+    for dest, f, meta in numerics_flags():
+        p.add_argument("--" + dest.replace("_", "-") if meta["flag"] is None else meta["flag"],
+                       dest=dest, type=_arg_type(f, meta), choices=meta["choices"], default=None,
+                       help=meta["help"])
     p.add_argument("--out", default=None, help="run directory (required unless --resume)")
     p.add_argument("--resume", metavar="DIR", default=None,
                    help="continue the killed (or failed) run in DIR from its checkpoint, with the "
@@ -62,35 +62,14 @@ def add_simulate_parser(sub):
     return p
 
 
-# argparse dest -> Numerics field, for every numerics option (xdmf_phases is parsed separately)
-_NUMERICS_FLAGS = (("mesh", "mesh"), ("resolution", "resolution"), ("nz", "nz"),
-                   ("ny_fluid", "ny_fluid"), ("ny_solid", "ny_solid"), ("grade_z", "grade_z"),
-                   ("grade_y", "grade_y"), ("steps_per_cycle", "steps_per_cycle"),
-                   ("cycles", "cycles"), ("stop_tol", "stop_tol"), ("inlet", "inlet"),
-                   ("solid", "solid"), ("stations", "n_stations"),
-                   ("progress_every", "progress_every"), ("scheme", "scheme"), ("newton", "newton"),
-                   ("lu_method", "lu_method"), ("inner_rtol", "inner_rtol"),
-                   ("checkpoint_every", "checkpoint_every"), ("max_retries", "max_retries"),
-                   ("init", "init"))
-
-
 def _numerics(args):
     from .case import PRESETS, preset
-    from .cli import CLIError
     if args.preset not in PRESETS:
         raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {args.preset!r})")
-    kw = {}
-    for flag, field in _NUMERICS_FLAGS:
-        v = getattr(args, flag)
-        if v is not None:
-            kw[field] = v
+    kw = {f.name: getattr(args, dest) for dest, f, _ in numerics_flags()
+          if getattr(args, dest) is not None}
     if args.resolution is not None and args.mesh is None:
         kw["mesh"] = "mshr"
-    if args.xdmf_phases:
-        try:
-            kw["xdmf_phases"] = tuple(float(x) for x in args.xdmf_phases.split(","))
-        except ValueError:
-            raise CLIError(f"--xdmf-phases: cannot read {args.xdmf_phases!r} (use e.g. 0,1.2566)")
     return preset(args.preset, **kw)        # Numerics validates (ValueError names the field)
 
 
@@ -109,44 +88,45 @@ def _case(args):
                                    **kw)
 
 
-_CASE_AND_NUMERICS = ("Wo", "gamma", "beta", "nu", "eps", "xdmf_phases", "out",
-                      *(flag for flag, _ in _NUMERICS_FLAGS))
-
-
-# Numerics fields that may differ on --resume (alefsi.checkpoint.NON_ARITHMETIC)
-RESUME_OVERRIDES = ("max_retries", "progress_every")
+def _resumed(args):
+    """(case, numerics, run dir) of --resume DIR, or None when DIR holds a complete run."""
+    from pathlib import Path
+    from .checkpoint import NON_ARITHMETIC, read_run_input
+    from .errors import CheckpointError
+    flags = {dest: f.name for dest, f, _ in numerics_flags()}
+    given = [f"--{k.replace('_', '-')}" for k in ("Wo", "gamma", "beta", "nu", "eps", "out", *flags)
+             if flags.get(k) not in NON_ARITHMETIC and getattr(args, k) is not None]
+    if given or args.preset != "fast":
+        raise CLIError(f"--resume takes the case and numerics from DIR/run.json; drop "
+                       f"{' '.join(given) or '--preset'}")
+    d = Path(args.resume)
+    if (d / "summary.json").is_file():
+        return None
+    try:
+        case, numerics = read_run_input(d)
+    except CheckpointError as exc:
+        raise CLIError(str(exc))
+    # settings that do not change the arithmetic may be changed on resume
+    over = {flags[k]: getattr(args, k) for k in flags
+            if flags[k] in NON_ARITHMETIC and getattr(args, k) is not None}
+    return case, (numerics.with_(**over) if over else numerics), d
 
 
 def _cmd_simulate(args):
     import json
-    from pathlib import Path
-    from .cli import CLIError
+    from .errors import CheckpointError, SolverError
     if args.resume is not None:
-        given = [f"--{k.replace('_', '-')}" for k in _CASE_AND_NUMERICS
-                 if k not in RESUME_OVERRIDES and getattr(args, k) is not None]
-        if given or args.preset != "fast":
-            raise CLIError(f"--resume takes the case and numerics from DIR/run.json; drop {' '.join(given) or '--preset'}")
-        from .checkpoint import CheckpointError, read_run_input
-        d = Path(args.resume)
-        if (d / "summary.json").is_file():
-            print(f"alefsi: {d} holds a complete run (summary.json); nothing to resume")
+        r = _resumed(args)
+        if r is None:
+            print(f"alefsi: {args.resume} holds a complete run (summary.json); nothing to resume")
             return 0
-        try:
-            case, numerics = read_run_input(d)
-        except CheckpointError as exc:
-            raise CLIError(str(exc))
-        # settings that do not change the arithmetic may be changed on resume
-        over = {k: getattr(args, k) for k in RESUME_OVERRIDES if getattr(args, k) is not None}
-        if over:
-            numerics = numerics.with_(**over)
-        out, resume = d, True
+        (case, numerics, out), resume = r, True
     else:
         missing = [f"--{k}" for k in ("Wo", "gamma", "out") if getattr(args, k) is None]
         if missing:
             raise CLIError(f"the following arguments are required: {', '.join(missing)} (or --resume DIR)")
         case, numerics, out, resume = _case(args), _numerics(args), args.out, False
-    from .checkpoint import CheckpointError
-    from .solver import SolverError, simulate        # imports dolfin lazily
+    from .timeloop import simulate        # imports dolfin lazily
     try:
         res = simulate(case, numerics, out=out, quiet=args.quiet, compare=not args.no_compare,
                        resume=resume)

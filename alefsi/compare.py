@@ -1,4 +1,5 @@
-"""Theory vs simulation (the RMSEs quoted in the paper's Results section).
+"""Comparisons: theory vs simulation (the RMSEs of the paper's Results section), and archives vs
+theory or each other (`alefsi compare`).  The one place of the paper's stated RMSE bounds.
 
     rmse_P     : P(Z,T)/p0 over every station and step of the last cycle vs Re[P0a(Z) e^{iT}]  (paper <= 0.006)
     rmse_UY0/UZ0: U_Y, U_Z at T = 0 (end of the last cycle) vs Re[UY0a], Re[UZ0a]             (paper <= 0.007)
@@ -10,9 +11,16 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["theory_curves", "rmse", "compare_with_theory", "INTERIOR"]
+__all__ = ["theory_curves", "rmse", "compare_with_theory", "INTERIOR", "PAPER_RMSE", "differences",
+           "theory_reduced"]
 
 INTERIOR = (0.15, 0.85)      # Z range of the "interior" RMSEs (clamping layers excluded)
+
+# the paper's stated maxima; displacements also without the clamped-end layers (Z in INTERIOR),
+# which the theory does not model (paper Sec. V.A.2)
+PAPER_RMSE = {"rmse_P": 0.006, "rmse_UY0": 0.007, "rmse_UY0_interior": 0.007, "rmse_UZ0": 0.007,
+              "rmse_UZ0_interior": 0.007, "rmse_P1": 0.03, "rmse_UY1": 0.02, "rmse_UY1_interior": 0.02,
+              "rmse_UZ1": 0.02, "rmse_UZ1_interior": 0.02}
 
 
 def rmse(a, b) -> float:
@@ -29,16 +37,15 @@ def theory_curves(d, Z) -> dict:
 
 
 def compare_with_theory(case, result) -> dict:
-    """RMSEs of a RunResult against the theory for case.groups (see module docstring)."""
+    """RMSEs of a RunResult (alefsi.results) against the theory for case.groups (module docstring)."""
     th = theory_curves(case.groups, result.Z)
-    spc = int(result.summary.get("numerics", {}).get("steps_per_cycle", 0)) or _spc(result)
+    spc = result.steps_per_cycle
     T = result.times[-spc:]
     P_th = np.real(th["P0a"][None, :] * np.exp(1j * T)[:, None])
     # T = 0 is the end of the last cycle (t = 2 pi N)
-    T_end = result.times[-1]
-    phase = np.exp(1j * T_end)
+    phase = np.exp(1j * result.times[-1])
     inner = (result.Z >= INTERIOR[0]) & (result.Z <= INTERIOR[1])
-    out = {
+    return {
         "rmse_P": rmse(result.P[-spc:], P_th),
         "rmse_UY0": rmse(result.UY_T0, np.real(th["UY0a"] * phase)),
         "rmse_UZ0": rmse(result.UZ_T0, np.real(th["UZ0a"] * phase)),
@@ -52,14 +59,29 @@ def compare_with_theory(case, result) -> dict:
         "rmse_UZ0_interior": rmse(result.UZ_T0[inner], np.real(th["UZ0a"] * phase)[inner]),
         "rmse_UY1_interior": rmse(result.UY1_sim[inner], th["UY1"][inner]),
         "rmse_UZ1_interior": rmse(result.UZ1_sim[inner], th["UZ1"][inner]),
-        "paper_max": {"rmse_P": 0.006, "rmse_UY0/UZ0": 0.007, "rmse_P1": 0.03, "rmse_UY1/UZ1": 0.02},
+        "paper_max": {"rmse_P": PAPER_RMSE["rmse_P"], "rmse_UY0/UZ0": PAPER_RMSE["rmse_UY0"],
+                      "rmse_P1": PAPER_RMSE["rmse_P1"], "rmse_UY1/UZ1": PAPER_RMSE["rmse_UY1"]},
         "theory": {"kappa": [th["kappa"].real, th["kappa"].imag], "P1": th["P1"], "Q1": th["Q1"],
                    "P0a_re": th["P0a"].real, "P0a_im": th["P0a"].imag, "UY1": th["UY1"],
                    "UZ1": th["UZ1"]},
     }
-    return out
 
 
-def _spc(result) -> int:
-    dt = result.times[1] - result.times[0]
-    return int(round(2 * np.pi / dt))
+# --------------------------------------------------------------------------- archives (alefsi compare)
+def differences(a, b) -> dict:
+    """RMS differences of every reduction of two alefsi.archive.Reduced, on a's stations (b
+    interpolated)."""
+    on_a = lambda y: np.interp(a.Z, b.Z, y)
+    rms = lambda x: float(np.sqrt(np.mean(np.abs(x) ** 2)))
+    return {"P0 (first harmonic of P/p0)": rms(a.P0 - (on_a(b.P0.real) + 1j * on_a(b.P0.imag))),
+            "P1 = <P>/beta": rms(a.P1 - on_a(b.P1)),
+            "U_Y at T=0": rms(a.UY_T0 - on_a(b.UY_T0)), "U_Z at T=0": rms(a.UZ_T0 - on_a(b.UZ_T0)),
+            "<U_Y>/beta": rms(a.UY1 - on_a(b.UY1)), "<U_Z>/beta": rms(a.UZ1 - on_a(b.UZ1))}
+
+
+def theory_reduced(d, Z):
+    """The theory's counterparts of every reduction (an alefsi.archive.Reduced) for Dimensionless d."""
+    from .archive import Reduced
+    th = theory_curves(d, Z)
+    return Reduced(Z=th["Z"], P0=th["P0a"], P1=th["P1"], UY1=th["UY1"], UZ1=th["UZ1"],
+                   UY_T0=np.real(th["UY0a"]), UZ_T0=np.real(th["UZ0a"]), meta={"source": "theory"})

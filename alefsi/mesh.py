@@ -33,13 +33,6 @@ class ChannelMesh:
     length: float
     kind: str
 
-    @property
-    def num_cells(self) -> int:
-        return self.mesh.num_cells()
-
-    def hmin(self) -> float:
-        return self.mesh.hmin()
-
 
 def _structured(case, numerics):
     import dolfin
@@ -79,9 +72,6 @@ def _mshr(case, numerics):
 def build_mesh(case, numerics) -> ChannelMesh:
     """Mesh of the reference domain with cell and facet markers (raises if not conforming at y=h0)."""
     import dolfin
-    if numerics.mesh == "mshr" and dolfin.MPI.size(dolfin.MPI.comm_world) > 1:
-        raise ValueError("mshr meshes are generated serially: use mesh='structured' (--mesh structured) "
-                         "under MPI")
     mesh = _structured(case, numerics) if numerics.mesh == "structured" else _mshr(case, numerics)
     from .parallel import Par
     par = Par(mesh.mpi_comm())                  # under MPI a rank may hold no facet of a boundary

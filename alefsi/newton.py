@@ -1,53 +1,142 @@
-"""Newton economy: a Newton solver that keeps its LU factorisation across iterations and steps.
+"""One Newton interface, two implementations.
 
-The fluid-structure nonlinearity is O(beta) ~ 3e-3, so the Jacobian changes little within a step
-and from one step to the next.  `ReusedLUNewton` is modified Newton with the EXACT residual: it
-factorises J once, reuses the factors while the residual contracts fast enough, and refactorises
-(assembling J at the current iterate) when the contraction ratio |r_k|/|r_{k-1}| exceeds
-`refactor_ratio`, when the factors are older than `max_age` solves, or on request (e.g. when dt
-changes).  The converged answer is the root of the same residual as with full Newton; only the path
-differs.  Failure (non-finite residual, no convergence in max_iter) raises NewtonError.
+`Newton` solves F(u) = 0 for a dolfin Function u with Dirichlet conditions `bcs`:
 
-Same interface as dolfin's NonlinearVariationalSolver where the time loop needs it: `solve()`
-returns (iterations, converged).
+    solve(residual_current=False) -> iterations   to |F| <= max(atol, rtol |F_0|); NewtonError else
+    residual() -> float         l2 norm of F at the current iterate, Dirichlet rows zeroed
+    probe(iterations)           that many full Newton iterations whatever the tolerances (the
+                                round-off level of the residual; never raises on non-convergence)
+    atol                        absolute tolerance (settable: the coupling scales it per step)
+    invalidate()                new Jacobian factors at the next solve (after dt changes)
+    factorizations              LU factorisations so far (None when every iteration factorises)
+
+`DolfinNewton` is dolfin's NonlinearVariationalSolver (the paper's and the published scripts'
+solver: a new LU factorisation every iteration).  `ReusedLUNewton` is modified Newton with the EXACT
+residual: the fluid-structure nonlinearity is O(beta) ~ 3e-3, so the Jacobian changes little within
+a step and from one step to the next; it factorises J once, reuses the factors while the residual
+contracts fast enough and refactorises (assembling J at the current iterate) when the contraction
+ratio |r_k|/|r_{k-1}| exceeds `refactor_ratio`, or on request.  The converged answer is the root of
+the same residual as with full Newton; only the path differs.  `make_newton` picks one from Numerics.
 """
 from __future__ import annotations
 
 import math
 
-__all__ = ["NewtonError", "ReusedLUNewton", "LU_METHODS"]
+import numpy as np
 
-LU_METHODS = ("mumps", "umfpack", "superlu", "petsc", "default")
+from .case import LU_METHODS
+from .errors import NewtonError
 
-
-class NewtonError(RuntimeError):
-    def __init__(self, msg, history):
-        self.history = list(history)
-        super().__init__(f"{msg}; residual history [{', '.join(f'{r:.3e}' for r in self.history)}]")
+__all__ = ["Newton", "DolfinNewton", "ReusedLUNewton", "make_newton", "NewtonError", "LU_METHODS"]
 
 
-class ReusedLUNewton:
-    """Modified Newton with a kept LU factorisation for F(u) = 0 with Dirichlet conditions `bcs`."""
+class Newton:
+    """The interface (see the module docstring); subclasses implement it."""
+    atol: float
+    factorizations = None
 
-    def __init__(self, F, J, u, bcs, *, form_compiler_parameters=None, lu_method="mumps",
-                 rtol=1e-8, atol=1e-10, max_iter=25, refactor_ratio=0.3, max_age=None):
+    def __init__(self, F, J, u, bcs, fcp):
         import dolfin
-        if lu_method not in LU_METHODS:
-            raise ValueError(f"lu_method must be one of {LU_METHODS} (got {lu_method!r})")
-        self.F, self.J, self.u = F, J, u
+        self.F, self.J, self.u, self.fcp = F, J, u, dict(fcp or {})
         self.bcs = list(bcs)
         self.bcs_hom = []
         for bc in self.bcs:
             h = dolfin.DirichletBC(bc)
             h.homogenize()
             self.bcs_hom.append(h)
-        self.fcp = form_compiler_parameters or {}
+        self.b = dolfin.PETScVector()
         # compiled once: dolfin.assemble(ufl_form) would re-wrap (and look up the JIT cache) per call
         self.F_form = dolfin.Form(F, form_compiler_parameters=self.fcp)
+
+    def residual(self) -> float:
+        import dolfin
+        dolfin.assemble(self.F_form, tensor=self.b)
+        self._zero_bc_rows(self.b)
+        return float(self.b.norm("l2"))
+
+    def _zero_bc_rows(self, b) -> None:
+        for bc in self.bcs_hom:
+            bc.apply(b)
+
+    def solve(self, residual_current: bool = False) -> int:
+        raise NotImplementedError
+
+    def probe(self, iterations: int) -> None:
+        raise NotImplementedError
+
+    def invalidate(self) -> None:
+        """Nothing kept between solves."""
+
+
+class DolfinNewton(Newton):
+    """dolfin's NonlinearVariationalSolver; criterion "residual" (dolfin's default) or "incremental"
+    (|du_k| <= rtol |du_0| or <= atol)."""
+
+    def __init__(self, F, J, u, bcs, fcp, *, rtol, atol, max_iter, linear_solver="default",
+                 criterion="residual"):
+        import dolfin
+        super().__init__(F, J, u, bcs, fcp)
+        problem = dolfin.NonlinearVariationalProblem(F, u, self.bcs, J, form_compiler_parameters=self.fcp)
+        self.solver = dolfin.NonlinearVariationalSolver(problem)
+        self.prm = prm = self.solver.parameters["newton_solver"]
+        prm["relative_tolerance"] = rtol
+        prm["absolute_tolerance"] = atol
+        prm["maximum_iterations"] = max_iter
+        prm["error_on_nonconvergence"] = True
+        prm["linear_solver"] = linear_solver
+        prm["convergence_criterion"] = criterion
+        prm["report"] = False
+
+    @property
+    def atol(self) -> float:
+        return self.prm["absolute_tolerance"]
+
+    @atol.setter
+    def atol(self, value: float) -> None:
+        self.prm["absolute_tolerance"] = value
+
+    def solve(self, residual_current: bool = False) -> int:
+        """dolfin assembles its own residual: `residual_current` is accepted and ignored."""
+        try:
+            its, converged = self.solver.solve()
+        except RuntimeError as exc:
+            lines = str(exc).strip().splitlines()
+            reason = next((ln for ln in lines if "Reason" in ln), lines[-1] if lines else "")
+            raise NewtonError(reason.strip()) from None
+        if not converged:
+            raise NewtonError("did not converge")
+        return int(its)
+
+    def probe(self, iterations: int) -> None:
+        import dolfin
+        prm = self.prm
+        keys = ("absolute_tolerance", "relative_tolerance", "maximum_iterations",
+                "error_on_nonconvergence")
+        saved = {k: prm[k] for k in keys}
+        prm["absolute_tolerance"], prm["relative_tolerance"] = 1e-300, 1e-300
+        prm["maximum_iterations"], prm["error_on_nonconvergence"] = iterations, False
+        level = dolfin.get_log_level()
+        dolfin.set_log_level(dolfin.LogLevel.ERROR)      # the probe stops at max iterations on purpose
+        try:
+            self.solver.solve()
+        finally:
+            for k in keys:
+                prm[k] = saved[k]
+            dolfin.set_log_level(dolfin.LogLevel(level) if isinstance(level, int) else level)
+
+
+class ReusedLUNewton(Newton):
+    """Modified Newton with a kept LU factorisation (see the module docstring)."""
+
+    def __init__(self, F, J, u, bcs, fcp=None, *, lu_method="mumps", rtol=1e-8, atol=1e-10,
+                 max_iter=25, refactor_ratio=0.3):
+        import dolfin
+        if lu_method not in LU_METHODS:
+            raise ValueError(f"lu_method must be one of {LU_METHODS} (got {lu_method!r})")
+        super().__init__(F, J, u, bcs, fcp)
         self.J_form = dolfin.Form(J, form_compiler_parameters=self.fcp)
         # Dirichlet rows, found once (pointwise conditions search the mesh on every apply); the
         # homogeneous conditions on residuals are then a cheap indexed assignment
-        import numpy as np
         rows = [np.fromiter(bc.get_boundary_values().keys(), dtype=np.intc) for bc in self.bcs]
         self.bc_rows = np.unique(np.concatenate(rows)) if rows else np.zeros(0, dtype=np.intc)
         if dolfin.MPI.size(u.function_space().mesh().mpi_comm()) > 1:
@@ -59,18 +148,16 @@ class ReusedLUNewton:
                 bc.apply(ones)
             self.bc_rows = np.nonzero(ones.get_local() == 0.0)[0].astype(np.intc)
         self.rtol, self.atol, self.max_iter = rtol, atol, max_iter
-        self.refactor_ratio, self.max_age = refactor_ratio, max_age
+        self.refactor_ratio = refactor_ratio
         self.A = dolfin.PETScMatrix()
-        self.b = dolfin.PETScVector()
         self.du = dolfin.PETScVector()
         self.lu = dolfin.PETScLUSolver(u.function_space().mesh().mpi_comm(), lu_method)
         self.fresh = False          # factors exist
-        self.age = 0                # solves since the last factorisation
-        self.n_factorizations = 0
+        self.factorizations = 0
         self.n_iterations = 0
+        self._r_current = None
 
     def invalidate(self) -> None:
-        """Force a new factorisation at the next solve (e.g. after changing dt)."""
         self.fresh = False
 
     def _factor(self) -> None:
@@ -81,41 +168,37 @@ class ReusedLUNewton:
         for bc in self.bcs_hom:
             bc.apply(self.A)
         self.lu.set_operator(self.A)
-        self.fresh, self.age = True, 0
-        self.n_factorizations += 1
+        self.fresh = True
+        self.factorizations += 1
+
+    def _zero_bc_rows(self, b) -> None:
+        if len(self.bc_rows):
+            b[self.bc_rows] = 0.0
 
     def residual(self) -> float:
-        """Assemble F at the current iterate (Dirichlet rows zeroed) and return its l2 norm."""
-        import dolfin
-        dolfin.assemble(self.F_form, tensor=self.b)
-        if len(self.bc_rows):
-            self.b[self.bc_rows] = 0.0
-        self._r_current = float(self.b.norm("l2"))
+        self._r_current = super().residual()
         return self._r_current
 
-    def solve(self, residual_current: bool = False):
-        """Newton to |F| <= max(atol, rtol |F_0|).  residual_current=True: the caller guarantees that
-        the last `residual()` call was made at the current iterate, which already satisfies the
-        Dirichlet conditions (saves one assembly)."""
+    def _start(self, residual_current: bool) -> float:
+        if residual_current and self._r_current is not None:
+            return self._r_current
+        for bc in self.bcs:
+            bc.apply(self.u.vector())
+        return self.residual()
+
+    def _iterate(self, r: float, tol: float, max_iter: int, refactor_always: bool) -> int:
+        """Newton iterations from residual norm r until |F| <= tol; NewtonError after max_iter."""
         x = self.u.vector()
-        if residual_current and getattr(self, "_r_current", None) is not None:
-            r = self._r_current
-        else:
-            for bc in self.bcs:
-                bc.apply(x)
-            r = self.residual()
         history = [r]
         if not math.isfinite(r):
             raise NewtonError("residual is not finite", history)
-        tol = max(self.atol, self.rtol * r)
         if r <= tol:
-            return 0, True
+            return 0
         prev = r
-        for k in range(1, self.max_iter + 1):
-            if not self.fresh or (self.max_age is not None and self.age >= self.max_age):
+        for k in range(1, max_iter + 1):
+            if refactor_always or not self.fresh:
                 self._factor()
             self.lu.solve(self.du, self.b)
-            self.age += 1
             x.axpy(-1.0, self.du)
             r = self.residual()
             history.append(r)
@@ -123,8 +206,32 @@ class ReusedLUNewton:
             if not math.isfinite(r):
                 raise NewtonError("residual is not finite", history)
             if r <= tol:
-                return k, True
+                return k
             if r > self.refactor_ratio * prev:
                 self.fresh = False             # slow contraction: new Jacobian next iteration
             prev = r
-        raise NewtonError(f"no convergence in {self.max_iter} iterations (tol {tol:.3e})", history)
+        raise NewtonError(f"no convergence in {max_iter} iterations (tol {tol:.3e})", history)
+
+    def solve(self, residual_current: bool = False) -> int:
+        """residual_current=True: the caller guarantees that the last `residual()` call was made at
+        the current iterate, which already satisfies the Dirichlet conditions (saves one assembly)."""
+        r = self._start(residual_current)
+        return self._iterate(r, max(self.atol, self.rtol * r), self.max_iter, refactor_always=False)
+
+    def probe(self, iterations: int) -> None:
+        """Full Newton (a new Jacobian every iteration); the last factors are kept."""
+        try:
+            self._iterate(self._start(False), 1e-300, iterations, refactor_always=True)
+        except NewtonError:
+            pass                          # stops at `iterations` on purpose; the caller checks
+
+
+def make_newton(numerics, F, J, u, bcs, fcp, *, rtol, atol, criterion="residual") -> Newton:
+    """The Newton of `numerics.newton`: "faithful" (DolfinNewton) or "reuse-lu" (ReusedLUNewton;
+    it always tests the residual, whatever `criterion`)."""
+    if numerics.newton == "reuse-lu":
+        return ReusedLUNewton(F, J, u, bcs, fcp, lu_method=numerics.lu_method, rtol=rtol, atol=atol,
+                              max_iter=numerics.newton_max_iter,
+                              refactor_ratio=numerics.refactor_ratio)
+    return DolfinNewton(F, J, u, bcs, fcp, rtol=rtol, atol=atol, max_iter=numerics.newton_max_iter,
+                        linear_solver=numerics.linear_solver, criterion=criterion)

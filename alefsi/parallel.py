@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["Par"]
+__all__ = ["Par", "check_mpi"]
 
 
 class Par:
@@ -66,3 +66,19 @@ class Par:
             return vec.get_local()
         l2g = function.function_space().dofmap().tabulate_local_to_global_dofs()
         return vec.gather(l2g.astype(np.intc))
+
+
+def check_mpi(numerics, nranks: int, resume: bool = False) -> None:
+    """Every restriction of a run under MPI, in one place (ValueError naming the flag)."""
+    if nranks <= 1:
+        return
+    if numerics.mesh == "mshr":
+        raise ValueError("mshr meshes are generated serially: use mesh='structured' (--mesh structured) "
+                         "under MPI")
+    if numerics.newton == "reuse-lu" and numerics.lu_method != "mumps":
+        raise ValueError(f"lu_method {numerics.lu_method!r} is a serial LU package: under MPI use "
+                         f"lu_method='mumps' (--lu-method mumps)")
+    if resume:
+        raise ValueError("resume is serial only (checkpoints are not written under MPI)")
+    if numerics.xdmf_phases:
+        raise ValueError("xdmf_phases (full-field XDMF output) is serial only: drop it under MPI")

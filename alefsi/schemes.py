@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["TimeScheme", "SCHEMES", "scheme"]
+__all__ = ["TimeScheme", "SCHEMES", "scheme", "time_derivative", "solid_displacement"]
 
 
 @dataclass(frozen=True)
@@ -44,6 +44,22 @@ SCHEMES = {
     "be": TimeScheme("be", (1.0, -1.0, 0.0), 1),
     "bdf2": TimeScheme("bdf2", (1.5, -2.0, 0.5), 2, startup="be"),
 }
+
+
+def time_derivative(a, dt, f, f_n, f_nm1):
+    """df/dt at t_{n+1} ~ (a0 f^{n+1} + a1 f^n + a2 f^{n-1}) / dt  (UFL expressions or arrays)."""
+    a0, a1, a2 = a
+    return (a0 * f + a1 * f_n + a2 * f_nm1) / dt
+
+
+def solid_displacement(a, dt, v, u_n, u_nm1):
+    """u_s^{n+1} from the kinematic relation v = du_s/dt|_X discretised with the same coefficients:
+    u_s = (dt v - a1 u^n - a2 u^{n-1}) / a0 (backward Euler: u^n + dt v, the paper's update).
+
+    The one place of this formula: the solid residual (UFL) and the mesh-motion Dirichlet data
+    (numpy arrays of dof values) both use it."""
+    a0, a1, a2 = a
+    return (dt * v - a1 * u_n - a2 * u_nm1) / a0
 
 
 def scheme(name: str) -> TimeScheme:

@@ -1,4 +1,7 @@
-"""The time loop of one run: steps, step recovery, checkpoints, cycle stop, reductions, outputs.
+"""The run of one case: steps, step recovery, checkpoints, cycle stop, reductions, outputs.
+
+Public API: `simulate(case, numerics=None, out=None, quiet=False, compare=True, resume=False)
+-> RunResult` and `resume(run_dir)`.
 
 Per step n (t_n = n dt):
   1. the state before the step is kept in memory;
@@ -15,15 +18,54 @@ Per step n (t_n = n dt):
 """
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 
-from .case import Numerics, PRESETS
-from .solver import FSISolver, RunResult, SolverError
+from .case import Case, Numerics, preset
+from .errors import CheckpointError, SolverError
+from .results import RunResult, build_summary, reduce_series
 
-__all__ = ["run"]
+__all__ = ["simulate", "resume"]
+
+
+def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,
+             compare: bool = True, resume: bool = False) -> RunResult:
+    """Run the ALE-FSI model for `case` with `numerics` (default: preset 'fast', as the CLI).
+
+    out: run directory (run.json, summary.json, series.npz, snapshot_T0.npz, run.log, checkpoint.npz
+         while running, fields*.xdmf if asked); None writes nothing.
+    compare: add theory-vs-simulation RMSEs (alefsi.compare) to the summary.
+    resume: continue the killed run in `out` from its checkpoint (case and numerics must be those of
+         its run.json; `alefsi.resume(out)` reads them for you)."""
+    import dolfin
+    from .io import RunDir
+    from .parallel import check_mpi
+    if not isinstance(case, Case):
+        raise TypeError(f"case must be an alefsi.case.Case (got {type(case).__name__})")
+    num = preset("fast") if numerics is None else numerics
+    if not isinstance(num, Numerics):
+        raise TypeError(f"numerics must be an alefsi.case.Numerics (got {type(num).__name__})")
+    if resume and out is None:
+        raise ValueError("resume=True needs the run directory (out)")
+    dolfin.set_log_level(dolfin.LogLevel.WARNING)
+    check_mpi(num, dolfin.MPI.size(dolfin.MPI.comm_world), resume)
+    root = dolfin.MPI.rank(dolfin.MPI.comm_world) == 0
+    # under MPI only rank 0 writes and prints; all ranks compute the same reduced outputs
+    rd = RunDir(out, quiet=quiet) if out is not None and root else None
+    quiet = quiet or not root
+    try:
+        return _Run(case, num, rd, quiet, compare).execute(resume)
+    finally:
+        if rd is not None:
+            rd.close()
+
+
+def resume(run_dir, quiet: bool = False, compare: bool = True) -> RunResult:
+    """Continue a killed run from run_dir/checkpoint.npz with the inputs of run_dir/run.json."""
+    from .checkpoint import read_run_input
+    case, num = read_run_input(run_dir)
+    return simulate(case, num, out=run_dir, quiet=quiet, compare=compare, resume=True)
 
 
 class _Series:
@@ -42,43 +84,14 @@ class _Series:
     def load(self, arrays: dict, n: int) -> None:
         for k in self.names:
             if k not in arrays or len(arrays[k]) != n:
-                from .checkpoint import CheckpointError
                 raise CheckpointError(f"checkpoint series {k!r} missing or of the wrong length")
             getattr(self, k)[:n] = arrays[k]
 
 
-def run(case, numerics=None, out=None, quiet=False, compare=True, resume=False) -> RunResult:
-    import dolfin
-    from .case import Case
-    from .io import RunDir
-    if not isinstance(case, Case):
-        raise TypeError(f"case must be an alefsi.case.Case (got {type(case).__name__})")
-    num = PRESETS["coarse"] if numerics is None else numerics
-    if not isinstance(num, Numerics):
-        raise TypeError(f"numerics must be an alefsi.case.Numerics (got {type(num).__name__})")
-    if resume and out is None:
-        raise ValueError("resume=True needs the run directory (out)")
-    dolfin.set_log_level(dolfin.LogLevel.WARNING)
-    nranks = dolfin.MPI.size(dolfin.MPI.comm_world)
-    if resume and nranks > 1:
-        raise ValueError("resume is serial only (checkpoints are not written under MPI)")
-    if num.xdmf_phases and nranks > 1:
-        raise ValueError("xdmf_phases (full-field XDMF output) is serial only: drop it under MPI")
-    root = dolfin.MPI.rank(dolfin.MPI.comm_world) == 0
-    # under MPI only rank 0 writes and prints; all ranks compute the same reduced outputs
-    rd = RunDir(out, quiet=quiet) if out is not None and root else None
-    quiet = quiet or not root
-    try:
-        return _Run(case, num, rd, quiet, compare).execute(resume)
-    finally:
-        if rd is not None:
-            rd.close()
-
-
 class _Run:
     def __init__(self, case, num, rd, quiet, compare):
-        self.case, self.num, self.rd, self.quiet, self.compare = case, num, rd, quiet, compare
         from .checkpoint import run_key
+        self.case, self.num, self.rd, self.quiet, self.compare = case, num, rd, quiet, compare
         self.key = run_key(case, num)
         self.recoveries = []
         self.cycle_change = []
@@ -95,20 +108,17 @@ class _Run:
 
     # ------------------------------------------------------------------ set-up
     def execute(self, resume: bool) -> RunResult:
-        from .checkpoint import CHECKPOINT, load_checkpoint, write_run_input
+        from .checkpoint import write_run_input
         from .sampling import Sampler
+        from .solver import FSISolver
         from .validate import resolution_warnings
         case, num, rd = self.case, self.num, self.rd
-        t_start = time.time()
+        self.t_start = time.time()
         self.resolution = resolution_warnings(case, num)      # before any mesh is built
         for msg in self.resolution:
             self.log(f"[alefsi] warning: {msg}")
         if rd is not None and not resume:
-            # outputs of an earlier run here must not look like this run's
-            for name in ("summary.json", CHECKPOINT, "series.npz", "snapshot_T0.npz"):
-                if (rd.path / name).exists():
-                    (rd.path / name).unlink()
-                    self.log(f"[alefsi] removed {name} of an earlier run in {rd.path}")
+            self._clear_earlier_outputs()
             write_run_input(rd.path, case, num)
         self.solver = solver = FSISolver(case, num)
         if not solver.par.serial and num.checkpoint_interval:
@@ -118,29 +128,43 @@ class _Run:
         self.series = _Series(num.n_steps, num.n_stations)
         n_start = 0
         if resume:
-            n_start, state, arrays, info = load_checkpoint(rd.path, self.key, solver.state_sizes())
-            solver.set_state(state)
-            solver.invalidate()                # as the uninterrupted run did after writing it
-            solver.set_counters(info.get("factorizations", {}))
-            self.series.load(arrays, n_start)
-            self.cycle_change = list(info.get("cycle_change", []))
-            self.recoveries = list(info.get("recoveries", []))
-            self.checkpoints = int(info.get("checkpoints", 0))
-            self.min_det_F = float(info.get("min_det_F", float("inf")))
-            self.loop_time_before = float(info.get("loop_time_s", 0.0))
-            self.resumed_from = n_start
-            rd.fields_name = f"fields_resumed_step{n_start}.xdmf"
-            for tmp in rd.path.glob(".*.tmp"):                # half-written files of the killed run
-                tmp.unlink()
+            n_start = self._load_checkpoint()
         elif num.init == "theory":
-            solver.set_theory_state()
-        self.t_setup = time.time() - t_start
+            from .initial import set_theory_state
+            set_theory_state(solver)
+        self.t_setup = time.time() - self.t_start
         self.log(f"[alefsi] {case.label or 'case'}: Wo={case.groups.Wo:.4g} gamma={case.groups.gamma:.4g} "
                  f"beta={case.beta:.4g}; mesh {num.mesh} {solver.sizes['cells']} cells, "
                  f"{solver.sizes['dofs_fs']} fs dofs; dt=2pi/{num.steps_per_cycle}, {num.cycles} cycles; "
                  f"setup {self.t_setup:.1f} s" + (f"; RESUMED from step {n_start}" if resume else ""))
-        self.t_start = t_start
         return self._loop(n_start)
+
+    def _clear_earlier_outputs(self) -> None:
+        """Outputs of an earlier run in the folder must not look like this run's."""
+        from .checkpoint import CHECKPOINT
+        for name in ("summary.json", CHECKPOINT, "series.npz", "snapshot_T0.npz"):
+            if (self.rd.path / name).exists():
+                (self.rd.path / name).unlink()
+                self.log(f"[alefsi] removed {name} of an earlier run in {self.rd.path}")
+
+    def _load_checkpoint(self) -> int:
+        from .checkpoint import load_checkpoint
+        rd, solver = self.rd, self.solver
+        n_start, state, arrays, info = load_checkpoint(rd.path, self.key, solver.state_sizes())
+        solver.set_state(state)
+        solver.invalidate()                # as the uninterrupted run did after writing it
+        solver.set_counters(info.get("factorizations", {}))
+        self.series.load(arrays, n_start)
+        self.cycle_change = list(info.get("cycle_change", []))
+        self.recoveries = list(info.get("recoveries", []))
+        self.checkpoints = int(info.get("checkpoints", 0))
+        self.min_det_F = float(info.get("min_det_F", float("inf")))
+        self.loop_time_before = float(info.get("loop_time_s", 0.0))
+        self.resumed_from = n_start
+        rd.fields_name = f"fields_resumed_step{n_start}.xdmf"
+        for tmp in rd.path.glob(".*.tmp"):                # half-written files of the killed run
+            tmp.unlink()
+        return n_start
 
     # ------------------------------------------------------------------ loop
     def _loop(self, n_start: int) -> RunResult:
@@ -220,10 +244,10 @@ class _Run:
                                        self._ck_info(time.time() - self.t_loop, failed_step=n))
                 where = (f"; last good state (step {n - 1}) saved in {path}: `alefsi simulate --resume "
                          f"{rd.path} --max-retries K` tries more halvings, other numerics start anew")
-        msg = first.args[0].split(" (step")[0]
+        msg = first.reason
         if last is not None:
             msg += (f"; {num.max_retries} time-step halvings failed too (last, {2 ** num.max_retries} "
-                    f"sub-steps: {last.args[0].split(' (step')[0]} at t = {last.time:.6g})")
+                    f"sub-steps: {last.reason} at t = {last.time:.6g})")
         err = SolverError(msg + where, n, n * num.dt, first.history)
         self.log(f"[alefsi] FAILED: {err}")
         raise err from None
@@ -283,9 +307,18 @@ class _Run:
         self.log(f"  checkpoint step {n}")
 
     # ------------------------------------------------------------------ reductions and outputs
+    def _not_periodic_warning(self, N: int) -> list:
+        num = self.num
+        if num.stop_tol is None or self.stopped_early:
+            return []
+        last = self.cycle_change[-1] if self.cycle_change else float("nan")
+        msg = (f"not periodic yet: the cycle-averaged pressure still changed by {last:.3e} p0 in "
+               f"the last cycle (stop_tol {num.stop_tol:g}) after {N // num.steps_per_cycle} cycles; "
+               f"the streaming results carry that transient (raise cycles)")
+        self.log(f"[alefsi] warning: {msg}")
+        return [msg]
+
     def _finish(self, N: int) -> RunResult:
-        from .checkpoint import CHECKPOINT
-        from .sampling import cycle_mean, first_harmonic
         case, num, rd, solver = self.case, self.num, self.rd, self.solver
         spc = num.steps_per_cycle
         z = self.series.upto(N)
@@ -293,67 +326,48 @@ class _Run:
         if N < spc:
             raise SolverError("fewer steps than one cycle: no reductions possible", N,
                               times[-1] if N else 0.0)
-        warnings = list(self.resolution)
-        if num.stop_tol is not None and not self.stopped_early:
-            last = self.cycle_change[-1] if self.cycle_change else float("nan")
-            msg = (f"not periodic yet: the cycle-averaged pressure still changed by {last:.3e} p0 in "
-                   f"the last cycle (stop_tol {num.stop_tol:g}) after {N // spc} cycles; the "
-                   f"streaming results carry that transient (raise cycles)")
-            warnings.append(msg)
-            self.log(f"[alefsi] warning: {msg}")
-        beta = case.beta
-        result = RunResult(run_dir=rd.path if rd else None, summary={}, Z=self.sampler.Z, times=times,
-                           P=z["P"], UY=z["UY"], UZ=z["UZ"], Q_in=z["Q_in"], Q_out=z["Q_out"])
-        result.P1_sim = cycle_mean(z["P"], spc) / beta
-        result.P0_sim = first_harmonic(z["P"], times, spc)
-        result.UY1_sim = cycle_mean(z["UY"], spc) / beta
-        result.UZ1_sim = cycle_mean(z["UZ"], spc) / beta
-        result.UY_T0, result.UZ_T0 = z["UY"][-1].copy(), z["UZ"][-1].copy()
+        warnings = list(self.resolution) + self._not_periodic_warning(N)
+        result = reduce_series(z, times, self.sampler.Z, spc, case.beta, rd.path if rd else None)
         wall = time.time() - self.t_start
-        its = z["coupling_its"]
-        summary = {
-            "case": case.metadata(), "numerics": num.as_dict(), "key": self.key, "mesh": solver.sizes,
-            "steps": N, "warnings": warnings, "cycles_completed": N // spc,
-            "stopped_early": self.stopped_early, "cycle_change_P": self.cycle_change,
-            "wall_time_s": wall, "setup_time_s": self.t_setup, "loop_time_s": self.wall_loop,
-            "wall_per_step_s": self.wall_loop / N,
-            "resumed_from_step": self.resumed_from, "checkpoints_written": self.checkpoints,
-            "recoveries": self.recoveries, "min_det_F": self.min_det_F,
-            "iterations": {"coupling_total": int(its.sum()), "coupling_max": int(its.max()),
-                           "coupling_mean": float(its.mean()),
-                           "newton_fs_total": int(z["newton_fs"].sum()),
-                           "newton_mesh_total": int(z["newton_mesh"].sum())},
-            "scheme": num.scheme, "newton": num.newton,
-            "factorizations": solver.factorizations,
-            "residual_scale": solver.r_scale, "residual_roundoff_floor": solver.r_floor,
-            "scalings": {"P": "p/p0 (height-averaged over the reference line)",
-                         "U": "u/(beta h0) at y = h0", "Q": "q l mu_f/(p0 h0^3)",
-                         "P1_sim": "<P>/(beta p0), last cycle", "UY1_sim": "<u_y>/(beta^2 h0)"},
-            "Z": self.sampler.Z, "P1_sim": result.P1_sim, "P0_sim_re": result.P0_sim.real,
-            "P0_sim_im": result.P0_sim.imag, "UY1_sim": result.UY1_sim, "UZ1_sim": result.UZ1_sim,
-            "UY_T0_sim": result.UY_T0, "UZ_T0_sim": result.UZ_T0,
-            "Q_in_harmonic": list(np.array([first_harmonic(z["Q_in"], times, spc)]).view(float)),
-            "Q_out_harmonic": list(np.array([first_harmonic(z["Q_out"], times, spc)]).view(float)),
-        }
+        run = {"steps": N, "warnings": warnings, "cycles_completed": N // spc,
+               "stopped_early": self.stopped_early, "cycle_change_P": self.cycle_change,
+               "wall_time_s": wall, "setup_time_s": self.t_setup, "loop_time_s": self.wall_loop,
+               "resumed_from_step": self.resumed_from, "checkpoints_written": self.checkpoints,
+               "recoveries": self.recoveries, "min_det_F": self.min_det_F}
+        summary = build_summary(result, case=case, numerics=num, key=self.key, mesh=solver.sizes,
+                                run=run, series=z,
+                                solver={"factorizations": solver.factorizations,
+                                        "residual_scale": solver.r_scale,
+                                        "residual_roundoff_floor": solver.r_floor})
         if self.compare:
-            from .compare import compare_with_theory
-            try:
-                summary["rmse"] = compare_with_theory(case, result)
-            except ImportError as exc:        # theory not available: say so in the summary
-                summary["rmse"] = {"error": f"theory unavailable: {exc}"}
-                self.log(f"  warning: no theory comparison ({exc})")
+            summary["rmse"] = self._rmse(result)
         result.summary = summary
-        snap = solver.snapshot()                   # collective under MPI
-        if rd is not None:
-            rd.write_series(Z=self.sampler.Z, times=times, **z)
-            snap["t"] = np.array(times[-1])
-            rd.write_snapshot(**snap)
-            rd.write_summary(summary)              # last: its presence marks a complete run
-            ckp = rd.path / CHECKPOINT
-            if ckp.exists():
-                ckp.unlink()
-            rm = {k: round(v, 5) for k, v in summary.get("rmse", {}).items()
-                  if k.startswith("rmse") and isinstance(v, float)}
-            self.log(f"[alefsi] done: {N} steps in {wall:.1f} s ({self.wall_loop / N:.3f} s/step); "
-                     f"rmse {rm}")
+        self._write_outputs(result, z, times, wall)
         return result
+
+    def _rmse(self, result) -> dict:
+        from .compare import compare_with_theory
+        try:
+            return compare_with_theory(self.case, result)
+        except ImportError as exc:        # theory not available: say so in the summary
+            self.log(f"  warning: no theory comparison ({exc})")
+            return {"error": f"theory unavailable: {exc}"}
+
+    def _write_outputs(self, result, z, times, wall) -> None:
+        from .checkpoint import CHECKPOINT
+        from .snapshot import snapshot
+        rd, N = self.rd, result.times.size
+        snap = snapshot(self.solver)                 # collective under MPI
+        if rd is None:
+            return
+        rd.write_series(Z=self.sampler.Z, times=times, **z)
+        snap["t"] = np.array(times[-1])
+        rd.write_snapshot(**snap)
+        rd.write_summary(result.summary)             # last: its presence marks a complete run
+        ckp = rd.path / CHECKPOINT
+        if ckp.exists():
+            ckp.unlink()
+        rm = {k: round(v, 5) for k, v in result.summary.get("rmse", {}).items()
+              if k.startswith("rmse") and isinstance(v, float)}
+        self.log(f"[alefsi] done: {N} steps in {wall:.1f} s ({self.wall_loop / N:.3f} s/step); "
+                 f"rmse {rm}")

@@ -46,16 +46,47 @@ def test_reused_lu_newton_matches_full_newton():
     s = ReusedLUNewton(F, dolfin.derivative(F, u), u, [bc], rtol=1e-12, atol=1e-14)
     for fk in (1.0, 1.5, 2.0):                       # three "time steps" with one operator
         f.assign(fk)
-        its, ok = s.solve()
-        assert ok and its >= 1
+        its = s.solve()
+        assert its >= 1
         u2 = dolfin.Function(V)
         F2 = ufl.replace(F, {u: u2})
         dolfin.solve(F2 == 0, u2, bc, J=dolfin.derivative(F2, u2),
                      solver_parameters={"newton_solver": {"relative_tolerance": 1e-13,
                                                           "absolute_tolerance": 1e-15}})
         assert np.max(np.abs(u.vector().get_local() - u2.vector().get_local())) < 1e-10
-    assert s.n_factorizations < s.n_iterations       # factors were reused
+    assert s.factorizations < s.n_iterations         # factors were reused
     s2 = ReusedLUNewton(F, dolfin.derivative(F, u), u, [bc], rtol=1e-300, atol=0.0, max_iter=2)
     f.assign(10.0)
     with pytest.raises(NewtonError, match="no convergence"):
         s2.solve()
+
+
+def test_both_newtons_share_one_interface_and_one_answer():
+    """DolfinNewton and ReusedLUNewton through the Newton interface: the same root, residual() at
+    it below the tolerance, probe() never raises, failures are NewtonError with the reason."""
+    dolfin = pytest.importorskip("dolfin")
+    import ufl
+    from alefsi.newton import DolfinNewton, Newton, NewtonError, ReusedLUNewton
+    dolfin.set_log_level(dolfin.LogLevel.ERROR)
+    mesh = dolfin.UnitSquareMesh(16, 16)
+    V = dolfin.FunctionSpace(mesh, "CG", 1)
+    roots = []
+    for cls in (DolfinNewton, ReusedLUNewton):
+        u, v = dolfin.Function(V), dolfin.TestFunction(V)
+        F = (1 + u ** 2) * ufl.inner(ufl.grad(u), ufl.grad(v)) * ufl.dx - 4.0 * v * ufl.dx
+        bc = dolfin.DirichletBC(V, dolfin.Constant(0.0), "on_boundary")
+        kw = {"max_iter": 30} if cls is ReusedLUNewton else {"max_iter": 30, "linear_solver": "default"}
+        s = cls(F, dolfin.derivative(F, u), u, [bc], {}, rtol=1e-12, atol=1e-13, **kw)
+        assert isinstance(s, Newton)
+        r0 = s.residual()
+        assert s.solve() >= 2 and s.residual() <= max(1e-13, 1e-12 * r0) * 1.0001
+        roots.append(u.vector().get_local().copy())
+        u.vector().zero()
+        s.probe(1)                                   # one iteration, tolerances ignored, no error
+        assert 0 < s.residual() < r0
+        bad = cls(F, dolfin.derivative(F, u), u, [bc], {}, rtol=1e-300, atol=0.0,
+                  **{**kw, "max_iter": 1})
+        u.vector().zero()
+        with pytest.raises(NewtonError):
+            bad.solve()
+    assert np.max(np.abs(roots[0] - roots[1])) < 1e-10

@@ -43,7 +43,7 @@ def module(n: int):
 def _compute(case, num, run_dir, quiet: bool) -> None:
     """Run into run_dir; a run killed earlier (checkpoint.npz of the same inputs) is resumed."""
     from ..checkpoint import CHECKPOINT, CheckpointError
-    from ..solver import simulate                # dolfin only now
+    from ..timeloop import simulate              # dolfin only now
     if (Path(run_dir) / CHECKPOINT).exists():
         try:
             simulate(case, num, out=run_dir, quiet=quiet, resume=True)

@@ -1,0 +1,46 @@
+"""The package's exceptions, in one leaf module (imports nothing of alefsi).
+
+    CLIError         a usage error: the CLI prints it as one line and exits with 2
+    NewtonError      a Newton solve that failed (non-finite residual, no convergence), with its history
+    SolverError      a failed time step: reason, step, time and the coupling residual history
+    CheckpointError  run.json / checkpoint.npz that cannot be used to resume
+"""
+from __future__ import annotations
+
+__all__ = ["CLIError", "NewtonError", "SolverError", "CheckpointError", "format_history"]
+
+
+def format_history(history) -> str:
+    return ", ".join(f"{r:.3e}" for r in history)
+
+
+class CLIError(Exception):
+    """A usage error: printed as one line, exit code 2."""
+
+
+class NewtonError(RuntimeError):
+    """A Newton solve that failed; `reason` without the history, `history` the residual norms."""
+
+    def __init__(self, reason, history=()):
+        self.reason = str(reason)
+        self.history = list(history)
+        msg = self.reason
+        if self.history:
+            msg += f"; residual history [{format_history(self.history)}]"
+        super().__init__(msg)
+
+
+class SolverError(RuntimeError):
+    """Newton or coupling failure, with the step, time and residual history of the failing step.
+
+    `reason` is the message without the step/time/history suffix (for messages that quote it)."""
+
+    def __init__(self, reason, step=None, time=None, history=None):
+        self.reason = str(reason)
+        self.step, self.time, self.history = step, time, list(history or [])
+        super().__init__(f"{self.reason} (step {step}, t = {time}, residual history "
+                         f"[{format_history(self.history)}])")
+
+
+class CheckpointError(ValueError):
+    """A checkpoint or run.json that cannot be used to resume (missing, other inputs, corrupt)."""
