@@ -116,7 +116,7 @@ def _name(cfg, g, w):
 
 def _run(cfg, g, w, preset_name, overrides, timed_steps=None):
     import alefsi
-    from alefsi.case import Case, preset
+    from alefsi.case import Case
     case = Case.paper(w, g)
     num = _numerics(preset_name, **overrides)
     full_steps = num.n_steps
@@ -162,7 +162,7 @@ def _run(cfg, g, w, preset_name, overrides, timed_steps=None):
 
 def warm(preset_name, overrides):
     """Compile the forms of a configuration (2 steps of the tiny case's mesh are enough)."""
-    from alefsi.case import Case, preset
+    from alefsi.case import Case
     from alefsi.solver import FSISolver
     num = _numerics(preset_name, **overrides).with_(nz=32, ny_fluid=4, ny_solid=3)
     s = FSISolver(Case.paper(2.0, 1.0), num)
@@ -384,7 +384,14 @@ def cmd_report():
                          f"| {r['rmse']['rmse_P']:.4f} | {r['rmse']['rmse_P1']:.4f} "
                          f"| {'yes' if r['wall_time_s'] <= 30 else 'NO'} "
                          f"| {'yes' if r['rmse']['rmse_P'] <= 0.015 else 'NO'} |")
-    # error-vs-time points of every full run with a reference (bench cases)
+    text = "\n".join(lines) + "\n"
+    out = ROOT / "bench" / "results" / "simulation.md"
+    out.write_text(text)
+    print(text)
+    _plot_error_vs_time()
+
+def _plot_error_vs_time():
+    """bench/results/error_vs_time.png: error vs wall time of every full run with a reference."""
     pts0 = {}
     pts = {}
     for cfg in dict.fromkeys(["fast v1", "fast", *VARIANTS, *BUDGET, *CANDIDATES]):
@@ -396,32 +403,29 @@ def cmd_report():
             lab = f"({g:g},{w:g})"
             pts.setdefault(cfg, []).append((r["wall_time_s"], d1 / ref["rmse"]["rmse_P1"], lab))
             pts0.setdefault(cfg, []).append((r["wall_time_s"], d0 / ref["rmse"]["rmse_P"], lab))
-    text = "\n".join(lines) + "\n"
-    out = ROOT / "bench" / "results" / "simulation.md"
-    out.write_text(text)
-    print(text)
-    if pts:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, axes = plt.subplots(1, 2, figsize=(12, 5))
-        markers = "os^vD<>phx*+"
-        for ax, data, what in ((axes[0], pts, "P1 (<P>/beta): d_ref, % of ref. rmse_P1"),
-                               (axes[1], pts0, "P0 (1st harmonic): d_ref, % of ref. rmse_P")):
-            for i, (cfg, p) in enumerate(data.items()):
-                p = sorted(p)
-                ax.loglog([a for a, _, _ in p], [100 * b for _, b, _ in p], markers[i % len(markers)],
-                          label=cfg, alpha=0.8)
-                for a, b, lab in p:
-                    ax.annotate(lab, (a, 100 * b), fontsize=5)
-            ax.axhline(10, color="k", lw=0.8, ls="--")
-            ax.axvline(30, color="k", lw=0.8, ls=":")
-            ax.set_xlabel("wall time [s] (2 cores, other core partly busy)")
-            ax.set_ylabel(what)
-        axes[0].set_title("full runs on the 3 bench cases; dashed: 10 % goal, dotted: 30 s", fontsize=8)
-        axes[1].legend(fontsize=6, loc="upper right")
-        fig.tight_layout()
-        fig.savefig(ROOT / "bench" / "results" / "error_vs_time.png", dpi=120)
+    if not pts:
+        return
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5))
+    markers = "os^vD<>phx*+"
+    for ax, data, what in ((axes[0], pts, "P1 (<P>/beta): d_ref, % of ref. rmse_P1"),
+                           (axes[1], pts0, "P0 (1st harmonic): d_ref, % of ref. rmse_P")):
+        for i, (cfg, p) in enumerate(data.items()):
+            p = sorted(p)
+            ax.loglog([a for a, _, _ in p], [100 * b for _, b, _ in p], markers[i % len(markers)],
+                      label=cfg, alpha=0.8)
+            for a, b, lab in p:
+                ax.annotate(lab, (a, 100 * b), fontsize=5)
+        ax.axhline(10, color="k", lw=0.8, ls="--")
+        ax.axvline(30, color="k", lw=0.8, ls=":")
+        ax.set_xlabel("wall time [s] (2 cores, other core partly busy)")
+        ax.set_ylabel(what)
+    axes[0].set_title("full runs on the 3 bench cases; dashed: 10 % goal, dotted: 30 s", fontsize=8)
+    axes[1].legend(fontsize=6, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(ROOT / "bench" / "results" / "error_vs_time.png", dpi=120)
 
 
 if __name__ == "__main__":

@@ -53,9 +53,22 @@ def test_dockerfile_lints_clean():
     assert r.returncode == 0, r.stdout + r.stderr
 
 
-def test_dockerfile_pins_fenics():
+def test_dockerfile_pins_the_versions_this_suite_runs_with():
+    """Every Debian package the image pins is installed here at exactly that version (so the image
+    is the environment these tests ran in); the image runs `alefsi` as a non-root user."""
+    import re
     text = (ROOT / "Dockerfile").read_text()
-    assert "python3-dolfin=2019.2.0~git20230116.bd54183-2" in text
-    assert "python3-mshr=2019.2.0~git20200924.c27eb18+dfsg1-7" in text
-    assert "FROM docker.io/library/debian:bookworm" in text
-    assert 'ENTRYPOINT ["alefsi"]' in text
+    pins = dict(re.findall(r"\b(python3-[a-z0-9.+-]+)=([^\s\\]+)", text))
+    assert {"python3-dolfin", "python3-mshr", "python3-scipy", "python3-matplotlib"} <= set(pins)
+    if not shutil.which("dpkg-query"):
+        pytest.skip("not a Debian machine")
+    checked = []
+    for pkg, want in pins.items():
+        r = subprocess.run(["dpkg-query", "-W", "-f=${Version}", pkg], capture_output=True, text=True)
+        have = r.stdout.strip() if r.returncode == 0 else ""
+        if not have:
+            continue                      # not installed here (e.g. python3-pytest: pip's is used)
+        assert have == want, f"{pkg}: Dockerfile pins {want}, this machine has {have}"
+        checked.append(pkg)
+    assert "python3-dolfin" in checked and "python3-mshr" in checked
+    assert re.search(r"^USER\s+1000\s*$", text, re.M) and 'ENTRYPOINT ["alefsi"]' in text

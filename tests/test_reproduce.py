@@ -25,7 +25,8 @@ def test_prefetch_in_parallel_then_reuse_and_render(tmp_path):
     # a different preset is a different key (no silent reuse across numerics)
     assert RunCache(tmp_path / "runs", preset="quick").run_dir(1.0, 0.5) != rc.run_dir(1.0, 0.5)
     files = fig05.render({"simulation": {"cases": [list(c) for c in CASES]}}, rc2, tmp_path / "f")
-    assert all(f.exists() for f in files)
+    assert sorted(f.name for f in files) == ["fig05.csv", "fig05.pdf", "fig05.png"]
+    assert all(f.exists() and f.stat().st_size > 0 for f in files)
     files = fig11.render({"simulation": {"gammas": [0.5], "Wos": [1.0]}}, rc2, tmp_path / "f")
     csv = (tmp_path / "f" / "fig11.csv").read_text()
     assert "simulation" in csv and "theory" in csv

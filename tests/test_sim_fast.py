@@ -55,7 +55,8 @@ def test_reuse_lu_gives_the_faithful_answer(scheme, inner):
 
 def test_streaming_pressure_converges_under_mesh_refinement():
     """<P>/beta on three nested structured meshes (h, h/2, h/4 in both directions): the
-    differences between successive meshes shrink (measured RMS 0.079, then 0.028)."""
+    differences between successive meshes shrink at least at first order (measured RMS 0.079,
+    then 0.028: ratio 0.35, observed order 1.5)."""
     case = Case.paper(2.0, 1.0)
     P1 = []
     for k in (1, 2, 4):
@@ -64,7 +65,8 @@ def test_streaming_pressure_converges_under_mesh_refinement():
         P1.append(alefsi.simulate(case, num, compare=False, quiet=True).P1_sim)
     d1 = np.sqrt(np.mean((P1[0] - P1[1]) ** 2))
     d2 = np.sqrt(np.mean((P1[1] - P1[2]) ** 2))
-    assert d2 < 0.7 * d1, (d1, d2)
+    order = math.log2(d1 / d2)
+    assert order >= 1.0, (d1, d2, order)
 
 
 def test_fast_preset_stops_on_cycle_convergence(tmp_path):
