@@ -1,11 +1,13 @@
 """Primary (O(1)) flow: kappa, P0a, Q0a, UY0a, UZ0a, VZ0a, VY0a; the tension appendix.
 
 Pressure control (eq:Pa0_soln):  P0a = sinh(kappa(1-Z))/sinh(kappa),
-    kappa = sqrt(i gamma/(f0 + i gamma (theta - vartheta f1))).
+    kappa = sqrt(i gamma/(f0 + i gamma (theta - vartheta f1)))     (variant='paper', default),
+    kappa = sqrt(i gamma/(f0 + i gamma theta))                     (variant='published-script', see variants.py).
 Flow-rate control (eq:Pa0_soln_q_control):  P0a = sinh(kappa(1-Z))/(f0 kappa cosh kappa).
 Displacements (eq:Ua0_soln):  UY0a = (f0/(i gamma)) P0a'',  UZ0a = (eps_s h0/(C_W G) f1 - eps_s vartheta_hat) P0a'.
 Tension-regularised clamped solution, Appendix C (eq:P0a_soln_CV_clamped, eq:U0a_soln_CV_clamped, eq:a11).
 
+UY0a = (f0/(i gamma)) P0a'' under both variants (= P0a - theta P0a'' for the script's kappa).
 All parameters broadcast (numpy arrays of Wo, gamma, theta, vartheta); Z is the last axis.
 """
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np
 
 from . import womersley
 from .params import check_nonnegative, check_positive
+from .variants import check_variant, foundation_coefficient
 
 __all__ = ["kappa", "PrimaryProfile", "PrimaryResult", "primary", "hyp_ratio", "int_P0conj_dP0",
            "int_P_conj_dP"]
@@ -47,14 +50,18 @@ def hyp_ratio(lam, w, num: str, den: str):
     return r
 
 
-def kappa(Wo, gamma, theta, vartheta):
-    """Complex wavenumber kappa (eq:Pa0_soln), principal root (Re kappa >= 0)."""
+def kappa(Wo, gamma, theta, vartheta, variant: str = "paper"):
+    """Complex wavenumber kappa (eq:Pa0_soln), principal root (Re kappa >= 0).
+
+    variant='published-script' drops the vartheta f1 term (kappa = sqrt(i gamma/(f0 + i gamma theta))).
+    """
+    check_variant(variant)
     check_positive("gamma", gamma)
     check_nonnegative("theta", theta)
     check_nonnegative("vartheta", vartheta)
     F0, F1 = womersley.f0(Wo), womersley.f1(Wo)
     g = np.asarray(gamma, dtype=float)
-    return np.sqrt(1j * g / (F0 + 1j * g * (np.asarray(theta) - np.asarray(vartheta) * F1)))
+    return np.sqrt(1j * g / (F0 + 1j * g * foundation_coefficient(theta, vartheta, F1, variant)))
 
 
 @dataclass
@@ -72,6 +79,7 @@ class PrimaryProfile:
     lam1: np.ndarray
     lam2: Optional[np.ndarray]      # None without tension
     a11: np.ndarray
+    variant: str = "paper"
 
     @property
     def rate_max(self) -> float:
@@ -150,9 +158,11 @@ def _tension_roots(f0, b, gamma, T):
     return 2j * gamma / q, q / (2.0 * T * f0)
 
 
-def primary_profile(Wo, gamma, theta, vartheta, control: str = "pressure", tension: float = 0.0):
-    """Build the PrimaryProfile (validated, broadcast)."""
+def primary_profile(Wo, gamma, theta, vartheta, control: str = "pressure", tension: float = 0.0,
+                    variant: str = "paper"):
+    """Build the PrimaryProfile (validated, broadcast); `variant` as in kappa (also in the tension roots)."""
     _check_control(control)
+    check_variant(variant)
     check_positive("Wo", Wo)
     check_positive("gamma", gamma)
     check_nonnegative("theta", theta)
@@ -161,11 +171,12 @@ def primary_profile(Wo, gamma, theta, vartheta, control: str = "pressure", tensi
     Wo, gamma, theta, vartheta = np.broadcast_arrays(*(np.asarray(x, dtype=float)
                                                        for x in (Wo, gamma, theta, vartheta)))
     F0, F1 = womersley.f0(Wo), womersley.f1(Wo)
-    k = np.sqrt(1j * gamma / (F0 + 1j * gamma * (theta - vartheta * F1)))
+    coef = foundation_coefficient(theta, vartheta, F1, variant)
+    k = np.sqrt(1j * gamma / (F0 + 1j * gamma * coef))
     if tension == 0.0:
         return PrimaryProfile(Wo, gamma, theta, vartheta, control, 0.0, F0, F1, k, k, None,
-                              np.ones_like(k))
-    b = 1j * gamma * (theta - vartheta * F1) + F0
+                              np.ones_like(k), variant)
+    b = 1j * gamma * coef + F0
     x1, x2 = _tension_roots(F0, b, gamma, tension)
     l1, l2 = np.sqrt(x1), np.sqrt(x2)
     if control == "pressure":
@@ -174,7 +185,8 @@ def primary_profile(Wo, gamma, theta, vartheta, control: str = "pressure", tensi
         coth1 = hyp_ratio(l1, 1.0, "cosh", "sinh")
         coth2 = hyp_ratio(l2, 1.0, "cosh", "sinh")
         a11 = (1.0 / F0) * l2 ** 2 / (l2 ** 2 * l1 * coth1 - l1 ** 2 * l2 * coth2)
-    return PrimaryProfile(Wo, gamma, theta, vartheta, control, float(tension), F0, F1, k, l1, l2, a11)
+    return PrimaryProfile(Wo, gamma, theta, vartheta, control, float(tension), F0, F1, k, l1, l2, a11,
+                          variant)
 
 
 @dataclass
@@ -204,14 +216,15 @@ def default_Z(Z=None, nz: int = 201) -> np.ndarray:
 
 
 def primary(Wo, gamma, theta, vartheta, *, control: str = "pressure", Z=None, nz: int = 201,
-            uz_shear=None, uz_grad=None, tension: float = 0.0) -> PrimaryResult:
+            uz_shear=None, uz_grad=None, tension: float = 0.0, variant: str = "paper") -> PrimaryResult:
     """Primary phasors P0a, UY0a, UZ0a, Q0a on Z (eq:Pa0_soln / eq:Pa0_soln_q_control, eq:Ua0_soln).
 
     uz_shear = eps_s h0/(C_W G) and uz_grad = eps_s vartheta_hat (see params.Dimensionless) are needed
-    for UZ0a only.  tension > 0 gives Appendix C's clamped solution.
+    for UZ0a only.  tension > 0 gives Appendix C's clamped solution.  variant='published-script' uses the
+    script's kappa (no vartheta f1 term); UZ0a keeps eq:UZa0_soln under both variants.
     """
     Z = default_Z(Z, nz)
-    pr = primary_profile(Wo, gamma, theta, vartheta, control, tension)
+    pr = primary_profile(Wo, gamma, theta, vartheta, control, tension, variant)
     UZ = None
     if uz_shear is not None and uz_grad is not None:
         UZ = pr.UZ(Z, uz_shear, uz_grad)
