@@ -14,23 +14,37 @@ Methods for int_0^1 Vtilde dY:
   bvp    : faithful to the published pipeline: the two-point BVP eq:Vz1T_avg_pde solved in Y at every
            Z quadrature node (scipy solve_bvp, tol = bc_tol = 1e-6, as bvp4c), then integrated in Y;
   approx : Appendix A's parabolic-profile approximation (eq:combined_approx), S = -3|v0|^2/35.
-Z integrals: without tension, exact/approx use the closed form of int_0^Z P0a conj(P0a') dZ
-(primary.int_P_conj_dP, the conjugate of eq:int_P0as_dP0aDz); bvp (and any tension case) uses
-composite Gauss-Legendre panels between the output stations (subdivided so that |rate| * panel <= 0.4),
-accurate to round-off, so the exact-vs-bvp difference measures the Y-problem only.
+Z integrals (quadrature=):
+  exact     (default): without tension, exact/approx use the closed form of int_0^Z P0a conj(P0a') dZ
+            (primary.int_P_conj_dP, the conjugate of eq:int_P0as_dP0aDz); bvp (and any tension case) uses
+            composite Gauss-Legendre panels between the output stations (subdivided so that
+            |rate| * panel <= 0.4), accurate to round-off, so the exact-vs-bvp difference measures the
+            Y-problem only;
+  published : as the published script FinalPlotting.m: the densities at the output stations Z only
+            (default the script's grid linspace(0, 1, PUBLISHED_NZ = 50); Z must run from 0 to 1), then
+            <Q1> = trapz and int_0^Z = cumtrapz on those stations (error O(h^2), h = 1/(nz-1)).
+Variants (variant=, see variants.py): 'paper' (default) or 'published-script' (no vartheta f1 term in
+kappa and in <U_Y>/beta).  The published script's theory is
+    streaming(..., variant="published-script", method="bvp", quadrature="published").
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
 from . import womersley
 from .primary import PrimaryProfile, default_Z, int_P_conj_dP, primary_profile
+from .variants import check_variant, foundation_coefficient
 
-__all__ = ["StreamingResult", "streaming", "streaming_displacements", "METHODS"]
+__all__ = ["StreamingResult", "streaming", "streaming_displacements", "METHODS", "QUADRATURES",
+           "PUBLISHED_NZ"]
 
 METHODS = ("exact", "bvp", "approx")
+QUADRATURES = ("exact", "published")
+PUBLISHED_NZ = 50            # FinalPlotting.m: zmesh = 50 equally spaced points on [0, 1]
+_DEFAULT_NZ = 201
 _NG = 8                      # Gauss points per Z sub-panel
 _BVP_TOL = 1e-6
 
@@ -46,6 +60,8 @@ class StreamingResult:
     method: str
     control: str
     primary: PrimaryProfile
+    variant: str = "paper"
+    quadrature: str = "exact"
 
 
 def _z_quadrature(edges: np.ndarray, rate: float):
@@ -149,22 +165,66 @@ def _cumulative_quadrature(pr: PrimaryProfile, edges, method):
     return cumulative(slip), cumulative(inert)
 
 
+def _cumulative_trapezoid(pr: PrimaryProfile, Z, method):
+    """int_0^{Z_j} of the densities by the cumulative trapezoidal rule on the stations Z themselves
+    (the published script's cumtrapz; its last entry is trapz, i.e. <Q1>)."""
+    from scipy.integrate import cumulative_trapezoid
+
+    slip = _slip_density(pr, Z)
+    if method == "bvp":
+        inert = _inertia_density_bvp(pr, Z)
+    else:
+        inert = _inertia_density_moment(pr, Z, _moment(pr.Wo, method))
+    return (cumulative_trapezoid(slip, Z, axis=-1, initial=0.0),
+            cumulative_trapezoid(inert, Z, axis=-1, initial=0.0))
+
+
+def published_Z(nz: int = PUBLISHED_NZ) -> np.ndarray:
+    """The published script's Z grid: nz (default 50) equally spaced stations on [0, 1]."""
+    return default_Z(None, nz)
+
+
+def _stations(Z, nz: Optional[int], quadrature: str) -> np.ndarray:
+    """Output stations; for quadrature='published' they are the trapezoid nodes and must span [0, 1]."""
+    if nz is None:
+        nz = PUBLISHED_NZ if quadrature == "published" else _DEFAULT_NZ
+    Z = default_Z(Z, nz)
+    if quadrature == "published" and (Z.size < 2 or Z[0] != 0.0 or Z[-1] != 1.0):
+        raise ValueError("Z must start at 0 and end at 1 with quadrature='published' "
+                         "(the stations are the trapezoid nodes)")
+    return Z
+
+
 def streaming(Wo, gamma, theta, vartheta, *, control: str = "pressure", method: str = "exact",
-              Z=None, nz: int = 201, tension: float = 0.0) -> StreamingResult:
+              Z=None, nz: Optional[int] = None, tension: float = 0.0, variant: str = "paper",
+              quadrature: str = "exact") -> StreamingResult:
     """Streaming flux <Q1> and pressure <P1>(Z) (eq:Q1_avg, eq:P1_avg; Appendix B for control='flow').
 
-    Parameters broadcast; Z (default linspace(0,1,nz)) is the last axis of P1.  Z = [0, 1] gives only
-    <Q1> at the least cost (used by sweeps).
+    Parameters broadcast; Z is the last axis of P1.  Z = [0, 1] gives only <Q1> at the least cost
+    (used by sweeps).
+    method      'exact' | 'bvp' | 'approx': the Y integral int_0^1 Vtilde dY (module docstring).
+    quadrature  'exact' (default): Z integrals to round-off, Z default linspace(0, 1, 201);
+                'published': trapz/cumtrapz on the stations Z, default the script's linspace(0, 1, 50).
+    variant     'paper' (default) | 'published-script': kappa with or without the vartheta f1 term.
+    nz          number of default stations (None: 201, or 50 with quadrature='published').
+    The published script's theory: variant='published-script', method='bvp', quadrature='published'.
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS} (got {method!r})")
-    Z = default_Z(Z, nz)
-    pr = primary_profile(Wo, gamma, theta, vartheta, control, tension)
-    edges = np.unique(np.concatenate([[0.0, 1.0], Z]))
-    if method != "bvp" and pr.lam2 is None:
-        I_slip, I_inert = _cumulative_closed(pr, edges, method)
+    if quadrature not in QUADRATURES:
+        raise ValueError(f"quadrature must be one of {QUADRATURES} (got {quadrature!r})")
+    check_variant(variant)
+    Z = _stations(Z, nz, quadrature)
+    pr = primary_profile(Wo, gamma, theta, vartheta, control, tension, variant)
+    if quadrature == "published":
+        edges = Z
+        I_slip, I_inert = _cumulative_trapezoid(pr, edges, method)
     else:
-        I_slip, I_inert = _cumulative_quadrature(pr, edges, method)
+        edges = np.unique(np.concatenate([[0.0, 1.0], Z]))
+        if method != "bvp" and pr.lam2 is None:
+            I_slip, I_inert = _cumulative_closed(pr, edges, method)
+        else:
+            I_slip, I_inert = _cumulative_quadrature(pr, edges, method)
     I_tot = I_slip + I_inert                               # int_0^{edge} g dZ
     at_Z = np.searchsorted(edges, Z)
     G_Z, G_1 = I_tot[..., at_Z], I_tot[..., -1:]
@@ -177,17 +237,22 @@ def streaming(Wo, gamma, theta, vartheta, *, control: str = "pressure", method: 
         Q1 = np.zeros_like(Q1_slip)
         P1 = 12.0 * (G_Z - G_1)
     return StreamingResult(kappa=pr.kappa, Q1=Q1, Q1_slip=Q1_slip, Q1_inertia=Q1_inertia, Z=Z, P1=P1,
-                           method=method, control=control, primary=pr)
+                           method=method, control=control, primary=pr, variant=variant,
+                           quadrature=quadrature)
 
 
-def streaming_displacements(Wo, theta, vartheta, Z, P1, uz_shear, uz_grad, f1_mode: str = "steady"):
+def streaming_displacements(Wo, theta, vartheta, Z, P1, uz_shear, uz_grad, f1_mode: str = "steady",
+                            variant: str = "paper"):
     """<U_Y>/beta and <U_Z>/beta from <P1>(Z) (eq:combined_foundation_avg).
 
     <U_Y>/beta = <P1> - (theta - vartheta f1) <P1>'',   <U_Z>/beta = (eps_s h0/(C_W G) f1 - eps_s vartheta_hat) <P1>',
     derivatives by second-order finite differences on Z (as the paper).  The cycle-averaged flow is
     steady, so its wall shear per unit -d<P1>/dZ is the Poiseuille value f1(Wo -> 0) = -1/2
     (f1_mode='steady', default); f1_mode='wo' uses Re f1(Wo), the literal reading of the equation.
+    variant='published-script': <U_Y>/beta = <P1> - theta <P1>'' (the script's TimeAvgUyTheory); <U_Z>/beta
+    is the paper's under both variants (the script has no <U_Z> theory).
     """
+    check_variant(variant)
     Z = np.asarray(Z, dtype=float)
     P1 = np.asarray(P1, dtype=float)
     if f1_mode == "steady":
@@ -198,6 +263,6 @@ def streaming_displacements(Wo, theta, vartheta, Z, P1, uz_shear, uz_grad, f1_mo
         raise ValueError(f"f1_mode must be 'steady' or 'wo' (got {f1_mode!r})")
     dP = np.gradient(P1, Z, edge_order=2, axis=-1)
     d2P = np.gradient(dP, Z, edge_order=2, axis=-1)
-    UY1 = P1 - (theta - vartheta * F1) * d2P
+    UY1 = P1 - foundation_coefficient(theta, vartheta, F1, variant) * d2P
     UZ1 = (uz_shear * F1 - uz_grad) * dP
     return UY1, UZ1
