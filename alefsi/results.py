@@ -18,7 +18,8 @@ __all__ = ["RunResult", "reduce_series", "build_summary", "SCALINGS"]
 
 SCALINGS = {"P": "p/p0 (height-averaged over the reference line)",
             "U": "u/(beta h0) at y = h0", "Q": "q l mu_f/(p0 h0^3)",
-            "P1_sim": "<P>/(beta p0), last cycle", "UY1_sim": "<u_y>/(beta^2 h0)"}
+            "P1_sim": "<P>/(beta p0), last cycle", "UY1_sim": "<u_y>/(beta^2 h0)",
+            "Q1_in_sim": "<q>/(beta p0 h0^3/(l mu_f)) at the inlet, last cycle (theory: <Q1>)"}
 
 
 @dataclass
@@ -84,4 +85,8 @@ def build_summary(result: RunResult, *, case, numerics, key: str, mesh: dict, ru
         "UY_T0_sim": result.UY_T0, "UZ_T0_sim": result.UZ_T0,
         "Q_in_harmonic": _harmonic_pair(result.Q_in, times, spc),
         "Q_out_harmonic": _harmonic_pair(result.Q_out, times, spc),
+        # the rectified flux <Q>/beta (compare the theory's <Q1>) through the clamped, fixed inlet and
+        # outlet cross-sections (the mesh does not move there: reference = spatial section)
+        "Q1_in_sim": float(cycle_mean(result.Q_in, spc)) / case.beta,
+        "Q1_out_sim": float(cycle_mean(result.Q_out, spc)) / case.beta,
     }
