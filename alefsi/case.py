@@ -16,8 +16,9 @@ from typing import Optional, Tuple
 from theory.params import (PAPER, Dimensionless, PhysicalCase, check_poisson, check_positive,
                            compliances, paper_eps, paper_physical)
 
-__all__ = ["Case", "Numerics", "PRESETS", "preset", "PAPER_RHO_S_SCALED", "MESH_KINDS", "INLET_MODES",
-           "SOLID_LAWS", "SCHEMES", "NEWTONS", "LU_METHODS", "INITS"]
+__all__ = ["Case", "SIUnits", "Numerics", "PRESETS", "preset", "PAPER_RHO_S_SCALED", "MESH_KINDS", "INLET_MODES",
+           "SOLID_LAWS", "SCHEMES", "NEWTONS", "LU_METHODS", "INITS", "MESH_BCS", "PREDICTORS",
+           "COUPLING_TESTS", "SOLID_TARGETS", "MSHR_UNITS"]
 
 # The paper's solid density 1000 kg/m^3 in scaled units rho_s h0^2 omega / mu_f.
 PAPER_RHO_S_SCALED = PAPER.rho_s * PAPER.h0 ** 2 * PAPER.omega / PAPER.mu_f
@@ -156,6 +157,18 @@ class Case:
     def period(self) -> float:
         return 2 * math.pi
 
+    @property
+    def si_units(self) -> "SIUnits":
+        """SI values of the scaled units: of the dimensional case when there is one, else of the
+        paper's (h0 = 45 um, mu_f = 0.12 Pa s, omega = 17951.94 rad/s; `assumed` is then True).
+        Used where the published scripts work in SI: mshr meshes in metres, absolute tolerances."""
+        pc = self.physical
+        if pc is None:
+            return SIUnits(length=PAPER.h0, stress=PAPER.mu_f * PAPER.omega,
+                           velocity=PAPER.h0 * PAPER.omega, viscosity=PAPER.mu_f, assumed=True)
+        return SIUnits(length=pc.h0, stress=pc.mu_f * pc.omega, velocity=pc.h0 * pc.omega,
+                       viscosity=pc.mu_f, assumed=False)
+
     def metadata(self) -> dict:
         out = {"label": self.label, "scaled": self.scaled.as_dict(),
                "dimensionless": self.groups.as_dict(),
@@ -165,6 +178,21 @@ class Case:
         if self.physical is not None:
             out["physical"] = self.physical.as_dict()
         return out
+
+
+@dataclass(frozen=True)
+class SIUnits:
+    """The scaled units in SI: length [m], stress [Pa], velocity [m/s], viscosity [Pa s]."""
+    length: float
+    stress: float
+    velocity: float
+    viscosity: float
+    assumed: bool = False       # True: the paper's units stand in for a case given by its groups
+
+    @property
+    def residual(self) -> float:
+        """SI value [N/m, per unit width] of one unit of a momentum residual entry (stress x length)."""
+        return self.stress * self.length
 
 
 def _check_same_groups(a: Dimensionless, b: Dimensionless, rtol: float = 1e-9) -> None:
@@ -182,6 +210,11 @@ SCHEMES = ("be", "bdf2")
 NEWTONS = ("faithful", "reuse-lu")
 LU_METHODS = ("mumps", "umfpack", "superlu", "petsc", "default")
 INITS = ("rest", "theory")
+MESH_BCS = ("fixed", "slip")
+PREDICTORS = ("extrapolate", "none")
+COUPLING_TESTS = ("interior", "published")
+SOLID_TARGETS = ("interpolate", "project")
+MSHR_UNITS = ("scaled", "si")
 
 
 def _phases(text: str) -> tuple:
@@ -270,6 +303,24 @@ class Numerics:
     checkpoint_every: Optional[int] = _f(None, "steps between checkpoints (default: once per cycle; "
                                          "0: none)")
     max_retries: int = _f(3, "time-step halvings tried on a failed step before giving up")
+    # ---- the published scripts' settings (preset paper; docs/published-pipeline.md)
+    mshr_units: str = _f("scaled", "mshr meshes generated in scaled units or in metres (si, the "
+                         "published scripts': mshr is not scale-invariant), then scaled", choices=MSHR_UNITS)
+    mesh_bc: str = _f("fixed", "mesh motion on bottom, inlet, outlet: fixed (uhat = 0) or slip (the "
+                      "published scripts': uhat_y = 0 on the bottom, uhat_z = 0 on inlet and outlet)",
+                      choices=MESH_BCS)
+    mesh_predictor: str = _f("extrapolate", "initial mesh of a step: extrapolated from the last two "
+                             "(ours) or none (the last one, the published scripts')", choices=PREDICTORS)
+    coupling_test: str = _f("interior", "coupling residual: interior (Dirichlet rows removed) or "
+                            "published (the published scripts' norm in SI units, Dirichlet rows "
+                            "holding the mismatch g - x)", choices=COUPLING_TESTS)
+    newton_atol_si: Optional[float] = _f(None, "absolute Newton tolerance in SI units of each "
+                                         "residual (the published scripts': dolfin's 1e-10); default: "
+                                         "newton_atol relative to the inlet load")
+    solid_target: str = _f("interpolate", "mesh Dirichlet data u_s: dof-wise (exact for P1) or by L2 "
+                           "projection (the published scripts')", choices=SOLID_TARGETS)
+    write_published_layout: bool = _f(False, "write the last cycle's per-step CSV files as the "
+                                      "published scripts name and fill them (RUN_DIR/FSIGm..Wo..)")
 
     def __post_init__(self):
         if self.mesh not in MESH_KINDS:
@@ -286,6 +337,16 @@ class Numerics:
             raise ValueError(f"init must be one of {INITS} (got {self.init!r})")
         if self.lu_method not in LU_METHODS:
             raise ValueError(f"lu_method must be one of {LU_METHODS} (got {self.lu_method!r})")
+        for name, allowed in (("mshr_units", MSHR_UNITS), ("mesh_bc", MESH_BCS),
+                              ("mesh_predictor", PREDICTORS), ("coupling_test", COUPLING_TESTS),
+                              ("solid_target", SOLID_TARGETS)):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name} must be one of {allowed} (got {getattr(self, name)!r})")
+        if not isinstance(self.write_published_layout, bool):
+            raise ValueError(f"write_published_layout must be True or False "
+                             f"(got {self.write_published_layout!r})")
+        if self.newton_atol_si is not None:
+            check_positive("newton_atol_si", self.newton_atol_si)
         if not (0.0 < self.refactor_ratio < 1.0):
             raise ValueError(f"refactor_ratio must lie in (0, 1) (got {self.refactor_ratio!r})")
         for name, lo in (("resolution", 4), ("nz", 2), ("ny_fluid", 1), ("ny_solid", 1),
@@ -349,8 +410,22 @@ class Numerics:
 
 
 PRESETS = {
-    # The published setting: mshr mesh (~1e5 cells), 350 steps/cycle, 7 cycles (hours).
-    "paper": Numerics(mesh="mshr", resolution=700, steps_per_cycle=350, cycles=7, stop_tol=1e-6),
+    # The published scripts (src/FSIGm*.py of the paper's repository), setting for setting: mshr
+    # resolution 700 generated in metres, backward Euler at T/350 for 7 cycles (no early stop),
+    # Saint Venant-Kirchhoff solid, Dirichlet inlet pressure plus the traction term, C_I = 1, sliding
+    # mesh conditions, no mesh predictor, coupling to 1e-5 of the first residual of the step in the
+    # scripts' SI norm, Newton to 1e-6 relative / 1e-10 absolute (SI), at most 100 iterations each,
+    # the last cycle written in the published layout.  Differences that remain, each measured:
+    # docs/published-pipeline.md.
+    "paper": Numerics(mesh="mshr", resolution=700, mshr_units="si", steps_per_cycle=350, cycles=7,
+                      stop_tol=None, inlet="dirichlet-p", solid="svk", C_I=1.0, coupling_rtol=1e-5,
+                      coupling_max_iter=100, newton_rtol=1e-6, newton_max_iter=100,
+                      newton_atol_si=1e-10, coupling_test="published", mesh_bc="slip",
+                      mesh_predictor="none", newton="reuse-lu", lu_method="mumps",
+                      write_published_layout=True),
+    # The paper's text: neo-Hookean solid, traction-only inlet, the same mesh and time steps,
+    # coupling to 1e-6, the cycle-convergence test 1e-6 (in p0) after cycle 6.
+    "paper-text": Numerics(mesh="mshr", resolution=700, steps_per_cycle=350, cycles=7, stop_tol=1e-6),
     # Minutes on 2 cores: structured, 0.1 h0 along Z, 8 + 8 rows.
     "coarse": Numerics(mesh="structured", nz=320, ny_fluid=8, ny_solid=8, steps_per_cycle=100,
                        cycles=4),

@@ -36,11 +36,21 @@ NON_ARITHMETIC = ("max_retries", "progress_every")
 
 
 def run_key(case, numerics) -> str:
-    """sha256 of the inputs that determine the arithmetic of a run (all but NON_ARITHMETIC)."""
-    num = {k: v for k, v in numerics.as_dict().items() if k not in NON_ARITHMETIC}
+    """sha256 of the inputs that determine the arithmetic of a run: the case metadata and every
+    numerics field but NON_ARITHMETIC that differs from its default (so a field added to Numerics
+    later, at its default, leaves the keys of earlier runs unchanged)."""
+    import dataclasses
+    defaults = {f.name: f.default for f in dataclasses.fields(numerics)}
+    d = numerics.as_dict()
+    num = {k: v for k, v in d.items() if k not in NON_ARITHMETIC
+           and json.dumps(v, default=json_default) != json.dumps(_plain(defaults[k]), default=json_default)}
     blob = json.dumps({"case": case.metadata(), "numerics": num}, sort_keys=True,
                       default=json_default)
     return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def _plain(v):
+    return list(v) if isinstance(v, tuple) else v
 
 
 def write_run_input(run_dir, case, numerics) -> None:

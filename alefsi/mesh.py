@@ -59,14 +59,91 @@ def grade(xi, a: float):
     return xi - a * np.sin(2 * np.pi * xi) / (2 * np.pi)
 
 
-def _mshr(case, numerics):
+def mshr_geometry(case, numerics):
+    """(l, h0, b0, unit): the rectangle mshr meshes and the length unit its coordinates are divided by.
+
+    mshr is not scale-invariant: with mshr_units="si" the domain is meshed in metres (as the
+    published scripts do) and the coordinates are divided by h0, which reproduces their mesh
+    (the paper's case gamma = 1 at resolution 200: 15,140 cells, as theirs)."""
+    unit, (h0, b0, l) = 1.0, (case.h0, case.b0, case.length)
+    if numerics.mshr_units == "si":
+        pc, unit = case.physical, case.si_units.length
+        # the dimensional values themselves: CGAL's mesh changes with the last bit of a corner
+        h0, b0, l = (pc.h0, pc.b0, pc.l) if pc is not None else (h0 * unit, b0 * unit, l * unit)
+    return l, h0, b0, unit
+
+
+def generate_mshr(l, h0, b0, unit, resolution):
+    """Serial mshr mesh of [0, l] x [0, h0 + b0] with the solid [0, l] x [h0, h0 + b0] as a fitted
+    subdomain (conforming at y = h0), coordinates divided by `unit`."""
     import dolfin
     import mshr
-    h0, b0, l = case.h0, case.b0, case.length
     domain = mshr.Rectangle(dolfin.Point(0.0, 0.0), dolfin.Point(l, h0 + b0))
-    domain.set_subdomain(1, mshr.Rectangle(dolfin.Point(0.0, 0.0), dolfin.Point(l, h0)))
-    domain.set_subdomain(2, mshr.Rectangle(dolfin.Point(0.0, h0), dolfin.Point(l, h0 + b0)))
-    return mshr.generate_mesh(domain, numerics.resolution)
+    domain.set_subdomain(1, mshr.Rectangle(dolfin.Point(0.0, h0), dolfin.Point(l, h0 + b0)))
+    mesh = mshr.generate_mesh(domain, resolution)
+    if unit != 1.0:
+        mesh.coordinates()[:] /= unit
+        mesh.bounding_box_tree().build(mesh)
+    return mesh
+
+
+def _mshr(case, numerics):
+    """The mshr mesh; under MPI generated once by a serial process, written to XDMF (a cache keyed
+    by the geometry) and read back distributed (mshr cannot distribute a mesh with subdomains)."""
+    import dolfin
+    geom = (*mshr_geometry(case, numerics), numerics.resolution)
+    comm = dolfin.MPI.comm_world
+    if dolfin.MPI.size(comm) == 1:
+        return generate_mshr(*geom)
+    path = _mshr_cache(geom)
+    if dolfin.MPI.rank(comm) == 0 and not path.exists():
+        _generate_in_subprocess(geom, path)
+    comm.Barrier()
+    if not path.exists():
+        raise RuntimeError(f"mshr mesh {path} was not written (see the error above)")
+    mesh = dolfin.Mesh(comm)
+    with dolfin.XDMFFile(comm, str(path)) as f:
+        f.read(mesh)
+    return mesh
+
+
+def _mshr_cache(geom):
+    import hashlib
+    import os
+    from pathlib import Path
+    key = hashlib.sha256(repr(tuple(float(x) for x in geom)).encode()).hexdigest()[:20]
+    root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "alefsi" / "meshes"
+    return root / f"mshr-{key}.xdmf"
+
+
+def _generate_in_subprocess(geom, path) -> None:
+    """Run this module serially (outside the MPI job) to write the mesh; atomic rename of both files."""
+    import os
+    import subprocess
+    import sys
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith(("OMPI_", "PMIX_", "PMI_", "HYDRA_", "MPI_LOCALRANK"))}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    r = subprocess.run([sys.executable, "-m", "alefsi.mesh", str(path), *map(repr, geom)],
+                       env=env, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"serial mshr generation failed: {r.stderr.strip().splitlines()[-1:]}")
+
+
+def _write_mshr(path, l, h0, b0, unit, resolution) -> None:
+    import os
+    from pathlib import Path
+    import dolfin
+    mesh = generate_mshr(l, h0, b0, unit, resolution)
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}")
+    with dolfin.XDMFFile(dolfin.MPI.comm_self, str(tmp) + ".xdmf") as f:
+        f.write(mesh)
+    # the .xdmf names its .h5: write under the final stem's data file name
+    text = Path(str(tmp) + ".xdmf").read_text().replace(tmp.name + ".h5", path.stem + ".h5")
+    os.replace(str(tmp) + ".h5", path.with_suffix(".h5"))
+    Path(str(tmp) + ".xdmf").write_text(text)
+    os.replace(str(tmp) + ".xdmf", path)
 
 
 def build_mesh(case, numerics) -> ChannelMesh:
@@ -112,3 +189,9 @@ def build_mesh(case, numerics) -> ChannelMesh:
             raise RuntimeError(f"no facets marked {name}: check the geometry (h0={h0}, b0={b0}, l={l})")
     return ChannelMesh(mesh=mesh, cells=cells, facets=facets, h0=h0, b0=b0, length=l,
                        kind=numerics.mesh)
+
+
+if __name__ == "__main__":            # python -m alefsi.mesh OUT.xdmf l h0 b0 unit resolution
+    import sys
+    _out, *_g = sys.argv[1:]
+    _write_mshr(_out, *map(float, _g[:4]), int(float(_g[4])))

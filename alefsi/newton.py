@@ -27,7 +27,21 @@ import numpy as np
 from .case import LU_METHODS
 from .errors import NewtonError
 
-__all__ = ["Newton", "DolfinNewton", "ReusedLUNewton", "make_newton", "NewtonError", "LU_METHODS"]
+__all__ = ["Newton", "DolfinNewton", "ReusedLUNewton", "make_newton", "NewtonError", "LU_METHODS",
+           "mismatch_norm"]
+
+
+def mismatch_norm(weights, x) -> float:
+    """sqrt(sum over (bc, w) of w^2 |x - g|^2 on the rows of bc): the Dirichlet rows of a residual
+    assembled at an iterate x that does not satisfy the conditions yet (what dolfin's assembler puts
+    there), each block weighted (the published scripts' norm in SI units mixes Pa and N/m)."""
+    total = 0.0
+    for bc, w in weights:
+        tmp = x.copy()
+        tmp.zero()
+        bc.apply(tmp, x)                  # rows of bc: x - g; the others stay 0
+        total += (w * float(tmp.norm("l2"))) ** 2
+    return math.sqrt(total)
 
 
 class Newton:
@@ -129,7 +143,7 @@ class ReusedLUNewton(Newton):
     """Modified Newton with a kept LU factorisation (see the module docstring)."""
 
     def __init__(self, F, J, u, bcs, fcp=None, *, lu_method="mumps", rtol=1e-8, atol=1e-10,
-                 max_iter=25, refactor_ratio=0.3):
+                 max_iter=25, refactor_ratio=0.3, mismatch_weights=None):
         import dolfin
         if lu_method not in LU_METHODS:
             raise ValueError(f"lu_method must be one of {LU_METHODS} (got {lu_method!r})")
@@ -149,6 +163,9 @@ class ReusedLUNewton(Newton):
             self.bc_rows = np.nonzero(ones.get_local() == 0.0)[0].astype(np.intc)
         self.rtol, self.atol, self.max_iter = rtol, atol, max_iter
         self.refactor_ratio = refactor_ratio
+        # dolfin's convergence test (the published scripts'): relative to the first residual of the
+        # solve taken BEFORE the Dirichlet values are set (their rows hold x - g, weighted)
+        self.mismatch_weights = list(mismatch_weights) if mismatch_weights is not None else None
         self.A = dolfin.PETScMatrix()
         self.du = dolfin.PETScVector()
         self.lu = dolfin.PETScLUSolver(u.function_space().mesh().mpi_comm(), lu_method)
@@ -179,20 +196,30 @@ class ReusedLUNewton(Newton):
         self._r_current = super().residual()
         return self._r_current
 
-    def _start(self, residual_current: bool) -> float:
+    def _start(self, residual_current: bool):
+        """(r, r_ref): the residual at the iterate with the Dirichlet values set, and the residual the
+        relative test refers to (r itself, or dolfin's: with the mismatch rows, before they are set)."""
         if residual_current and self._r_current is not None:
-            return self._r_current
+            return self._r_current, self._r_current
+        x = self.u.vector()
+        r_ref = None
+        if self.mismatch_weights is not None:
+            r_free = super().residual()            # free rows at x as it is
+            r_ref = math.hypot(r_free, mismatch_norm(self.mismatch_weights, x))
         for bc in self.bcs:
-            bc.apply(self.u.vector())
-        return self.residual()
+            bc.apply(x)
+        r = self.residual()
+        return r, (r if r_ref is None else r_ref)
 
-    def _iterate(self, r: float, tol: float, max_iter: int, refactor_always: bool) -> int:
-        """Newton iterations from residual norm r until |F| <= tol; NewtonError after max_iter."""
+    def _iterate(self, r: float, tol: float, max_iter: int, refactor_always: bool,
+                 tol0: float = None) -> int:
+        """Newton iterations from residual norm r until |F| <= tol (before the first iteration:
+        <= tol0, default tol); NewtonError after max_iter."""
         x = self.u.vector()
         history = [r]
         if not math.isfinite(r):
             raise NewtonError("residual is not finite", history)
-        if r <= tol:
+        if r <= (tol if tol0 is None else tol0):
             return 0
         prev = r
         for k in range(1, max_iter + 1):
@@ -214,24 +241,44 @@ class ReusedLUNewton(Newton):
 
     def solve(self, residual_current: bool = False) -> int:
         """residual_current=True: the caller guarantees that the last `residual()` call was made at
-        the current iterate, which already satisfies the Dirichlet conditions (saves one assembly)."""
-        r = self._start(residual_current)
-        return self._iterate(r, max(self.atol, self.rtol * r), self.max_iter, refactor_always=False)
+        the current iterate, which already satisfies the Dirichlet conditions (saves one assembly).
+        With mismatch_weights, dolfin's test: converged before any iteration iff r_ref <= atol (the
+        relative residual is 1 there), then |F| <= max(atol, rtol r_ref)."""
+        r, r_ref = self._start(residual_current)
+        tol = max(self.atol, self.rtol * r_ref)
+        tol0 = None
+        if self.mismatch_weights is not None:
+            tol0 = math.inf if r_ref <= self.atol else -1.0
+        return self._iterate(r, tol, self.max_iter, refactor_always=False, tol0=tol0)
 
     def probe(self, iterations: int) -> None:
-        """Full Newton (a new Jacobian every iteration); the last factors are kept."""
-        try:
-            self._iterate(self._start(False), 1e-300, iterations, refactor_always=True)
-        except NewtonError:
-            pass                          # stops at `iterations` on purpose; the caller checks
+        """The level this solver reaches: one factorisation, then kept-factor iterations until the
+        residual stops halving (round-off), at most 3 * iterations; the factors are kept.  (A new
+        factorisation per iteration gives the same level at 3 factorisations: ~30 s at 2e5 cells.)"""
+        x = self.u.vector()
+        r = self._start(False)[0]
+        self._factor()
+        for _ in range(3 * iterations):
+            if not math.isfinite(r):
+                return                    # the caller checks the residual
+            self.lu.solve(self.du, self.b)
+            x.axpy(-1.0, self.du)
+            r_new = self.residual()
+            self.n_iterations += 1
+            if not r_new < 0.5 * r:
+                return
+            r = r_new
 
 
-def make_newton(numerics, F, J, u, bcs, fcp, *, rtol, atol, criterion="residual") -> Newton:
+def make_newton(numerics, F, J, u, bcs, fcp, *, rtol, atol, criterion="residual",
+                mismatch_weights=None) -> Newton:
     """The Newton of `numerics.newton`: "faithful" (DolfinNewton) or "reuse-lu" (ReusedLUNewton;
-    it always tests the residual, whatever `criterion`)."""
+    it always tests the residual, whatever `criterion`; mismatch_weights: dolfin's relative test,
+    see ReusedLUNewton)."""
     if numerics.newton == "reuse-lu":
         return ReusedLUNewton(F, J, u, bcs, fcp, lu_method=numerics.lu_method, rtol=rtol, atol=atol,
                               max_iter=numerics.newton_max_iter,
-                              refactor_ratio=numerics.refactor_ratio)
+                              refactor_ratio=numerics.refactor_ratio,
+                              mismatch_weights=mismatch_weights)
     return DolfinNewton(F, J, u, bcs, fcp, rtol=rtol, atol=atol, max_iter=numerics.newton_max_iter,
                         linear_solver=numerics.linear_solver, criterion=criterion)

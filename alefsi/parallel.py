@@ -59,6 +59,26 @@ class Par:
             return np.asarray(a)
         return np.concatenate([np.asarray(x) for x in self.comm.allgather(np.asarray(a))])
 
+    def gather_owned(self, arrays: dict, ranges: dict, sizes: dict):
+        """Global vectors on rank 0 (None elsewhere) from each rank's owned part; ranges[k] = the
+        rank's (first, last + 1) global index of arrays[k], sizes[k] the global length."""
+        if self.serial:
+            return arrays
+        parts = self.comm.gather({k: (ranges[k], arrays[k]) for k in arrays}, root=0)
+        if not self.root:
+            return None
+        out = {k: np.empty(sizes[k]) for k in arrays}
+        for part in parts:
+            for k, ((a, b), v) in part.items():
+                out[k][a:b] = v
+        return out
+
+    def owned_part(self, arrays: dict, ranges: dict) -> dict:
+        """Each rank's owned slice of global vectors (inverse of gather_owned)."""
+        if self.serial:
+            return arrays
+        return {k: np.asarray(arrays[k])[ranges[k][0]:ranges[k][1]] for k in ranges}
+
     def local_values(self, function):
         """Values of every local dof (owned and ghost) of a dolfin Function, in local numbering."""
         vec = function.vector()
@@ -72,13 +92,8 @@ def check_mpi(numerics, nranks: int, resume: bool = False) -> None:
     """Every restriction of a run under MPI, in one place (ValueError naming the flag)."""
     if nranks <= 1:
         return
-    if numerics.mesh == "mshr":
-        raise ValueError("mshr meshes are generated serially: use mesh='structured' (--mesh structured) "
-                         "under MPI")
     if numerics.newton == "reuse-lu" and numerics.lu_method != "mumps":
         raise ValueError(f"lu_method {numerics.lu_method!r} is a serial LU package: under MPI use "
                          f"lu_method='mumps' (--lu-method mumps)")
-    if resume:
-        raise ValueError("resume is serial only (checkpoints are not written under MPI)")
     if numerics.xdmf_phases:
         raise ValueError("xdmf_phases (full-field XDMF output) is serial only: drop it under MPI")

@@ -45,29 +45,36 @@ def point_operator(space, ncols, pts, cells=None):
         cells = _locate(mesh, pts)
     dm = space.dofmap()
     xy, cv = mesh.coordinates(), mesh.cells()
-    rows, cols, vals = [], [], []
-    for i, (c, pt) in enumerate(zip(cells, pts)):
-        if c < 0:
-            continue
-        dofs = np.asarray(dm.cell_dofs(int(c)))
-        if len(dofs) != 3:
-            raise ValueError("point_operator expects a scalar P1 (sub)space on triangles")
-        X = xy[cv[int(c)]]                          # P1: local dof j sits at the cell's vertex j
-        A = np.array([[X[0, 0], X[1, 0], X[2, 0]], [X[0, 1], X[1, 1], X[2, 1]], [1.0, 1.0, 1.0]])
-        lam = np.linalg.solve(A, np.array([pt[0], pt[1], 1.0]))
-        rows += [i, i, i]
-        cols += list(dofs)
-        vals += list(lam)
-    return sp.csr_matrix((vals, (rows, cols)), shape=(len(pts), ncols))
+    pts = np.asarray(pts, dtype=float).reshape(-1, 2)
+    rows = np.nonzero(np.asarray(cells) >= 0)[0]
+    c = np.asarray(cells)[rows]
+    uc, inv = np.unique(c, return_inverse=True)
+    cd = np.array([dm.cell_dofs(int(k)) for k in uc], dtype=np.int64).reshape(len(uc), 3 if
+                                                                                 len(uc) == 0 else -1)
+    if cd.shape[1] != 3:
+        raise ValueError("point_operator expects a scalar P1 (sub)space on triangles")
+    dofs = cd[inv]                                  # P1: local dof j sits at the cell's vertex j
+    X = xy[cv[c]]                                   # (n, 3, 2) vertices of each point's cell
+    x, y = pts[rows, 0], pts[rows, 1]
+    (x1, y1), (x2, y2), (x3, y3) = X[:, 0].T, X[:, 1].T, X[:, 2].T
+    det = (y2 - y3) * (x1 - x3) + (x3 - x2) * (y1 - y3)
+    l1 = ((y2 - y3) * (x - x3) + (x3 - x2) * (y - y3)) / det
+    l2 = ((y3 - y1) * (x - x3) + (x1 - x3) * (y - y3)) / det
+    lam = np.column_stack([l1, l2, 1.0 - l1 - l2])  # barycentric coordinates
+    return sp.csr_matrix((lam.ravel(), (np.repeat(rows, 3), dofs.ravel())), shape=(len(pts), ncols))
 
 
-def _crossings(mesh, z, y0, y1):
-    """Sorted y of the points where the vertical line x[0] = z crosses mesh edges, in [y0, y1]."""
+def _edges(mesh):
+    """(za, zb, ya, yb) of every local edge (built once per call of line_average_operator)."""
     xy = mesh.coordinates()
     mesh.init(1, 0)
     ev = np.array(mesh.topology()(1, 0)(), dtype=np.int64).reshape(-1, 2)
-    za, zb = xy[ev[:, 0], 0], xy[ev[:, 1], 0]
-    ya, yb = xy[ev[:, 0], 1], xy[ev[:, 1], 1]
+    return xy[ev[:, 0], 0], xy[ev[:, 1], 0], xy[ev[:, 0], 1], xy[ev[:, 1], 1]
+
+
+def _crossings(mesh, z, y0, y1, edges=None):
+    """Sorted y of the points where the vertical line x[0] = z crosses mesh edges, in [y0, y1]."""
+    za, zb, ya, yb = _edges(mesh) if edges is None else edges
     lo, hi = np.minimum(za, zb), np.maximum(za, zb)
     hit = (lo <= z) & (z <= hi)
     ys = [y0, y1]
@@ -89,8 +96,9 @@ def line_average_operator(space, ncols, Zs, y0, y1):
     mesh = space.mesh()
     g = np.array([-1.0, 1.0]) / np.sqrt(3.0)
     rows, pts, wts = [], [], []
+    mesh_edges = _edges(mesh)
     for k, z in enumerate(Zs):
-        edges = _crossings(mesh, z, y0, y1)
+        edges = _crossings(mesh, z, y0, y1, mesh_edges)
         mid, half = 0.5 * (edges[1:] + edges[:-1]), 0.5 * (edges[1:] - edges[:-1])
         ys = (mid[:, None] + half[:, None] * g[None, :]).ravel()
         pts += [(z, y) for y in ys]

@@ -32,14 +32,17 @@ class BoundaryConditions:
     pressure_pin   p = 0 at solid vertices off the interface (the pressure has no equation there;
                    exact and cheap, a penalty would perturb the interface rows)
     inlet_pressure p = p_in on the inlet (inlet="dirichlet-p", the published scripts'), else None
-    mesh_fixed     uhat = 0 on the bottom, inlet and outlet
+    mesh_fixed     uhat = 0 on the bottom, inlet and outlet (mesh_bc="fixed"), or only the normal
+                   component (mesh_bc="slip", the published scripts': the mesh slides along them)
     mesh_solid     uhat = u_s at every solid vertex, interface included (eq:ale_fsi_coupling_u)
+    p_in           the inlet pressure (a Constant)
     """
     walls: list
     pressure_pin: object
     inlet_pressure: Optional[object]
     mesh_fixed: list
     mesh_solid: object
+    p_in: object
 
     @property
     def fs(self) -> list:
@@ -50,8 +53,16 @@ class BoundaryConditions:
     def mesh(self) -> list:
         return [*self.mesh_fixed, self.mesh_solid]
 
+    def fs_weights(self, units) -> list:
+        """(bc, weight) of the published scripts' SI norm, relative to the momentum rows (N/m):
+        pressure rows in Pa (weight 1/h0[m]), velocity rows in m/s (weight 1/mu_f[Pa s])."""
+        inlet = [self.inlet_pressure] if self.inlet_pressure is not None else []
+        w_v, w_p = units.velocity / units.residual, units.stress / units.residual
+        return [(bc, w_v) for bc in self.walls] + [(bc, w_p) for bc in (self.pressure_pin, *inlet)]
+
     @classmethod
-    def build(cls, cm, case, W, Vm, p_in, us_target, inlet: str) -> "BoundaryConditions":
+    def build(cls, cm, case, W, Vm, p_in, us_target, inlet: str,
+              mesh_bc: str = "fixed") -> "BoundaryConditions":
         import dolfin
         zero2 = dolfin.Constant((0.0, 0.0))
         h0, tol = case.h0, 1e-8 * (case.h0 + case.b0)
@@ -61,11 +72,17 @@ class BoundaryConditions:
         pin = dolfin.DirichletBC(W.sub(1), dolfin.Constant(0.0), solid_interior, "pointwise")
         inlet_p = (dolfin.DirichletBC(W.sub(1), p_in, cm.facets, Ids.INLET)
                    if inlet == "dirichlet-p" else None)
-        fixed = [dolfin.DirichletBC(Vm, zero2, cm.facets, i) for i in (Ids.BOTTOM, Ids.INLET, Ids.OUTLET)]
+        if mesh_bc == "slip":                 # normal component only: y on the bottom, z at the ends
+            zero = dolfin.Constant(0.0)
+            fixed = [dolfin.DirichletBC(Vm.sub(1), zero, cm.facets, Ids.BOTTOM)] + [
+                dolfin.DirichletBC(Vm.sub(0), zero, cm.facets, i) for i in (Ids.INLET, Ids.OUTLET)]
+        else:
+            fixed = [dolfin.DirichletBC(Vm, zero2, cm.facets, i)
+                     for i in (Ids.BOTTOM, Ids.INLET, Ids.OUTLET)]
         solid_closure = dolfin.CompiledSubDomain("x[1] > h0 - tol", h0=h0, tol=tol)
         solid = dolfin.DirichletBC(Vm, us_target, solid_closure, "pointwise")
         return cls(walls=walls, pressure_pin=pin, inlet_pressure=inlet_p, mesh_fixed=fixed,
-                   mesh_solid=solid)
+                   mesh_solid=solid, p_in=p_in)
 
 
 def _newton_step(newton, what: str, n: int, t: float, history, **kw) -> int:
@@ -98,7 +115,7 @@ class FSISolver:
         self.forms = time_domain_forms(self.cm, case, numerics, self.W, self.Vm, self.levels, self.a,
                                        self.dt, self.p_in)
         self.bcs = BoundaryConditions.build(self.cm, case, self.W, self.Vm, self.p_in,
-                                            self.us_target, numerics.inlet)
+                                            self.us_target, numerics.inlet, numerics.mesh_bc)
         self._check_bcs()
         self.r_scale = self._load_scale()
         self._newtons()
@@ -148,16 +165,33 @@ class FSISolver:
         Fluid-structure: absolute tolerance newton_atol |b_in| (rescaled per step in _couple).
         Mesh motion: its residual has no natural scale (moduli 1: residual ~ displacement), so the
         faithful path converges on the Newton increment, the kept-LU path on the residual, both with
-        1e-9 beta h0 per dof (and a 1e-14 round-off floor measured on stiff probes)."""
+        1e-9 beta h0 per dof (and a 1e-14 round-off floor measured on stiff probes).
+        newton_atol_si (the published scripts'): dolfin's test on the residual for both blocks, with
+        that absolute tolerance in SI units of each residual (N/m for the fluid-structure rows, m for
+        the mesh rows) and, for the kept-LU Newton, the relative test referred to the first residual
+        with the Dirichlet mismatch rows, as dolfin's."""
         from .newton import make_newton
         num, case = self.num, self.case
         rtol = num.inner_rtol or num.newton_rtol
+        fs_atol = num.newton_atol * self.r_scale
         self.mesh_atol = max(1e-14, 1e-9 * case.beta * case.h0) * math.sqrt(self.Vm.dim())
+        mesh_criterion, fs_w, mesh_w = "incremental", None, None
+        if num.newton_atol_si is not None:
+            units = case.si_units
+            fs_atol = num.newton_atol_si / units.residual
+            self.mesh_atol = num.newton_atol_si / units.length
+            mesh_criterion = "residual"
+            # dolfin's relative test as dolfin computes it here (mismatch rows unweighted, scaled
+            # units): for the kept-LU Newton the scripts' SI weighting would accept one iteration
+            # with old factors and drift 1e-4 from the published answer in 20 steps; this test
+            # matches it to 1.5e-6 (docs/published-pipeline.md)
+            fs_w = [(bc, 1.0) for bc in self.bcs.fs]
+            mesh_w = [(bc, 1.0) for bc in self.bcs.mesh]
         self.fs_newton = make_newton(num, self.forms.R_fs, self.forms.J_fs, self.vp, self.bcs.fs,
-                                     self.fcp, rtol=rtol, atol=num.newton_atol * self.r_scale)
+                                     self.fcp, rtol=rtol, atol=fs_atol, mismatch_weights=fs_w)
         self.mesh_newton = make_newton(num, self.forms.R_mesh, self.forms.J_mesh, self.uhat,
                                        self.bcs.mesh, self.fcp, rtol=rtol, atol=self.mesh_atol,
-                                       criterion="incremental")
+                                       criterion=mesh_criterion, mismatch_weights=mesh_w)
 
     def _roundoff_floor(self) -> float:
         """Residual level Newton can reach on this problem (conditioning-limited round-off).
@@ -216,13 +250,30 @@ class FSISolver:
             vec.apply("insert")
 
     def state_sizes(self) -> dict:
+        """Global length of each time level (a checkpoint holds the global vectors)."""
         from .checkpoint import STATE_FIELDS
-        return {f: self.levels[f].vector().local_size() for f in STATE_FIELDS}
+        return {f: self.levels[f].vector().size() for f in STATE_FIELDS}
+
+    def state_ranges(self) -> dict:
+        """This rank's (first, last + 1) global index of each time level (serial: the whole)."""
+        from .checkpoint import STATE_FIELDS
+        return {f: tuple(self.levels[f].vector().local_range()) for f in STATE_FIELDS}
+
+    def global_state(self, state: dict):
+        """A local state (get_state) as global vectors on rank 0 (None elsewhere); collective."""
+        return self.par.gather_owned(state, self.state_ranges(), self.state_sizes())
 
     def invalidate(self) -> None:
         """Renew kept LU factors at the next solve (checkpoints, after dt changes)."""
         self.fs_newton.invalidate()
         self.mesh_newton.invalidate()
+
+    def apply_initial_conditions(self) -> None:
+        """The Dirichlet values at t = 0 on the first iterate (the published scripts do this; only
+        the inlet pressure is not zero, and only the iterate changes, not the state at t = 0)."""
+        self.p_in.assign(self.case.p0)
+        for bc in self.bcs.fs:
+            bc.apply(self.vp.vector())
 
     def check_state(self, n: int, t: float, history) -> float:
         """NaN/Inf or an inverted element: SolverError at this step; else the smallest det F."""
@@ -255,7 +306,7 @@ class FSISolver:
         self.p_in.assign(self.case.p0 * math.cos(t))
         self._set_coefficients(self.scheme.coefficients(n))
         self._shift_history()
-        if n > 1:
+        if n > 1 and self.num.mesh_predictor == "extrapolate":
             self._predict_mesh()
         info = self._couple(n, t)
         info["min_det_F"] = self.check_state(n, t, info["history"])
@@ -280,7 +331,7 @@ class FSISolver:
                 tj = t0 + j * dt / m
                 self.p_in.assign(self.case.p0 * math.cos(tj))
                 self._shift_history()
-                if j > 1:
+                if j > 1 and self.num.mesh_predictor == "extrapolate":
                     self._predict_mesh()
                 info = self._couple(n, tj)
                 total["min_det_F"] = min(total["min_det_F"], self.check_state(n, tj, info["history"]))
@@ -301,6 +352,9 @@ class FSISolver:
     def update_solid_target(self) -> None:
         """uhat = u_s on the solid (eq:ale_fsi_coupling_u), u_s from alefsi.schemes.solid_displacement."""
         from .schemes import solid_displacement
+        if self.num.solid_target == "project":           # the published scripts' L2 projection
+            self._project_solid_target()
+            return
         self.to_Vm.assign(self.v_m, self.vp.sub(0))
         a = tuple(float(c) for c in self.a)
         us = solid_displacement(a, float(self.dt), self.v_m.vector().get_local(),
@@ -309,22 +363,44 @@ class FSISolver:
         self.us_target.vector().set_local(us)
         self.us_target.vector().apply("insert")
 
+    def _project_solid_target(self) -> None:
+        import dolfin
+        from .schemes import solid_displacement
+        import ufl
+        v, _ = ufl.split(self.vp)
+        u_s = solid_displacement(self.a, self.dt, v, self.uhat_old, self.uhat_old2)
+        self.us_target.assign(dolfin.project(u_s, self.Vm))
+
+    def coupling_norm(self) -> float:
+        """The residual the coupling test uses: Dirichlet rows removed ("interior"), or the published
+        scripts' (the rows hold the mismatch x - g, in their SI weighting)."""
+        if self.num.coupling_test == "interior":
+            return self.fs_newton.residual()
+        from .newton import mismatch_norm
+        r_free = self.fs_newton.residual()            # Dirichlet rows zeroed, x unchanged
+        return math.hypot(r_free, mismatch_norm(self.bcs.fs_weights(self.case.si_units),
+                                                self.vp.vector()))
+
     def _couple(self, n: int, t: float) -> dict:
         """Quasi-direct coupling iterations at the current p_in, dt and scheme coefficients."""
         num = self.num
         # the fluid-structure solver's own residual evaluation serves the coupling test and, for the
         # kept-LU solver, the next Newton start (one assembly fewer per coupling iteration); with a
         # Dirichlet inlet pressure the iterate changes when the conditions are applied: no sharing
-        share = num.inlet == "neumann"
-        r0 = self.fs_newton.residual()
+        share = num.inlet == "neumann" and num.coupling_test == "interior"
+        r0 = self.coupling_norm()
         history = [r0]
         if not math.isfinite(r0):
             raise SolverError("fluid-structure residual is not finite at the start of the step", n, t,
                               history)
         # Newton absolute tolerance scaled to this step's residual: later coupling iterations start
         # close to convergence, where a relative test alone would stall at round-off.
-        self.fs_newton.atol = max(num.newton_atol * self.r_scale, num.newton_rtol * r0,
-                                  10.0 * self.r_floor)
+        if num.newton_atol_si is None:
+            self.fs_newton.atol = max(num.newton_atol * self.r_scale, num.newton_rtol * r0,
+                                      10.0 * self.r_floor)
+        else:                         # the published fixed tolerance, above the round-off level
+            self.fs_newton.atol = max(num.newton_atol_si / self.case.si_units.residual,
+                                      10.0 * self.r_floor)
         floor = max(num.coupling_atol * self.r_scale, 10.0 * self.r_floor)
         newton_fs = newton_mesh = 0
         for k in range(1, num.coupling_max_iter + 1):
@@ -332,7 +408,7 @@ class FSISolver:
                                       residual_current=share)
             self.update_solid_target()
             newton_mesh += _newton_step(self.mesh_newton, "mesh-motion", n, t, history)
-            r = self.fs_newton.residual()
+            r = self.coupling_norm()
             history.append(r)
             if not math.isfinite(r):
                 raise SolverError("fluid-structure residual is not finite", n, t, history)

@@ -55,7 +55,7 @@ def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = Fals
     rd = RunDir(out, quiet=quiet) if out is not None and root else None
     quiet = quiet or not root
     try:
-        return _Run(case, num, rd, quiet, compare).execute(resume)
+        return _Run(case, num, rd, quiet, compare, out).execute(resume)
     finally:
         if rd is not None:
             rd.close()
@@ -89,9 +89,11 @@ class _Series:
 
 
 class _Run:
-    def __init__(self, case, num, rd, quiet, compare):
+    def __init__(self, case, num, rd, quiet, compare, out=None):
+        from pathlib import Path
         from .checkpoint import run_key
         self.case, self.num, self.rd, self.quiet, self.compare = case, num, rd, quiet, compare
+        self.out = Path(out) if out is not None else None     # every rank (rd: rank 0 only)
         self.key = run_key(case, num)
         self.recoveries = []
         self.cycle_change = []
@@ -121,10 +123,14 @@ class _Run:
             self._clear_earlier_outputs()
             write_run_input(rd.path, case, num)
         self.solver = solver = FSISolver(case, num)
-        if not solver.par.serial and num.checkpoint_interval:
-            self.log(f"[alefsi] warning: checkpoints are not written under MPI ({solver.par.size} "
-                     f"ranks); a killed MPI run starts again")
         self.sampler = Sampler(solver.cm, solver.W, solver.Vm, num.n_stations)
+        self.layout = None
+        if num.write_published_layout:
+            from .published import PublishedLayout
+            self.layout = PublishedLayout(solver, rd.path if rd is not None else None,
+                                          root=solver.par.root)
+            if self.layout.dir is not None:
+                self.log(f"[alefsi] published layout: the last cycle's files go to {self.layout.dir}")
         self.series = _Series(num.n_steps, num.n_stations)
         n_start = 0
         if resume:
@@ -132,6 +138,8 @@ class _Run:
         elif num.init == "theory":
             from .initial import set_theory_state
             set_theory_state(solver)
+        else:
+            solver.apply_initial_conditions()
         self.t_setup = time.time() - self.t_start
         self.log(f"[alefsi] {case.label or 'case'}: Wo={case.groups.Wo:.4g} gamma={case.groups.gamma:.4g} "
                  f"beta={case.beta:.4g}; mesh {num.mesh} {solver.sizes['cells']} cells, "
@@ -150,8 +158,12 @@ class _Run:
     def _load_checkpoint(self) -> int:
         from .checkpoint import load_checkpoint
         rd, solver = self.rd, self.solver
-        n_start, state, arrays, info = load_checkpoint(rd.path, self.key, solver.state_sizes())
-        solver.set_state(state)
+        n_start, state, arrays, info = load_checkpoint(self.out, self.key, solver.state_sizes())
+        ranks = int(info.get("mpi_ranks", 1))
+        if ranks != solver.par.size:
+            raise CheckpointError(f"{self.out}: the checkpoint was written by {ranks} MPI rank(s); "
+                                  f"resume it with mpirun -n {ranks} (this run has {solver.par.size})")
+        solver.set_state(solver.par.owned_part(state, solver.state_ranges()))
         solver.invalidate()                # as the uninterrupted run did after writing it
         solver.set_counters(info.get("factorizations", {}))
         self.series.load(arrays, n_start)
@@ -161,9 +173,10 @@ class _Run:
         self.min_det_F = float(info.get("min_det_F", float("inf")))
         self.loop_time_before = float(info.get("loop_time_s", 0.0))
         self.resumed_from = n_start
-        rd.fields_name = f"fields_resumed_step{n_start}.xdmf"
-        for tmp in rd.path.glob(".*.tmp"):                # half-written files of the killed run
-            tmp.unlink()
+        if rd is not None:
+            rd.fields_name = f"fields_resumed_step{n_start}.xdmf"
+            for tmp in rd.path.glob(".*.tmp"):            # half-written files of the killed run
+                tmp.unlink()
         return n_start
 
     # ------------------------------------------------------------------ loop
@@ -179,6 +192,7 @@ class _Run:
             t = n * num.dt
             info = self._advance(n, t)
             self._record(n, info)
+            self._write_layout(n)
             n_done = n
             if rd is not None and xdmf_steps and (n % spc) in xdmf_steps:
                 v_f, p_f = solver.vp.split(deepcopy=True)
@@ -194,6 +208,18 @@ class _Run:
                 self._checkpoint(n, time.time() - t_loop)
         self.wall_loop = self.loop_time_before + time.time() - t_loop
         return self._finish(n_done)
+
+    def _write_layout(self, n: int) -> None:
+        """The published files: steps n >= N - spc (one cycle, both ends, as the published scripts),
+        or a rolling window of spc + 1 files when the run may stop early."""
+        num = self.num
+        if self.layout is None:
+            return
+        if num.stop_tol is None:
+            if n >= num.n_steps - num.steps_per_cycle:
+                self.layout.write(n)
+        else:
+            self.layout.write(n, keep=num.steps_per_cycle + 1)
 
     def _advance(self, n: int, t: float) -> dict:
         """One step with recovery by time-step halving."""
@@ -230,20 +256,18 @@ class _Run:
 
         first: the failure of the full step (its time and residual history are reported); last: the
         failure of the last retry with 2^max_retries sub-steps (None when no retry was made)."""
-        from .checkpoint import save_checkpoint
         num, rd = self.num, self.rd
         where = ""
         if rd is not None:
             z = self.series.upto(n - 1)
             rd.write_series(Z=self.sampler.Z, times=num.dt * np.arange(1, n), failed_step=n,
                             residual_history=np.array(first.history), **z)
-            if not self.solver.par.serial:
-                where = "; no state saved (checkpoints are not written under MPI)"
-            elif before is not None:
-                path = save_checkpoint(rd.path, self.key, n - 1, before, z,
-                                       self._ck_info(time.time() - self.t_loop, failed_step=n))
+            if before is not None:
+                path = self._save(n - 1, before, z, failed_step=n)
                 where = (f"; last good state (step {n - 1}) saved in {path}: `alefsi simulate --resume "
                          f"{rd.path} --max-retries K` tries more halvings, other numerics start anew")
+        elif before is not None and not self.solver.par.serial:
+            self._save(n - 1, before, self.series.upto(n - 1), failed_step=n)   # collective
         msg = first.reason
         if last is not None:
             msg += (f"; {num.max_retries} time-step halvings failed too (last, {2 ** num.max_retries} "
@@ -291,19 +315,26 @@ class _Run:
     def _ck_info(self, elapsed: float, **extra) -> dict:
         return {"cycle_change": self.cycle_change, "recoveries": self.recoveries,
                 "checkpoints": self.checkpoints, "min_det_F": self.min_det_F,
-                "factorizations": self.solver.factorizations,
+                "factorizations": self.solver.factorizations, "mpi_ranks": self.solver.par.size,
                 "loop_time_s": self.loop_time_before + elapsed, **extra}
 
-    def _checkpoint(self, n: int, elapsed: float) -> None:
+    def _save(self, n: int, state: dict, series: dict, **extra):
+        """checkpoint.npz of step n (global vectors, written by rank 0; collective under MPI)."""
         from .checkpoint import save_checkpoint
+        full = self.solver.global_state(state)
+        if self.rd is None:
+            return None
+        return save_checkpoint(self.rd.path, self.key, n, full, series,
+                               self._ck_info(time.time() - self.t_loop, **extra))
+
+    def _checkpoint(self, n: int, elapsed: float) -> None:
         # renewed kept factors at every checkpoint, written or not: the arithmetic of a run does not
         # depend on whether it had a run directory, and a resumed run (fresh factors) repeats it
         self.solver.invalidate()
-        if self.rd is None or not self.solver.par.serial:
+        if self.out is None:
             return
         self.checkpoints += 1
-        save_checkpoint(self.rd.path, self.key, n, self.solver.get_state(), self.series.upto(n),
-                        self._ck_info(elapsed))
+        self._save(n, self.solver.get_state(), self.series.upto(n))
         self.log(f"  checkpoint step {n}")
 
     # ------------------------------------------------------------------ reductions and outputs

@@ -23,8 +23,13 @@ BUNDLE = Path(__file__).parent / "data" / "tiny_paper_Wo2_gamma1.zip"
 TOL = 1e-4
 # Numerics fields added after the bundle was written, with no effect on this (faithful, BE) run:
 # checkpoints only renew kept LU factors (the faithful Newton keeps none), retries act on failures,
-# grade_z = grade_y = 0 is the uniform mesh the bundle was made with.
-ADDED_LATER = {"checkpoint_every", "max_retries", "grade_z", "grade_y"}
+# grade_z = grade_y = 0 is the uniform mesh the bundle was made with; the published-pipeline fields
+# (issue 11) at their defaults are the behaviour the bundle was made with (extrapolated mesh
+# predictor, fixed mesh conditions, interior coupling norm, relative Newton tolerances, dof-wise
+# solid target, no published layout; mshr_units only acts on mshr meshes).
+ADDED_LATER = {"checkpoint_every", "max_retries", "grade_z", "grade_y", "mshr_units", "mesh_bc",
+               "mesh_predictor", "coupling_test", "newton_atol_si", "solid_target",
+               "write_published_layout"}
 
 
 def test_tiny_run_matches_archived_bundle(tmp_path):

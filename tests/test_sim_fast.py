@@ -94,7 +94,7 @@ def test_numerics_validates_the_levers():
         Numerics(lu_method="pardiso")
     with pytest.raises(ValueError, match="inner_rtol"):
         Numerics(inner_rtol=2.0)
-    assert preset("paper").scheme == "be" and preset("paper").newton == "faithful"
+    assert preset("paper").scheme == "be" and preset("paper-text").newton == "faithful"
 
 
 def test_cli_simulate_defaults_to_the_fast_preset():
