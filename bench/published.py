@@ -7,7 +7,7 @@ folder (and, for the timing table, at a file of its per-step wall times).
 
     bench/published.py equivalence PUBLISHED_DIR [--resolution 200] [--steps 20] [--set k=v ...]
         runs our `paper` preset (any field changed with --set) for the same steps on the same mesh,
-        writes the same files into bench/results/published_runs/<label>/ and prints the RMS
+        writes the same files into /tmp/alefsi-published-bench/<label>/ and prints the RMS
         difference, file by file and over all steps, relative to p0 (pmean), beta h0 (dispdata),
         the flow-rate amplitude (qin) and the velocity amplitude (vData).
     bench/published.py timing --resolution 700 --steps 4 [--set k=v ...]
@@ -27,7 +27,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))          # the packages, not bench/theory.py
-OUT = ROOT / "bench" / "results" / "published_runs"
+OUT = ROOT / "bench" / "results" / "published_runs"       # the JSON records (committed)
+WORK = Path("/tmp/alefsi-published-bench")                 # our files (CSV, not committed)
 FILES = ("pmean", "dispdata", "qin", "vDataIn", "vDataMid", "vDataOut")
 
 
@@ -110,7 +111,7 @@ def cmd_equivalence(args):
     case = Case.paper(2.0, 1.0)
     num = _numerics(args.resolution, args.set)
     label = _label(args.resolution, args.steps, args.set)
-    out_dir = OUT / label
+    out_dir = WORK / label
     print(f"{label}: {num}", flush=True)
     run = run_ours(case, num, args.steps, out_dir)
     cmp_ = compare(out_dir, Path(args.published_dir), args.steps, case)
@@ -131,7 +132,7 @@ def cmd_timing(args):
     label = "timing_" + _label(args.resolution, args.steps, args.set)
     ranks = dolfin.MPI.size(dolfin.MPI.comm_world)
     label += f"_np{ranks}"
-    out_dir = OUT / label if not args.no_output else None
+    out_dir = WORK / label if not args.no_output else None
     run = run_ours(case, num, args.steps, out_dir)
     st = run["steps"][1:] or run["steps"]
     rec = {"kind": "timing", "label": label, "resolution": args.resolution, "ranks": ranks,
