@@ -193,9 +193,11 @@ def _cmd_theory_params(args):
 
 # --------------------------------------------------------------------------- simulation commands
 def _add_simulate(sub):
-    """`alefsi simulate ...` (added by the solver module; imports dolfin lazily)."""
+    """`alefsi simulate ...` and `alefsi sweep ...` (import dolfin lazily)."""
     from .cli_simulate import add_simulate_parser
+    from .cli_sweep import add_sweep_parser
     add_simulate_parser(sub)
+    add_sweep_parser(sub)
 
 
 # --------------------------------------------------------------------------- figures

@@ -45,6 +45,9 @@ def add_simulate_parser(sub):
     p.add_argument("--nu", type=float, default=None, help="Poisson ratio (default 0.45)")
     p.add_argument("--eps", type=float, default=None,
                    help="aspect ratio eps_f = eps_s (default: the paper's h0/l at this gamma)")
+    p.add_argument("--method", choices=["time", "perturbation"], default="time",
+                   help="time (default: time stepping) or perturbation (the O(beta) FEM: the periodic "
+                        "primary state and the streaming mean from two linear solves, no time steps)")
     p.add_argument("--preset", default="fast",
                    help="numerics preset: fast (default: BDF2, kept LU factors, ~1e4 cells, stops on "
                         "cycle convergence), paper (the published, faithful setting), coarse, quick, tiny")
@@ -112,6 +115,35 @@ def _resumed(args):
     return case, (numerics.with_(**over) if over else numerics), d
 
 
+# numerics flags the perturbation method has no use for (time stepping and its solvers)
+TIME_ONLY = ("cycles", "stop_tol", "scheme", "newton", "lu_method", "inner_rtol", "init",
+             "checkpoint_every", "max_retries", "progress_every", "mesh_predictor", "coupling_test",
+             "newton_atol_si", "solid_target")
+
+
+def _perturbation(args, case, numerics, out, resume):
+    import json
+    import sys
+    if resume:
+        raise CLIError("--resume is for time-domain runs (the perturbation method has no steps)")
+    if numerics.xdmf_phases or numerics.write_published_layout:
+        raise CLIError("--method perturbation writes summary.json, series.npz and snapshot_T0.npz "
+                       "only: drop --xdmf-phases / --write-published-layout (or use --preset fast)")
+    ignored = [dest for dest, f, _ in numerics_flags()
+               if f.name in TIME_ONLY and getattr(args, dest) is not None]
+    for dest in ignored:
+        print(f"alefsi: warning: --{dest.replace('_', '-')} does nothing with --method perturbation "
+              f"(no time steps; --steps-per-cycle still sets the stabilisation's dt)", file=sys.stderr)
+    from .perturbation import simulate_perturbation
+    res = simulate_perturbation(case, numerics, out=out, quiet=args.quiet, compare=not args.no_compare)
+    s = res.summary
+    rm = {k: v for k, v in s.get("rmse", {}).items() if k.startswith("rmse") and isinstance(v, float)}
+    print(json.dumps({"run_dir": str(res.run_dir), "method": "perturbation", "cells": s["mesh"]["cells"],
+                      "wall_time_s": round(s["wall_time_s"], 2), "Q1_sim": s["Q1_in_sim"], "rmse": rm},
+                     indent=1))
+    return 0
+
+
 def _cmd_simulate(args):
     import json
     from .errors import CheckpointError, SolverError
@@ -126,6 +158,8 @@ def _cmd_simulate(args):
         if missing:
             raise CLIError(f"the following arguments are required: {', '.join(missing)} (or --resume DIR)")
         case, numerics, out, resume = _case(args), _numerics(args), args.out, False
+    if args.method == "perturbation":
+        return _perturbation(args, case, numerics, out, resume)
     from .timeloop import simulate        # imports dolfin lazily
     try:
         res = simulate(case, numerics, out=out, quiet=args.quiet, compare=not args.no_compare,

@@ -14,7 +14,7 @@ import numpy as np
 
 from .sampling import cycle_mean, first_harmonic
 
-__all__ = ["RunResult", "reduce_series", "build_summary", "SCALINGS"]
+__all__ = ["RunResult", "reduce_series", "build_summary", "reduced_arrays", "SCALINGS"]
 
 SCALINGS = {"P": "p/p0 (height-averaged over the reference line)",
             "U": "u/(beta h0) at y = h0", "Q": "q l mu_f/(p0 h0^3)",
@@ -68,17 +68,24 @@ def build_summary(result: RunResult, *, case, numerics, key: str, mesh: dict, ru
     resumed_from_step, checkpoints_written, recoveries, min_det_F); series: the sampled iteration
     counts; solver: factorizations, residual_scale, residual_roundoff_floor."""
     its = series["coupling_its"]
-    N, spc = run["steps"], result.steps_per_cycle
-    times = result.times
+    N = run["steps"]
     return {
-        "case": case.metadata(), "numerics": numerics.as_dict(), "key": key, "mesh": mesh,
-        **run,
+        "method": "time", "case": case.metadata(), "numerics": numerics.as_dict(), "key": key,
+        "mesh": mesh, **run,
         "wall_per_step_s": run["loop_time_s"] / N,
         "iterations": {"coupling_total": int(its.sum()), "coupling_max": int(its.max()),
                        "coupling_mean": float(its.mean()),
                        "newton_fs_total": int(series["newton_fs"].sum()),
                        "newton_mesh_total": int(series["newton_mesh"].sum())},
         "scheme": numerics.scheme, "newton": numerics.newton, **solver,
+        **reduced_arrays(result, case),
+    }
+
+
+def reduced_arrays(result: RunResult, case) -> dict:
+    """The reduced arrays of summary.json, the same for every method (figures, compare, archive)."""
+    spc, times = result.steps_per_cycle, result.times
+    return {
         "scalings": SCALINGS,
         "Z": result.Z, "P1_sim": result.P1_sim, "P0_sim_re": result.P0_sim.real,
         "P0_sim_im": result.P0_sim.imag, "UY1_sim": result.UY1_sim, "UZ1_sim": result.UZ1_sim,

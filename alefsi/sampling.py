@@ -113,6 +113,21 @@ class Sampler:
     """Station operators for the reduced time series (built once)."""
 
     def __init__(self, cm, W, Vm, n_stations: int):
+        """Time-domain spaces: (v, p) in W, the mesh displacement in Vm."""
+        wc = len(W.dofmap().tabulate_local_to_global_dofs())
+        mc = len(Vm.dofmap().tabulate_local_to_global_dofs())
+        self._build(cm, n_stations, W.sub(1), W.sub(0).sub(0), (Vm.sub(0), Vm.sub(1)), wc, mc)
+
+    @classmethod
+    def monolithic(cls, cm, M, n_stations: int) -> "Sampler":
+        """One space M = (v, p, uhat) (alefsi.perturbation): every operator acts on its vector."""
+        self = cls.__new__(cls)
+        mc = len(M.dofmap().tabulate_local_to_global_dofs())
+        self._build(cm, n_stations, M.sub(1), M.sub(0).sub(0), (M.sub(2).sub(0), M.sub(2).sub(1)),
+                    mc, mc)
+        return self
+
+    def _build(self, cm, n_stations, p_space, vz_space, u_spaces, vp_cols, u_cols) -> None:
         l, h0 = cm.length, cm.h0
         tol = 1e-9 * l
         self.Z = np.linspace(0.0, 1.0, n_stations)
@@ -120,14 +135,11 @@ class Sampler:
         from .parallel import Par
         self.par = Par(cm.mesh.mpi_comm())
         # columns: every local dof, owned and ghost (serial: all dofs)
-        wc = len(W.dofmap().tabulate_local_to_global_dofs())
-        mc = len(Vm.dofmap().tabulate_local_to_global_dofs())
-        self.P_avg = line_average_operator(W.sub(1), wc, zs, 0.0, h0)
-        self.Q_ends = h0 * line_average_operator(W.sub(0).sub(0), wc, np.array([tol, l - tol]),
-                                                 0.0, h0)
+        self.P_avg = line_average_operator(p_space, vp_cols, zs, 0.0, h0)
+        self.Q_ends = h0 * line_average_operator(vz_space, vp_cols, np.array([tol, l - tol]), 0.0, h0)
         ipts = np.column_stack([zs, np.full_like(zs, h0)])
-        self.Uz = point_operator(Vm.sub(0), mc, ipts)
-        self.Uy = point_operator(Vm.sub(1), mc, ipts)
+        self.Uz = point_operator(u_spaces[0], u_cols, ipts)
+        self.Uy = point_operator(u_spaces[1], u_cols, ipts)
 
     def values(self, function):
         """Local dof values (owned and ghost) of a Function: the argument of the methods below."""

@@ -1,0 +1,120 @@
+"""The O(beta) perturbation FEM (issue 12), layered: exact limits -> the time-domain FEM on the same
+mesh and forms (its difference must vanish under time refinement at the scheme's order) -> mesh
+convergence -> the command line.  Tiny meshes; expected values from closed forms or from the
+independent time-domain solver, never from the perturbation solver itself.
+"""
+import csv
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+dolfin = pytest.importorskip("dolfin")
+
+import alefsi  # noqa: E402
+import theory  # noqa: E402
+from alefsi.case import Case, Numerics, preset  # noqa: E402
+from alefsi.perturbation import simulate_perturbation  # noqa: E402
+
+pytestmark = pytest.mark.dolfin
+ALEFSI = str(Path(sys.executable).parent / "alefsi")
+TINY = dict(nz=32, ny_fluid=4, ny_solid=3, n_stations=33)
+
+
+def rms(a):
+    return float(np.sqrt(np.mean(np.abs(np.asarray(a)) ** 2)))
+
+
+def test_rigid_wall_limit_is_womersley_flow_without_time_error():
+    """gamma -> 0, beta -> 0: the first-order flow rate is f0(Wo) (-dP/dZ = 1) with no time-step
+    error, converging under refinement of the fluid rows (measured |Q/f0 - 1| = 0.0076 with 8 rows,
+    0.0040 with 16); the pressure is linear and in phase; the mean has no transient (in = out)."""
+    Wo = 2.0
+    case = Case.from_dimensionless(Wo, 1e-4, beta=1e-6, eps_f=0.1)
+    x = 1j ** 1.5 * Wo / 2
+    f0 = 1.0 / (1j * Wo ** 2) * (1.0 - np.tan(x) / x)         # Womersley flow rate per -dP/dZ
+    err = []
+    for ny in (8, 16):
+        num = Numerics(mesh="structured", nz=40, ny_fluid=ny, ny_solid=2, n_stations=21)
+        res = simulate_perturbation(case, num, quiet=True, compare=False)
+        Qa = [res.summary[k][0] + 1j * res.summary[k][1] for k in ("Q_in_harmonic", "Q_out_harmonic")]
+        err.append(max(abs(q / f0 - 1) for q in Qa))
+        assert np.abs(res.P0_sim[2:-2] - (1 - res.Z[2:-2])).max() < 0.01
+        q1 = res.summary["Q1_in_sim"]
+        assert abs(q1 - res.summary["Q1_out_sim"]) < 1e-6 * abs(q1)
+    assert err[0] < 0.01 and err[1] < 0.6 * err[0], err
+
+
+def test_quasi_static_limit_gives_the_theory_shape_of_the_streaming_pressure():
+    """Wo, gamma -> 0 with Wo^2/gamma small: <Q1> -> 1/16 and <P1> -> 12 Z (1 - Z) <Q1> (the theory's
+    limit, written out here); measured at (Wo, gamma) = (0.1, 0.002): <Q1> 0.0621 (0.6 % below),
+    <P1> within 0.007 of 12 Z (1 - Z) <Q1> in the interior.  (With Wo^2/gamma large the FEM's flux
+    leaves 1/16 at any eps: docs/perturbation.md.)"""
+    case = Case.from_dimensionless(0.1, 0.002, beta=1e-3, eps_f=0.05)
+    res = simulate_perturbation(case, Numerics(mesh="structured", nz=80, ny_fluid=8, ny_solid=4,
+                                               n_stations=41), quiet=True, compare=False)
+    Z, Q1 = res.Z, res.summary["Q1_in_sim"]
+    assert Q1 == pytest.approx(1 / 16, rel=0.02)
+    inner = (Z >= 0.2) & (Z <= 0.8)
+    assert np.abs(res.P1_sim[inner] - 12 * Z[inner] * (1 - Z[inner]) * Q1).max() < 0.01
+
+
+def test_time_domain_converges_to_the_perturbation_fem():
+    """Same mesh, forms and tau_M: the time-domain (BDF2, periodic) <P>/beta and first harmonic
+    approach the perturbation FEM as dt -> 0 at about second order (measured orders ~2 for P0 and
+    ~1.9 for <P>/beta at 24 -> 48 -> 96 steps/cycle); the remainder is the time-domain run's O(beta)
+    content."""
+    case = Case.paper(2.0, 1.0)
+    d0, d1 = [], []
+    for spc in (24, 48, 96):
+        num = preset("fast", **TINY, steps_per_cycle=spc, cycles=8, stop_tol=1e-9,
+                     coupling_rtol=1e-8, inner_rtol=1e-3, grade_z=0.0)
+        td = alefsi.simulate(case, num, quiet=True, compare=False)
+        pt = simulate_perturbation(case, num, quiet=True, compare=False)
+        d0.append(rms(td.P0_sim - pt.P0_sim))
+        d1.append(rms(td.P1_sim - pt.P1_sim))
+    order0 = math.log2(d0[0] / d0[1]), math.log2(d0[1] / d0[2])
+    order1 = math.log2(d1[0] / d1[1])
+    assert min(order0) > 1.5, (d0, order0)
+    assert order1 > 1.3, (d1, order1)
+    assert d1[-1] < 0.1 * rms(pt.P1_sim)            # and it is small
+
+
+def test_streaming_pressure_converges_under_mesh_refinement():
+    """Nested meshes h, h/2, h/4: successive differences of <P>/beta shrink at order >= 1."""
+    case = Case.paper(2.0, 1.0)
+    P1 = [simulate_perturbation(case, preset("fast", nz=16 * k, ny_fluid=2 * k, ny_solid=2 * k,
+                                             n_stations=33, grade_z=0.0), quiet=True,
+                                compare=False).P1_sim for k in (1, 2, 4)]
+    d1, d2 = rms(P1[0] - P1[1]), rms(P1[1] - P1[2])
+    assert math.log2(d1 / d2) >= 1.0, (d1, d2)
+
+
+def test_cli_perturbation_run_and_sweep(tmp_path):
+    r = subprocess.run([ALEFSI, "simulate", "--method", "perturbation", "--Wo", "2", "--gamma", "1",
+                        "--preset", "tiny", "--cycles", "9", "--out", str(tmp_path / "run")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "--cycles does nothing with --method perturbation" in r.stderr
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert s["method"] == "perturbation" and len(s["P1_sim"]) == len(s["Z"]) and "rmse_P1" in s["rmse"]
+    from alefsi import archive
+    red = archive.reduce_run_dir(tmp_path / "run")           # archives and figures read it as a run
+    assert np.allclose(red.P1, s["P1_sim"])
+    r = subprocess.run([ALEFSI, "sweep", "--Wo", "1,2", "--gamma", "1", "--preset", "tiny",
+                        "--out", str(tmp_path / "sw")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader(open(tmp_path / "sw" / "sweep.csv")))
+    assert [float(x["Wo"]) for x in rows] == [1.0, 2.0]
+    assert {"rmse_P0", "rmse_P1", "Q1_sim", "Q1_theory", "wall_s", "cells"} <= set(rows[0])
+    th = theory.streaming(2.0, 1.0, *theory.params.paper_foundation(1.0)).Q1
+    assert float(rows[1]["Q1_theory"]) == pytest.approx(float(th), rel=1e-3)
+    assert (tmp_path / "sw" / "sweep_map.png").stat().st_size > 0
+    r = subprocess.run([ALEFSI, "simulate", "--method", "perturbation", "--Wo", "2", "--gamma", "1",
+                        "--write-published-layout", "--out", str(tmp_path / "x")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "write-published-layout" in r.stderr
