@@ -264,7 +264,7 @@ def simulate_perturbation(case: Case, numerics: Numerics = None, out=None, quiet
     `solver`: a PerturbationSolver of the same mesh to reuse (sweeps)."""
     from .checkpoint import run_key
     from .io import RunDir
-    from .results import RunResult, reduce_series, reduced_arrays
+    from .results import reduce_series, reduced_arrays
     from .sampling import Sampler, line_average_operator
     num = preset("fast") if numerics is None else numerics
     t0 = time.perf_counter()
