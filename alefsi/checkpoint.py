@@ -44,9 +44,12 @@ def run_key(case, numerics) -> str:
 
 
 def write_run_input(run_dir, case, numerics) -> None:
+    """run.json: the inputs, their key and (not part of the key) the provenance of the process."""
+    from .provenance import provenance
     write_json_atomic(Path(run_dir) / RUN_INPUT, {"format": FORMAT, "key": run_key(case, numerics),
                                                   "case": case.metadata(),
-                                                  "numerics": numerics.as_dict()})
+                                                  "numerics": numerics.as_dict(),
+                                                  "provenance": provenance()})
 
 
 def read_run_input(run_dir):

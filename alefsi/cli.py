@@ -377,7 +377,9 @@ def _cmd_archive(args):
 
 # --------------------------------------------------------------------------- entry point
 def build_parser() -> argparse.ArgumentParser:
+    from .provenance import add_version_flag
     p = argparse.ArgumentParser(prog="alefsi", description=__doc__.splitlines()[0])
+    add_version_flag(p)
     sub = p.add_subparsers(dest="cmd", metavar="COMMAND")
     sub.required = True
     _add_theory(sub)

@@ -67,11 +67,13 @@ def build_summary(result: RunResult, *, case, numerics, key: str, mesh: dict, ru
     run: bookkeeping (steps, warnings, cycles_completed, stopped_early, cycle_change_P, timings,
     resumed_from_step, checkpoints_written, recoveries, min_det_F); series: the sampled iteration
     counts; solver: factorizations, residual_scale, residual_roundoff_floor."""
+    from .provenance import provenance
     its = series["coupling_its"]
     N, spc = run["steps"], result.steps_per_cycle
     times = result.times
     return {
         "case": case.metadata(), "numerics": numerics.as_dict(), "key": key, "mesh": mesh,
+        "provenance": provenance(),
         **run,
         "wall_per_step_s": run["loop_time_s"] / N,
         "iterations": {"coupling_total": int(its.sum()), "coupling_max": int(its.max()),
