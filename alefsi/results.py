@@ -19,7 +19,9 @@ __all__ = ["RunResult", "reduce_series", "build_summary", "SCALINGS"]
 SCALINGS = {"P": "p/p0 (height-averaged over the reference line)",
             "U": "u/(beta h0) at y = h0", "Q": "q l mu_f/(p0 h0^3)",
             "P1_sim": "<P>/(beta p0), last cycle", "UY1_sim": "<u_y>/(beta^2 h0)",
-            "Q1_in_sim": "<q>/(beta p0 h0^3/(l mu_f)) at the inlet, last cycle (theory: <Q1>)"}
+            "Q1_in_sim": "<q>/(beta p0 h0^3/(l mu_f)) at the inlet, last cycle (theory: <Q1>)",
+            "si": "the same arrays in Pa, m, m^2/s per unit width; <q> also in uL/min per mm of "
+                  "width (cases given in physical units)"}
 
 
 @dataclass
@@ -68,9 +70,14 @@ def build_summary(result: RunResult, *, case, numerics, key: str, mesh: dict, ru
     resumed_from_step, checkpoints_written, recoveries, min_det_F); series: the sampled iteration
     counts; solver: factorizations, residual_scale, residual_roundoff_floor."""
     from .provenance import provenance
+    from .units import si_summary
     its = series["coupling_its"]
     N, spc = run["steps"], result.steps_per_cycle
     times = result.times
+    q_in_h, q_out_h = (_harmonic_pair(q, times, spc) for q in (result.Q_in, result.Q_out))
+    # the rectified flux <Q>/beta (compare the theory's <Q1>) through the clamped, fixed inlet and
+    # outlet cross-sections (the mesh does not move there: reference = spatial section)
+    q1_in, q1_out = (float(cycle_mean(q, spc)) / case.beta for q in (result.Q_in, result.Q_out))
     return {
         "case": case.metadata(), "numerics": numerics.as_dict(), "key": key, "mesh": mesh,
         "provenance": provenance(),
@@ -85,10 +92,7 @@ def build_summary(result: RunResult, *, case, numerics, key: str, mesh: dict, ru
         "Z": result.Z, "P1_sim": result.P1_sim, "P0_sim_re": result.P0_sim.real,
         "P0_sim_im": result.P0_sim.imag, "UY1_sim": result.UY1_sim, "UZ1_sim": result.UZ1_sim,
         "UY_T0_sim": result.UY_T0, "UZ_T0_sim": result.UZ_T0,
-        "Q_in_harmonic": _harmonic_pair(result.Q_in, times, spc),
-        "Q_out_harmonic": _harmonic_pair(result.Q_out, times, spc),
-        # the rectified flux <Q>/beta (compare the theory's <Q1>) through the clamped, fixed inlet and
-        # outlet cross-sections (the mesh does not move there: reference = spatial section)
-        "Q1_in_sim": float(cycle_mean(result.Q_in, spc)) / case.beta,
-        "Q1_out_sim": float(cycle_mean(result.Q_out, spc)) / case.beta,
+        "Q_in_harmonic": q_in_h, "Q_out_harmonic": q_out_h, "Q1_in_sim": q1_in, "Q1_out_sim": q1_out,
+        # the same in SI units (a case given in physical units only; else None)
+        "si": si_summary(case, result, q_in_h, q_out_h, q1_in, q1_out),
     }

@@ -18,7 +18,8 @@ import numpy as np
 
 __all__ = [
     "compliances", "foundation_hats", "Dimensionless", "PhysicalCase", "paper_physical",
-    "paper_length", "paper_eps", "check_positive", "check_poisson", "PAPER",
+    "paper_length", "paper_eps", "check_positive", "check_poisson", "PAPER", "flux_uL_per_min_per_mm",
+    "UL_PER_MIN_PER_MM",
 ]
 
 
@@ -190,6 +191,21 @@ class PhysicalCase:
             return self.p0
         return self.mu_f * self.q0 / ((self.h0 / self.l) * self.h0 ** 2)
 
+    @property
+    def displacement_scale(self) -> float:
+        """u_c = beta h0 = C_W p_c [m]: U = u/u_c (Table I)."""
+        return self.C_W * self.pressure_scale
+
+    @property
+    def velocity_scale(self) -> float:
+        """v_c = h0^2 p_c/(mu_f l) [m/s]: V_Z = v_z/v_c (eq:ndvars)."""
+        return self.h0 ** 2 * self.pressure_scale / (self.mu_f * self.l)
+
+    @property
+    def flux_scale(self) -> float:
+        """q_c = v_c h0 = p_c h0^3/(mu_f l) [m^2/s per unit width]: Q = q/q_c."""
+        return self.velocity_scale * self.h0
+
     def dimensionless(self) -> Dimensionless:
         C_W = self.C_W
         return Dimensionless(
@@ -204,6 +220,15 @@ class PhysicalCase:
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+
+# --------------------------------------------------------------------------- units
+UL_PER_MIN_PER_MM = 1e-3 * 1e9 * 60.0     # (m^2/s per unit width) x 1 mm -> uL/min
+
+
+def flux_uL_per_min_per_mm(q):
+    """A flux per unit width q [m^2/s] as uL/min per mm of channel width."""
+    return np.asarray(q, dtype=float) * UL_PER_MIN_PER_MM if np.ndim(q) else float(q) * UL_PER_MIN_PER_MM
 
 
 # --------------------------------------------------------------------------- the paper's cases
