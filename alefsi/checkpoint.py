@@ -18,11 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import CheckpointError
-from .io import json_default, write_json_atomic, write_npz_atomic
+from .errors import CheckpointError, RunExistsError
+from .io import SUMMARY, json_default, write_json_atomic, write_npz_atomic
 
 __all__ = ["STATE_FIELDS", "NON_ARITHMETIC", "run_key", "write_run_input", "read_run_input", "save_checkpoint",
-           "load_checkpoint", "CheckpointError", "CHECKPOINT", "RUN_INPUT"]
+           "load_checkpoint", "CheckpointError", "CHECKPOINT", "RUN_INPUT", "checkpoint_step",
+           "refuse_to_overwrite"]
 
 CHECKPOINT = "checkpoint.npz"
 RUN_INPUT = "run.json"
@@ -109,3 +110,28 @@ def load_checkpoint(run_dir, key: str, sizes: dict):
         if not np.all(np.isfinite(state[f])):
             raise CheckpointError(f"{path}: {f} holds NaN/Inf")
     return int(meta["step"]), state, arrays, meta.get("info", {})
+
+
+def checkpoint_step(run_dir) -> int | None:
+    """The step a run folder's checkpoint.npz holds (None if there is none or it is unreadable)."""
+    path = Path(run_dir) / CHECKPOINT
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return int(json.loads(str(z["meta"]))["step"])
+    except Exception:            # missing or damaged: the caller only reports it
+        return None
+
+
+def refuse_to_overwrite(run_dir, overwrite: bool) -> None:
+    """Raise RunExistsError when run_dir holds a finished run or a checkpoint and not overwrite."""
+    d = Path(run_dir)
+    if overwrite or not d.is_dir():
+        return
+    if (d / SUMMARY).is_file():
+        raise RunExistsError(f"{d} holds a finished run ({SUMMARY}): choose another --out, or give "
+                             f"--overwrite to replace it")
+    if (d / CHECKPOINT).is_file():
+        step = checkpoint_step(d)
+        at = f" at step {step}" if step is not None else ""
+        raise RunExistsError(f"{d} holds a resumable checkpoint{at}: continue it with `alefsi "
+                             f"simulate --resume {d}`, or give --overwrite to start again")

@@ -68,12 +68,8 @@ def _add_theory(sub):
     pa = tsub.add_parser("params", help="dimensionless groups of a dimensional case")
     pa.add_argument("--paper", nargs=2, type=float, metavar=("WO", "GAMMA"),
                     help="the paper's dimensional case for (Wo, gamma)")
-    for name, hlp in [("h0", "channel height [m]"), ("b0", "layer thickness [m]"), ("l", "length [m]"),
-                      ("E", "Young's modulus [Pa]"), ("G", "shear modulus [Pa]"), ("nu", "Poisson ratio"),
-                      ("rho-f", "fluid density [kg/m^3]"), ("mu-f", "viscosity [Pa s]"),
-                      ("omega", "angular frequency [rad/s]"), ("p0", "pressure amplitude [Pa]"),
-                      ("q0", "flow-rate amplitude per width [m^2/s]")]:
-        pa.add_argument("--" + name, type=float, default=None, help=hlp)
+    from .units import add_dimensional_flags
+    add_dimensional_flags(pa, flow=True, title="the device (SI)")
     pa.set_defaults(func=_cmd_theory_params)
 
 
@@ -88,27 +84,49 @@ def _foundation(args, gamma):
 
 
 def _grid(args):
+    """(Wo, gamma) of the sweep, every flag of the theory commands checked before any work."""
     import numpy as np
+    from . import inputs
     Wo = parse_range(args.Wo)
     gamma = parse_range(args.gamma)
+    inputs.finite_positive("--Wo", Wo)
+    inputs.finite_positive("--gamma", gamma)
+    for flag in ("theta", "vartheta", "tension"):
+        if getattr(args, flag) is not None:
+            inputs.nonnegative("--" + flag, getattr(args, flag))
     if args.nz < 2:
         raise CLIError(f"--nz must be >= 2 (got {args.nz})")
+    if args.out:
+        inputs.output_file(args.out, "--out")
     W, G = np.meshgrid(Wo, gamma, indexing="ij")
     return W.ravel(), G.ravel()
 
 
+def _theory_warnings(args, Wo, gamma, theta, vartheta, n_stations=None):
+    """Where the theory leaves its range (alefsi.validate), on stderr; eps_f is known only for the
+    paper's geometry (no --theta/--vartheta)."""
+    from theory.params import paper_eps
+    from .validate import theory_range_warnings
+    eps = paper_eps(gamma) if args.theta is None and args.vartheta is None else None
+    for msg in theory_range_warnings(Wo, gamma, theta, vartheta, eps_f=eps, n_stations=n_stations,
+                                     stations_flag="--nz"):
+        print(f"alefsi: warning: {msg}", file=sys.stderr)
+
+
 def _write_csv(args, header, rows):
     import csv
-    fh = open(args.out, "w", newline="") if args.out else sys.stdout
-    try:
-        w = csv.writer(fh)
-        w.writerow(header)
-        for r in rows:
-            w.writerow([f"{x:.12g}" for x in r])
-    finally:
-        if args.out:
-            fh.close()
-            print(f"wrote {len(rows)} rows to {args.out}", file=sys.stderr)
+    import io
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(header)
+    for r in rows:
+        w.writerow([f"{x:.12g}" for x in r])
+    if not args.out:
+        sys.stdout.write(buf.getvalue())
+        return
+    from .io import write_bytes_atomic
+    write_bytes_atomic(args.out, buf.getvalue().encode())     # temp file + rename
+    print(f"wrote {len(rows)} rows to {args.out}", file=sys.stderr)
 
 
 def _cmd_theory_streaming(args):
@@ -119,6 +137,7 @@ def _cmd_theory_streaming(args):
     single = Wo.size == 1
     if args.json and not single:
         raise CLIError("--json takes a single case; use --out FILE.csv for a sweep")
+    _theory_warnings(args, Wo, gamma, theta, vartheta, n_stations=args.nz if single else None)
     if single:
         r = theory.streaming(Wo[0], gamma[0], theta[0], vartheta[0], control=args.control,
                              method=args.method, nz=args.nz, tension=args.tension)
@@ -152,11 +171,16 @@ def _cmd_theory_primary(args):
     Wo, gamma = _grid(args)
     if Wo.size != 1:
         raise CLIError("primary takes a single (Wo, gamma); use 'theory streaming' for sweeps")
+    from . import inputs
+    if args.eps is not None:
+        inputs.open_unit("--eps", args.eps, "the aspect ratio eps_f = eps_s")
+    inputs.poisson("--nu", args.nu)
     eps = args.eps if args.eps is not None else float(paper_eps(gamma[0]))
     d = Dimensionless(Wo=Wo[0], gamma=gamma[0], beta=1e-3, nu=args.nu, eps_f=eps, eps_s=eps,
                       control=args.control)
     theta = args.theta if args.theta is not None else d.theta
     vartheta = args.vartheta if args.vartheta is not None else d.vartheta
+    _theory_warnings(args, Wo, gamma, theta, vartheta, n_stations=args.nz)
     r = theory.primary(Wo[0], gamma[0], theta, vartheta, control=args.control, nz=args.nz,
                        uz_shear=d.uz_shear, uz_grad=d.uz_grad, tension=args.tension)
     out = {"Wo": Wo[0], "gamma": gamma[0], "theta": theta, "vartheta": vartheta,
@@ -174,18 +198,21 @@ def _cmd_theory_primary(args):
 
 
 def _cmd_theory_params(args):
-    from theory.params import PhysicalCase, paper_physical
+    from theory.params import paper_physical
+    from .units import given_dimensional, physical_case
+    given = given_dimensional(args) + (["--nu"] if args.nu is not None else [])
     if args.paper is not None:
+        if given:
+            raise CLIError(f"--paper takes the paper's dimensional values: drop {' '.join(given)}")
+        from . import inputs
+        inputs.finite_positive("--paper WO", args.paper[0])
+        inputs.finite_positive("--paper GAMMA", args.paper[1])
         pc = paper_physical(*args.paper)
     else:
-        kw = {k: getattr(args, k.replace("-", "_")) for k in
-              ("h0", "b0", "l", "E", "G", "nu", "omega", "p0", "q0")}
-        kw["rho_f"], kw["mu_f"] = args.rho_f, args.mu_f
-        missing = [k for k in ("h0", "b0", "l", "nu", "rho_f", "mu_f", "omega") if kw[k] is None]
-        if missing:
-            raise CLIError("missing " + ", ".join("--" + m.replace("_", "-") for m in missing)
-                           + " (or use --paper WO GAMMA)")
-        pc = PhysicalCase(**kw)
+        pc = physical_case(args, flow=True) if given else None
+        if pc is None:
+            raise CLIError("give the device (--h0 --b0 --l --E|--G --nu --rho-f --mu-f --omega "
+                           "--p0|--q0) or --paper WO GAMMA")
     print(json.dumps({"physical": pc.as_dict(), "dimensionless": pc.dimensionless().as_dict()},
                      indent=2, default=json_default))
     return 0
@@ -293,92 +320,37 @@ def _add_archive(sub):
                                        "with the theory and, optionally, another run")
     c.add_argument("archive", help="published-layout folder, our run folder, or a bundle .zip")
     c.add_argument("--case", nargs=2, type=float, metavar=("WO", "GAMMA"), default=None,
-                   help="the paper's case of a published-layout folder (sets p0, beta, h0, l)")
+                   help="the paper's case of a published-layout folder (sets p0, beta, h0, l); or "
+                        "give the device with the dimensional flags below")
     c.add_argument("--steps-per-cycle", type=int, default=None,
-                   help="published layout: steps per cycle (default: the number of files)")
+                   help="published layout: steps per cycle (default 350, the published Dt = T/350)")
     c.add_argument("--against", default=None, help="another run folder or bundle to compare with")
     c.add_argument("--plot", default=None, help="write a PNG comparing the reductions")
+    from .units import add_dimensional_flags
+    add_dimensional_flags(c, title="the device of a published-layout folder (SI; instead of --case)")
     c.set_defaults(func=_cmd_compare)
     a = sub.add_parser("archive", help="write a compact checksummed bundle of a run folder")
     a.add_argument("run_dir")
     a.add_argument("--out", default=None, help="bundle file (default RUN_DIR/bundle.zip)")
+    a.add_argument("--overwrite", action="store_true", help="replace an existing bundle file")
     a.set_defaults(func=_cmd_archive)
 
 
-def _groups_of(red, case_arg):
-    from theory.params import Dimensionless, paper_physical
-    if case_arg is not None:
-        return paper_physical(*case_arg).dimensionless()
-    meta = (red.meta.get("case") or {}).get("dimensionless")
-    if not meta:
-        raise CLIError("this archive carries no case: give --case WO GAMMA")
-    return Dimensionless(**{k: meta[k] for k in ("Wo", "gamma", "beta", "nu", "eps_f", "eps_s", "control")})
-
-
 def _cmd_compare(args):
-    from pathlib import Path
-    from . import archive, compare
-    from theory.params import paper_physical
-    src = Path(args.archive)
-    if not src.exists():
-        raise CLIError(f"{src} does not exist")
-    kw = {}
-    if src.is_dir() and not (src / "summary.json").exists():
-        if args.case is None:
-            raise CLIError("a published-layout folder needs --case WO GAMMA (for p0, beta, h0, l)")
-        pc = paper_physical(*args.case)
-        kw = dict(p0=pc.p0, beta=pc.dimensionless().beta, h0=pc.h0, length=pc.l,
-                  steps_per_cycle=args.steps_per_cycle)
-    red = archive.load_any(src, **kw)
-    d = _groups_of(red, args.case)
-    th = compare.theory_reduced(d, red.Z)
-    others = [("theory", th)]
-    if args.against:
-        others.append((args.against, archive.load_any(args.against)))
-    print(f"archive {src} ({red.meta.get('layout')}): {red.Z.size} stations; "
-          f"Wo={d.Wo:.4g} gamma={d.gamma:.4g} beta={d.beta:.4g}")
-    cols = [name for name, _ in others]
-    diffs = [compare.differences(red, o) for _, o in others]
-    print("| RMS difference | " + " | ".join(f"vs {c}" for c in cols) + " |")
-    print("|---|" + "---|" * len(cols))
-    for key in diffs[0]:
-        print(f"| {key} | " + " | ".join(f"{dd[key]:.4g}" for dd in diffs) + " |")
-    if args.plot:
-        _plot_compare(args.plot, red, others)
-        print(f"wrote {args.plot}")
-    return 0
-
-
-def _plot_compare(path, red, others):
-    from .figures.style import subplots
-    fig, ax = subplots(1, 3, width=3.0)
-    panels = [("P1", r"$\langle P\rangle/\beta$"), ("UY1", r"$\langle U_Y\rangle/\beta$"),
-              ("UZ1", r"$\langle U_Z\rangle/\beta$")]
-    for a, (key, lab) in zip(ax[0], panels):
-        a.plot(red.Z, getattr(red, key), "k.", ms=2, label="archive")
-        for name, o in others:
-            a.plot(o.Z, getattr(o, key), label=name)
-        a.set_xlabel("$Z$")
-        a.set_ylabel(lab)
-    ax[0, 0].legend()
-    fig.savefig(path)
+    from .cli_compare import cmd_compare
+    return cmd_compare(args)
 
 
 def _cmd_archive(args):
-    from pathlib import Path
-    from . import archive
-    d = Path(args.run_dir)
-    if not (d / "summary.json").exists():
-        raise CLIError(f"{d} is not a finished run folder (no summary.json)")
-    out = archive.write_bundle(d, args.out or d / "bundle.zip")
-    print(out)
-    return 0
+    from .cli_compare import cmd_archive
+    return cmd_archive(args)
 
 
 # --------------------------------------------------------------------------- entry point
 def build_parser() -> argparse.ArgumentParser:
+    from .exitcodes import OneLineParser
     from .provenance import add_version_flag
-    p = argparse.ArgumentParser(prog="alefsi", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="alefsi", description=__doc__.splitlines()[0])
     add_version_flag(p)
     sub = p.add_subparsers(dest="cmd", metavar="COMMAND")
     sub.required = True
@@ -443,15 +415,12 @@ def _main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except CLIError as exc:
-        print(f"alefsi: error: {exc}", file=sys.stderr)
-        return 2
-    except ValueError as exc:          # validated inputs name the parameter and its range
-        print(f"alefsi: error: {exc}", file=sys.stderr)
-        return 2
-    except BrokenPipeError:            # e.g. `alefsi ... | head`
-        sys.stderr.close()
-        return 0
+    except Exception as exc:           # one line and an exit code (alefsi.exitcodes), no traceback
+        from .exitcodes import report
+        return report(exc)
+    except KeyboardInterrupt as exc:
+        from .exitcodes import report
+        return report(exc)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,11 @@ def numerics_flags():
     return out
 
 
+def flag_of() -> dict:
+    """Numerics field -> its `alefsi simulate` flag (for messages)."""
+    return {f.name: meta["flag"] or "--" + f.name.replace("_", "-") for _, f, meta in numerics_flags()}
+
+
 def _arg_type(f, meta):
     if meta["parse"] is not None:
         return meta["parse"]
@@ -37,9 +42,10 @@ def add_simulate_parser(sub):
     p = sub.add_parser("simulate", help="ALE-FSI finite-element simulation (needs dolfin; default preset fast)",
                        description="Run the ALE-FSI model (paper Sec. IV) for one (Wo, gamma) case and "
                                    "write summary.json, series.npz and run.log to --out.")
-    p.add_argument("--Wo", type=float, default=None, help="Womersley number (required unless --resume)")
+    p.add_argument("--Wo", type=float, default=None,
+                   help="Womersley number (required unless --resume or a device in physical units)")
     p.add_argument("--gamma", type=float, default=None,
-                   help="elastoviscous number (required unless --resume)")
+                   help="elastoviscous number (required unless --resume or physical units)")
     p.add_argument("--beta", type=float, default=None,
                    help="compliance number (default: the paper's dimensional case, beta ~ 0.0034)")
     p.add_argument("--nu", type=float, default=None, help="Poisson ratio (default 0.45)")
@@ -56,8 +62,15 @@ def add_simulate_parser(sub):
     p.add_argument("--resume", metavar="DIR", default=None,
                    help="continue the killed (or failed) run in DIR from its checkpoint, with the "
                         "inputs of its run.json; only --max-retries and --progress-every may change")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a finished run or a resumable checkpoint in --out (never done "
+                        "without this flag)")
     p.add_argument("--no-compare", action="store_true", help="skip the theory comparison")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress on the terminal (warnings and errors still go to stderr)")
+    from .units import add_dimensional_flags
+    add_dimensional_flags(p, skip=("nu",), title="a device in physical units (SI; instead of --Wo "
+                          "--gamma --beta --eps; --nu is the layer's Poisson ratio)")
     p.set_defaults(func=_cmd_simulate)
     return p
 
@@ -66,15 +79,41 @@ def _numerics(args):
     from .case import PRESETS, preset
     if args.preset not in PRESETS:
         raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {args.preset!r})")
-    kw = {f.name: getattr(args, dest) for dest, f, _ in numerics_flags()
-          if getattr(args, dest) is not None}
+    from .inputs import flag_message, ignored_flags
+    given = {f.name: getattr(args, dest) for dest, f, _ in numerics_flags()
+             if getattr(args, dest) is not None}
+    kw = dict(given)
     if args.resolution is not None and args.mesh is None:
         kw["mesh"] = "mshr"
-    return preset(args.preset, **kw)        # Numerics validates (ValueError names the field)
+    try:
+        num = preset(args.preset, **kw)     # Numerics validates (ValueError names the field)
+    except ValueError as exc:
+        raise CLIError(flag_message(str(exc), flag_of())) from None
+    ignored_flags(given, num, flag_of())
+    return num
 
 
 def _case(args):
+    from . import inputs
     from .case import Case
+    from .units import given_dimensional, physical_case
+    pc = physical_case(args)
+    if pc is not None:
+        clash = [f"--{k}" for k in ("Wo", "gamma", "beta", "eps") if getattr(args, k) is not None]
+        if clash:
+            raise CLIError(f"give the device either by its groups (--Wo --gamma [--beta --eps --nu]) "
+                           f"or in physical units ({' '.join(given_dimensional(args))} ...), not "
+                           f"both: drop {' '.join(clash)}")
+        d = pc.dimensionless()
+        return Case.from_physical(pc, label=f"Wo={d.Wo:.4g} gamma={d.gamma:.4g} (physical units)")
+    inputs.finite_positive("--Wo", args.Wo)
+    inputs.finite_positive("--gamma", args.gamma)
+    if args.beta is not None:
+        inputs.open_unit("--beta", args.beta, "the compliance number beta = C_W p0/h0")
+    if args.eps is not None:
+        inputs.open_unit("--eps", args.eps, "the aspect ratio h0/l")
+    if args.nu is not None:
+        inputs.poisson("--nu", args.nu)
     if args.beta is None and args.nu is None and args.eps is None:
         return Case.paper(args.Wo, args.gamma)
     kw = {}
@@ -93,13 +132,18 @@ def _resumed(args):
     from pathlib import Path
     from .checkpoint import NON_ARITHMETIC, read_run_input
     from .errors import CheckpointError
+    from .units import given_dimensional
     flags = {dest: f.name for dest, f, _ in numerics_flags()}
     given = [f"--{k.replace('_', '-')}" for k in ("Wo", "gamma", "beta", "nu", "eps", "out", *flags)
              if flags.get(k) not in NON_ARITHMETIC and getattr(args, k) is not None]
+    given += given_dimensional(args) + (["--overwrite"] if args.overwrite else [])
     if given or args.preset != "fast":
         raise CLIError(f"--resume takes the case and numerics from DIR/run.json; drop "
                        f"{' '.join(given) or '--preset'}")
     d = Path(args.resume)
+    if not d.is_dir():
+        raise CLIError(f"--resume {d}: no such folder" if not d.exists() else
+                       f"--resume {d} is a file, not a run folder")
     if (d / "summary.json").is_file():
         return None
     try:
@@ -112,9 +156,42 @@ def _resumed(args):
     return case, (numerics.with_(**over) if over else numerics), d
 
 
+def _new_run(args):
+    """(case, numerics, out) of a new run, every input checked before dolfin is imported."""
+    from .checkpoint import refuse_to_overwrite
+    from .inputs import output_dir
+    from .units import given_dimensional
+    need = ("out",) if given_dimensional(args) else ("Wo", "gamma", "out")
+    missing = [f"--{k}" for k in need if getattr(args, k) is None]
+    if missing:
+        raise CLIError(f"the following arguments are required: {', '.join(missing)} (or --resume "
+                       f"DIR; or a device in physical units: --h0 --b0 --l ...)")
+    case, numerics = _case(args), _numerics(args)
+    out = output_dir(args.out, "--out")
+    refuse_to_overwrite(out, args.overwrite)          # RunExistsError: exit 2, nothing touched
+    return case, numerics, out
+
+
+def _warn_up_front(case, numerics, quiet: bool) -> None:
+    """With --quiet the run prints nothing: its warnings go to stderr here (they are in run.log and
+    summary.json either way)."""
+    if not quiet:
+        return                                 # the run logs them on the terminal as it starts
+    import sys
+    from .validate import resolution_warnings
+    for msg in resolution_warnings(case, numerics):
+        print(f"alefsi: warning: {msg}", file=sys.stderr)
+
+
+def _rank0() -> bool:
+    import dolfin
+    return dolfin.MPI.rank(dolfin.MPI.comm_world) == 0
+
+
 def _cmd_simulate(args):
     import json
-    from .errors import CheckpointError, SolverError
+    import sys
+    from .errors import CheckpointError, RunExistsError, SolverError
     if args.resume is not None:
         r = _resumed(args)
         if r is None:
@@ -122,20 +199,22 @@ def _cmd_simulate(args):
             return 0
         (case, numerics, out), resume = r, True
     else:
-        missing = [f"--{k}" for k in ("Wo", "gamma", "out") if getattr(args, k) is None]
-        if missing:
-            raise CLIError(f"the following arguments are required: {', '.join(missing)} (or --resume DIR)")
-        case, numerics, out, resume = _case(args), _numerics(args), args.out, False
+        (case, numerics, out), resume = _new_run(args), False
+    _warn_up_front(case, numerics, args.quiet)
     from .timeloop import simulate        # imports dolfin lazily
     try:
         res = simulate(case, numerics, out=out, quiet=args.quiet, compare=not args.no_compare,
-                       resume=resume)
-    except CheckpointError as exc:
-        raise CLIError(str(exc))
+                       resume=resume, overwrite=args.overwrite)
+    except (CheckpointError, RunExistsError) as exc:      # input problems: exit 2
+        raise CLIError(str(exc)) from None
     except SolverError as exc:
-        import dolfin
-        if dolfin.MPI.rank(dolfin.MPI.comm_world) == 0:
-            print(f"alefsi: simulation failed: {exc}")
+        if _rank0():
+            print(f"alefsi: simulation failed: {exc}", file=sys.stderr)
+        return 1
+    except Exception as exc:                  # any other failure of the run: run.log has the story
+        if _rank0():
+            print(f"alefsi: simulation failed: {type(exc).__name__}: {exc} (traceback in "
+                  f"{out}/run.log)", file=sys.stderr)
         return 1
     if res.run_dir is None and out is not None:       # an MPI rank other than 0: rank 0 reports
         return 0

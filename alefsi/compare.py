@@ -68,20 +68,53 @@ def compare_with_theory(case, result) -> dict:
 
 
 # --------------------------------------------------------------------------- archives (alefsi compare)
+def _rms(x) -> float:
+    return float(np.sqrt(np.mean(np.abs(np.asarray(x)) ** 2)))
+
+
+def _scalar(x, y):
+    return None if x is None or y is None else float(abs(x - y))
+
+
 def differences(a, b) -> dict:
-    """RMS differences of every reduction of two alefsi.archive.Reduced, on a's stations (b
-    interpolated)."""
-    on_a = lambda y: np.interp(a.Z, b.Z, y)
-    rms = lambda x: float(np.sqrt(np.mean(np.abs(x) ** 2)))
-    return {"P0 (first harmonic of P/p0)": rms(a.P0 - (on_a(b.P0.real) + 1j * on_a(b.P0.imag))),
-            "P1 = <P>/beta": rms(a.P1 - on_a(b.P1)),
-            "U_Y at T=0": rms(a.UY_T0 - on_a(b.UY_T0)), "U_Z at T=0": rms(a.UZ_T0 - on_a(b.UZ_T0)),
-            "<U_Y>/beta": rms(a.UY1 - on_a(b.UY1)), "<U_Z>/beta": rms(a.UZ1 - on_a(b.UZ1))}
+    """RMS differences of every reduction two alefsi.archive.Reduced share, on a's stations (b
+    interpolated); None where one of them lacks the quantity (flow rates, velocity profiles)."""
+    on_a = lambda y: np.interp(a.Z, b.Z, y)                                     # noqa: E731
+    out = {"P0 (first harmonic of P/p0)": _rms(a.P0 - (on_a(b.P0.real) + 1j * on_a(b.P0.imag))),
+           "P1 = <P>/beta": _rms(a.P1 - on_a(b.P1)),
+           "U_Y at T=0": _rms(a.UY_T0 - on_a(b.UY_T0)), "U_Z at T=0": _rms(a.UZ_T0 - on_a(b.UZ_T0)),
+           "<U_Y>/beta": _rms(a.UY1 - on_a(b.UY1)), "<U_Z>/beta": _rms(a.UZ1 - on_a(b.UZ1)),
+           "Q0 inlet (first harmonic of Q)": _scalar(a.Q0_in, b.Q0_in),
+           "Q0 outlet (first harmonic of Q)": _scalar(a.Q0_out, b.Q0_out),
+           "<Q>/beta inlet (theory <Q1>)": _scalar(a.Q1_in, b.Q1_in),
+           "<Q>/beta outlet (theory <Q1>)": _scalar(a.Q1_out, b.Q1_out)}
+    for name in ("in", "mid", "out"):
+        key = f"V_Z(Y) first harmonic, {name}"
+        va, vb = a.VZ0.get(name), b.VZ0.get(name)
+        if va is None or vb is None:
+            out[key] = None
+            continue
+        re, im = (np.interp(a.Y, b.Y, f(vb)) for f in (np.real, np.imag))
+        out[key] = _rms(va - (re + 1j * im))
+    return out
 
 
-def theory_reduced(d, Z):
-    """The theory's counterparts of every reduction (an alefsi.archive.Reduced) for Dimensionless d."""
-    from .archive import Reduced
+def theory_reduced(d, Z, Y=None):
+    """The theory's counterparts of every reduction (an alefsi.archive.Reduced) for Dimensionless d:
+    the curves at Z, the flow-rate harmonic Q0a at Z = 0, 1 and <Q1>, and (Y given) the Womersley
+    profile of V_Z's first harmonic, VZ0a(Y, Z) = phi(Y; Wo) (-P0a'(Z)), at Z = 0, 1/2, 1."""
+    import theory
+    from .archive import PROFILE_STATIONS, Reduced
     th = theory_curves(d, Z)
-    return Reduced(Z=th["Z"], P0=th["P0a"], P1=th["P1"], UY1=th["UY1"], UZ1=th["UZ1"],
-                   UY_T0=np.real(th["UY0a"]), UZ_T0=np.real(th["UZ0a"]), meta={"source": "theory"})
+    r = Reduced(Z=th["Z"], P0=th["P0a"], P1=th["P1"], UY1=th["UY1"], UZ1=th["UZ1"],
+                UY_T0=np.real(th["UY0a"]), UZ_T0=np.real(th["UZ0a"]), meta={"source": "theory"})
+    stations = [z for _, z in PROFILE_STATIONS.values()]
+    pr = theory.primary(d.Wo, d.gamma, d.theta, d.vartheta, control=d.control, Z=stations)
+    r.Q0_in, r.Q0_out = complex(pr.Q0a[0]), complex(pr.Q0a[-1])
+    r.Q1_in = r.Q1_out = float(th["Q1"])
+    if Y is not None:
+        r.Y = np.asarray(Y, dtype=float)
+        phi = theory.womersley.profiles(d.Wo, r.Y)[0]
+        for (name, _), dP in zip(PROFILE_STATIONS.values(), pr.dP0a):
+            r.VZ0[name] = phi * (-dP)
+    return r

@@ -4,10 +4,12 @@
     NewtonError      a Newton solve that failed (non-finite residual, no convergence), with its history
     SolverError      a failed time step: reason, step, time and the coupling residual history
     CheckpointError  run.json / checkpoint.npz that cannot be used to resume
+    RunExistsError   a run folder that holds a finished run or a resumable checkpoint (no overwrite)
 """
 from __future__ import annotations
 
-__all__ = ["CLIError", "NewtonError", "SolverError", "CheckpointError", "format_history"]
+__all__ = ["CLIError", "NewtonError", "SolverError", "CheckpointError", "RunExistsError",
+           "format_history"]
 
 
 def format_history(history) -> str:
@@ -44,3 +46,8 @@ class SolverError(RuntimeError):
 
 class CheckpointError(ValueError):
     """A checkpoint or run.json that cannot be used to resume (missing, other inputs, corrupt)."""
+
+
+class RunExistsError(FileExistsError):
+    """A new run into a folder that holds a finished run (summary.json) or a resumable checkpoint,
+    without overwrite: nothing a user made is replaced unless asked (the CLI exits with 2)."""

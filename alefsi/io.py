@@ -15,7 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["RunDir", "write_json_atomic", "write_npz_atomic", "json_default"]
+__all__ = ["RunDir", "write_json_atomic", "write_npz_atomic", "write_bytes_atomic", "atomic_write",
+           "json_default", "read_json", "SUMMARY"]
+
+SUMMARY = "summary.json"          # its presence marks a complete run
 
 
 def json_default(obj):
@@ -38,6 +41,11 @@ def _umask() -> int:
     return mask
 
 
+def atomic_write(path, write) -> None:
+    """write(fh) into a temp file in path's folder, then rename it to path (removed on failure)."""
+    _atomic(path, write)
+
+
 def _atomic(path: Path, write):
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -58,6 +66,26 @@ def write_json_atomic(path, obj) -> None:
     _atomic(path, lambda fh: fh.write(data))
 
 
+def write_bytes_atomic(path, data: bytes) -> None:
+    _atomic(path, lambda fh: fh.write(data))
+
+
+def read_json(path, what: str = "") -> dict:
+    """A JSON file; a missing, unreadable or truncated file is a ValueError naming it."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ValueError(f"{path} not found{' (' + what + ')' if what else ''}") from None
+    except OSError as exc:
+        raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path} is not valid JSON (truncated or edited?): {exc.msg} at line "
+                         f"{exc.lineno}") from None
+
+
 def write_npz_atomic(path, **arrays) -> None:
     _atomic(path, lambda fh: np.savez_compressed(fh, **arrays))
 
@@ -71,15 +99,36 @@ class RunDir:
         self.quiet = quiet
         self._log = open(self.path / "run.log", "a", buffering=1)
         self._xdmf = None
+        self._last = None                    # the last line logged (a failure is logged once)
         self.fields_name = "fields.xdmf"     # a resumed run writes to a new file (see timeloop)
 
     def log(self, msg: str) -> None:
         self._log.write(msg + "\n")
+        self._last = msg
         if not self.quiet:
             print(msg, flush=True)
 
+    def log_failure(self, exc: BaseException) -> None:
+        """Write why the run stopped to run.log (once; the traceback only of an unexpected error:
+        the expected ones carry their whole story in the message)."""
+        from .errors import CheckpointError, RunExistsError, SolverError
+        if self._log.closed:
+            return
+        if isinstance(exc, KeyboardInterrupt):
+            msg = "[alefsi] INTERRUPTED (KeyboardInterrupt)"
+        else:
+            msg = f"[alefsi] FAILED: {exc}" if isinstance(exc, (SolverError, CheckpointError,
+                                                                RunExistsError)) \
+                else f"[alefsi] FAILED: {type(exc).__name__}: {exc}"
+        if msg != getattr(self, "_last", None):
+            self._log.write(msg + "\n")
+            self._last = msg
+        if not isinstance(exc, (SolverError, CheckpointError, RunExistsError, KeyboardInterrupt)):
+            import traceback
+            self._log.write("".join(traceback.format_exception(exc)))
+
     def write_summary(self, summary: dict) -> None:
-        write_json_atomic(self.path / "summary.json", summary)
+        write_json_atomic(self.path / SUMMARY, summary)
 
     def write_series(self, **arrays) -> None:
         write_npz_atomic(self.path / "series.npz", **arrays)

@@ -30,14 +30,17 @@ __all__ = ["simulate", "resume"]
 
 
 def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,
-             compare: bool = True, resume: bool = False) -> RunResult:
+             compare: bool = True, resume: bool = False, overwrite: bool = False) -> RunResult:
     """Run the ALE-FSI model for `case` with `numerics` (default: preset 'fast', as the CLI).
 
     out: run directory (run.json, summary.json, series.npz, snapshot_T0.npz, run.log, checkpoint.npz
          while running, fields*.xdmf if asked); None writes nothing.
     compare: add theory-vs-simulation RMSEs (alefsi.compare) to the summary.
     resume: continue the killed run in `out` from its checkpoint (case and numerics must be those of
-         its run.json; `alefsi.resume(out)` reads them for you)."""
+         its run.json; `alefsi.resume(out)` reads them for you).
+    overwrite: a new run into a folder holding a finished run or a resumable checkpoint raises
+         RunExistsError unless overwrite=True (then their files are removed first).
+    Any failure of the run is also written to out/run.log (with the traceback of an unexpected one)."""
     import dolfin
     from .io import RunDir
     from .parallel import check_mpi
@@ -52,10 +55,17 @@ def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = Fals
     check_mpi(num, dolfin.MPI.size(dolfin.MPI.comm_world), resume)
     root = dolfin.MPI.rank(dolfin.MPI.comm_world) == 0
     # under MPI only rank 0 writes and prints; all ranks compute the same reduced outputs
+    if out is not None and root and not resume:
+        from .checkpoint import refuse_to_overwrite
+        refuse_to_overwrite(out, overwrite)
     rd = RunDir(out, quiet=quiet) if out is not None and root else None
     quiet = quiet or not root
     try:
         return _Run(case, num, rd, quiet, compare).execute(resume)
+    except BaseException as exc:
+        if rd is not None:
+            rd.log_failure(exc)
+        raise
     finally:
         if rd is not None:
             rd.close()

@@ -1,8 +1,12 @@
-"""One look for every figure, and one way to save it (PNG + PDF + CSV of every plotted series)."""
+"""One look for every figure, and one way to save it (PNG + PDF + CSV of every plotted series).
+
+Legends go outside the axes (`legend_outside`), so they never cover data; every file is written to
+a temp file and renamed (alefsi.io), so a failed save leaves nothing half-written.
+"""
 from __future__ import annotations
 
 import csv
-import os
+import io
 from pathlib import Path
 
 import matplotlib
@@ -38,23 +42,45 @@ class SeriesLog:
             self.rows.append((panel, label, kind, float(a), float(b)))
 
     def write(self, path: Path):
-        tmp = path.with_suffix(".csv.tmp")
-        with open(tmp, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["panel", "series", "kind", "x", "y"])
-            for r in self.rows:
-                w.writerow([r[0], r[1], r[2], f"{r[3]:.10g}", f"{r[4]:.10g}"])
-        os.replace(tmp, path)
+        from ..io import write_bytes_atomic
+        buf = io.StringIO(newline="")
+        w = csv.writer(buf)
+        w.writerow(["panel", "series", "kind", "x", "y"])
+        for r in self.rows:
+            w.writerow([r[0], r[1], r[2], f"{r[3]:.10g}", f"{r[4]:.10g}"])
+        write_bytes_atomic(path, buf.getvalue().encode())
+
+
+def legend_outside(ax, **kw):
+    """The legend of `ax` to the right of it, off the data (the constrained layout makes room)."""
+    opts = {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0), "borderaxespad": 0.0}
+    opts.update(kw)
+    return ax.legend(**opts)
+
+
+def save_figure(fig, path) -> Path:
+    """fig as one file (format from the suffix), atomically."""
+    from ..io import write_bytes_atomic
+    path = Path(path)
+    buf = io.BytesIO()
+    with plt.rc_context(RC):
+        fig.savefig(buf, format=path.suffix.lstrip(".") or "png")
+    write_bytes_atomic(path, buf.getvalue())
+    plt.close(fig)
+    return path
 
 
 def save(fig, out_dir, name: str, log: SeriesLog) -> list:
+    from ..io import write_bytes_atomic
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = []
     for ext in ("png", "pdf"):
         p = out / f"{name}.{ext}"
+        buf = io.BytesIO()
         with plt.rc_context(RC):
-            fig.savefig(p)
+            fig.savefig(buf, format=ext)
+        write_bytes_atomic(p, buf.getvalue())
         files.append(p)
     p = out / f"{name}.csv"
     log.write(p)
