@@ -226,92 +226,38 @@ def _add_simulate(sub):
 
 
 # --------------------------------------------------------------------------- figures
-QUICK_CASE = (2.0, 1.0)          # (Wo, gamma) of the one simulation in `reproduce --quick`
-
-
 def _add_figures(sub):
     f = sub.add_parser("figure", help="render one figure of the paper (PNG, PDF, CSV)")
     f.add_argument("n", type=int, help="figure number")
-    r = sub.add_parser("reproduce", help="render the paper's figures; simulations are cached and reused")
+    r = sub.add_parser("reproduce", help="render the paper's figures; simulations are cached and "
+                                         "reused; writes report.html")
     g = r.add_mutually_exclusive_group()
     g.add_argument("--all", action="store_true", help="every figure (default)")
     g.add_argument("--quick", action="store_true",
                    help="theory figures + one simulation (Wo=2, gamma=1) with its RMSE table")
     r.add_argument("--jobs", type=int, default=1, help="simulations run in parallel (processes)")
+    r.add_argument("--check", action="store_true",
+                   help="exit 1 when an RMSE is outside the bound justified for the preset")
     for q in (f, r):
-        q.add_argument("--preset", default=None,
+        q.add_argument("--preset", default="fast",
                        help="numerics preset of the simulations (default: fast)")
         q.add_argument("--out", default="out", help="output folder (default ./out)")
         q.add_argument("--cache", default=None, help="run cache folder (default OUT/runs)")
+        q.add_argument("--dry-run", action="store_true",
+                       help="list the simulations it would compute (and the cached ones) with a time "
+                            "estimate, then stop")
     f.set_defaults(func=_cmd_figure)
     r.set_defaults(func=_cmd_reproduce)
 
 
-def _run_cache(args):
-    from pathlib import Path
-    from .figures import RunCache
-    if args.preset is None:
-        args.preset = "fast"
-    return RunCache(Path(args.cache) if args.cache else Path(args.out) / "runs", preset=args.preset)
-
-
 def _cmd_figure(args):
-    from . import figures
-    if args.n not in figures.FIGURES:
-        raise CLIError(f"figure must be one of {sorted(figures.FIGURES)} (got {args.n})")
-    for p in figures.render(args.n, args.out, _run_cache(args)):
-        print(p)
-    return 0
-
-
-def _rmse_table(rows):
-    from .compare import PAPER_RMSE
-    lines = ["| run | quantity | RMSE theory vs simulation | paper | pass |", "|---|---|---|---|---|"]
-    ok = True
-    for label, rm in rows:
-        for k, bound in PAPER_RMSE.items():
-            if k in rm and isinstance(rm[k], (int, float)):
-                good = rm[k] <= bound
-                ok &= good
-                lines.append(f"| {label} | {k} | {rm[k]:.4f} | {bound} | {'pass' if good else 'FAIL'} |")
-    return "\n".join(lines), ok
+    from .reproduce import cmd_figure
+    return cmd_figure(args)
 
 
 def _cmd_reproduce(args):
-    import time
-    from . import figures
-    t0 = time.perf_counter()
-    runs = _run_cache(args)
-    todo = sorted(figures.FIGURES)
-    if args.quick:
-        todo = [n for n in todo if not figures.module(n).NEEDS_SIMULATION or n == 3]
-    if args.jobs < 1:
-        raise CLIError(f"--jobs must be >= 1 (got {args.jobs})")
-    if not args.quick:
-        needed = [c for n in todo if figures.module(n).NEEDS_SIMULATION
-                  for c in figures.module(n).simulation_cases(figures.load_spec(n))]
-        runs.prefetch(needed, jobs=args.jobs)
-    made = []
-    for n in todo:
-        t = time.perf_counter()
-        quick_runs = None if args.quick else runs
-        files = figures.module(n).render(figures.load_spec(n), quick_runs, args.out)
-        made += files
-        print(f"figure {n}: {', '.join(p.name for p in files)} ({time.perf_counter() - t:.1f} s)")
-    rows = []
-    if args.quick:
-        res = runs.get(*QUICK_CASE)
-        rows.append((f"Wo={QUICK_CASE[0]:g} gamma={QUICK_CASE[1]:g} ({args.preset})", res.get("rmse", {})))
-    else:
-        for d in runs.computed + runs.reused:
-            s = figures.load_run(d)
-            rows.append((d.name, s.get("rmse", {})))
-    if rows:
-        table, ok = _rmse_table(rows)
-        print(table)
-    print(f"reproduce: {len(made)} files in {args.out}, {len(runs.computed)} simulations computed, "
-          f"{len(runs.reused)} reused, {time.perf_counter() - t0:.1f} s")
-    return 0
+    from .reproduce import cmd_reproduce
+    return cmd_reproduce(args)
 
 
 # --------------------------------------------------------------------------- archives

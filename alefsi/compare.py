@@ -12,15 +12,70 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["theory_curves", "rmse", "compare_with_theory", "INTERIOR", "PAPER_RMSE", "differences",
-           "theory_reduced"]
+           "theory_reduced", "QUANTITIES", "PAPER_CLAIMS", "JUSTIFIED_BOUNDS", "claim_rows",
+           "UNKNOWN_RESTRICTION"]
 
 INTERIOR = (0.15, 0.85)      # Z range of the "interior" RMSEs (clamping layers excluded)
 
-# the paper's stated maxima; displacements also without the clamped-end layers (Z in INTERIOR),
-# which the theory does not model (paper Sec. V.A.2)
-PAPER_RMSE = {"rmse_P": 0.006, "rmse_UY0": 0.007, "rmse_UY0_interior": 0.007, "rmse_UZ0": 0.007,
-              "rmse_UZ0_interior": 0.007, "rmse_P1": 0.03, "rmse_UY1": 0.02, "rmse_UY1_interior": 0.02,
-              "rmse_UZ1": 0.02, "rmse_UZ1_interior": 0.02}
+# --------------------------------------------------------------------------- what the paper claims
+UNKNOWN_RESTRICTION = "paper's restriction unknown"
+# The paper states one "maximum root-mean-squared error ~ value across all simulations shown" per
+# figure and never says over which stations or phases it was taken.  claim -> (value, where, note).
+PAPER_CLAIMS = {
+    "P": (0.006, "Sec. IV.A, Fig. 5", "it plots 0 <= Z <= 1 at 5 phases; clamping has a negligible "
+                                      "effect on the pressure (Sec. V)"),
+    "U0": (0.007, "Sec. IV.A, Fig. 9", "the clamped inlet makes a local disagreement (Sec. IV.A)"),
+    "P1": (0.03, "Sec. IV.B, Fig. 11", "it plots 0 <= Z <= 1"),
+    "U1": (0.02, "Sec. IV.B, Fig. 12", "<U_Z>/beta agrees only for Z >~ 0.5 (Sec. IV.B)"),
+}
+# our RMSE key -> (what is compared, the restriction we use, the paper's claim it is set against)
+_WHOLE, _INNER = "whole channel 0 <= Z <= 1", f"interior {INTERIOR[0]:g} <= Z <= {INTERIOR[1]:g}"
+QUANTITIES = {
+    "rmse_P": ("P(Z,T) vs Re[P0a e^{iT}]", f"{_WHOLE}, every step of the last cycle", "P"),
+    "rmse_UY0": ("U_Y at T = 0 vs Re[UY0a]", f"{_WHOLE}, T = 0", "U0"),
+    "rmse_UY0_interior": ("U_Y at T = 0 vs Re[UY0a]", f"{_INNER}, T = 0", "U0"),
+    "rmse_UZ0": ("U_Z at T = 0 vs Re[UZ0a]", f"{_WHOLE}, T = 0", "U0"),
+    "rmse_UZ0_interior": ("U_Z at T = 0 vs Re[UZ0a]", f"{_INNER}, T = 0", "U0"),
+    "rmse_P1": ("<P>/beta vs <P1>", f"{_WHOLE}, last cycle", "P1"),
+    "rmse_UY1": ("<U_Y>/beta vs theory", f"{_WHOLE}, last cycle", "U1"),
+    "rmse_UY1_interior": ("<U_Y>/beta vs theory", f"{_INNER}, last cycle", "U1"),
+    "rmse_UZ1": ("<U_Z>/beta vs theory", f"{_WHOLE}, last cycle", "U1"),
+    "rmse_UZ1_interior": ("<U_Z>/beta vs theory", f"{_INNER}, last cycle", "U1"),
+}
+PAPER_RMSE = {k: PAPER_CLAIMS[c][0] for k, (_, _, c) in QUANTITIES.items()}   # the paper's values
+# Bounds we can justify, per preset: what correct runs of that preset measured, with the source.
+# Quantities without an entry are not checked (whole-channel displacements: the clamped ends, which
+# the theory's foundation model does not satisfy, dominate them at every resolution we ran).
+_FAST12 = "fast on all 12 paper cases (bench/results/simulation.md, Acceptance)"
+JUSTIFIED_BOUNDS = {
+    "fast": {"rmse_P": (0.015, f"max 0.0114, {_FAST12}"),
+             "rmse_P1": (0.04, f"max 0.0373 (Wo = 3, gamma = 0.5, eps_f Wo^2 = 0.39), {_FAST12}"),
+             "rmse_UY0_interior": (0.02, "max 0.0171 on the 12 cases (candidate C = fast without "
+                                         "grading), 0.0133 with fast on 3 bench cases"),
+             "rmse_UZ0_interior": (0.02, "max 0.0118 on the 12 cases (candidate C), 0.0116 with "
+                                         "fast on 3 bench cases")},
+    "quick": {"rmse_P": (0.05, "measured 0.026 at Wo = 2, gamma = 1 (tests/test_sim_theory.py)"),
+              "rmse_P1": (0.04, "measured 0.011 at Wo = 2, gamma = 1 (tests/test_sim_theory.py)")},
+}
+
+
+def claim_rows(label: str, rm: dict, preset_name: str) -> list:
+    """One row per RMSE of a run: label, key, quantity, restriction, value, the paper's value,
+    where and its restriction note, our bound and its source (None: not checked), and whether the
+    value is within that bound (None: not checked)."""
+    bounds = JUSTIFIED_BOUNDS.get(preset_name, {})
+    rows = []
+    for key, (what, where, claim) in QUANTITIES.items():
+        v = rm.get(key)
+        if not isinstance(v, (int, float)):
+            continue
+        value, sec, note = PAPER_CLAIMS[claim]
+        bound, why = bounds.get(key, (None, None))
+        rows.append({"run": label, "key": key, "quantity": what, "restriction": where,
+                     "rmse": float(v), "paper": value, "paper_where": sec,
+                     "paper_restriction": UNKNOWN_RESTRICTION, "paper_note": note, "bound": bound,
+                     "bound_source": why, "within": None if bound is None else bool(v <= bound)})
+    return rows
 
 
 def rmse(a, b) -> float:

@@ -111,6 +111,8 @@ class _Run:
         self.loop_time_before = 0.0       # loop time of the run(s) before a resume
 
     def log(self, msg):
+        if getattr(self, "bar", None) is not None:
+            self.bar.clear()                 # the terminal bar (alefsi.progress) gives way
         if self.rd is not None:
             self.rd.log(msg)
         elif not self.quiet:
@@ -182,28 +184,39 @@ class _Run:
         spc, N = num.steps_per_cycle, num.n_steps
         ck = num.checkpoint_interval
         xdmf_steps = {int(round(ph / num.dt)) % spc for ph in num.xdmf_phases}
+        from .progress import Bar
         self.stopped_early = False
         self.t_loop = t_loop = time.time()
-        n_done = n_start
+        self.n_start = n_done = n_start
+        self.bar = Bar(N - n_start, self.case.label or "simulate", enabled=not self.quiet,
+                       at_most=num.stop_tol is not None)
         for n in range(n_start + 1, N + 1):
             t = n * num.dt
             info = self._advance(n, t)
             self._record(n, info)
             n_done = n
+            self.bar.update(n - n_start)
             if rd is not None and xdmf_steps and (n % spc) in xdmf_steps:
                 v_f, p_f = solver.vp.split(deepcopy=True)
                 v_f.rename("v", "velocity"); p_f.rename("p", "pressure")
                 rd.write_fields(t, [v_f, p_f, solver.uhat])
             if num.progress_every and n % num.progress_every == 0 and n % spc:
                 self.log(f"  step {n}/{N} t={t:.4f} coupling {info['coupling']} newton "
-                         f"{info['newton_fs']}+{info['newton_mesh']}")
+                         f"{info['newton_fs']}+{info['newton_mesh']}; {self._eta(n, t_loop)}")
             if n % spc == 0 and self._end_of_cycle(n, time.time() - t_loop):
                 self.stopped_early = True
                 break
             if ck and n % ck == 0 and n < N:
                 self._checkpoint(n, time.time() - t_loop)
+        self.bar.close()
         self.wall_loop = self.loop_time_before + time.time() - t_loop
         return self._finish(n_done)
+
+    def _eta(self, n: int, t_loop: float) -> str:
+        from .progress import eta_text
+        N = self.num.n_steps
+        return eta_text(n - self.n_start, N - self.n_start, time.time() - t_loop,
+                        at_most=self.num.stop_tol is not None)
 
     def _advance(self, n: int, t: float) -> dict:
         """One step with recovery by time-step halving."""
@@ -291,7 +304,7 @@ class _Run:
         self.log(f"  cycle {c}/{num.cycles} step {n} t={n * num.dt:.4f}: coupling its mean "
                  f"{s.coupling_its[sl].mean():.2f} max {s.coupling_its[sl].max()}, newton fs "
                  f"{s.newton_fs[sl].sum()} mesh {s.newton_mesh[sl].sum()}; max|d<P>/p0| {change:.3e}; "
-                 f"wall {elapsed:.1f} s")
+                 f"{self._eta(n, time.time() - elapsed)}")
         if num.stop_tol is not None and c >= 2 and change < num.stop_tol:
             self.log(f"  stop: cycle-averaged pressure changed by {change:.3e} < stop_tol "
                      f"{num.stop_tol:g}")

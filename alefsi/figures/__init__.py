@@ -8,7 +8,6 @@ import dolfin (the RunCache imports the solver lazily, on the first missing run)
 from __future__ import annotations
 
 import importlib
-import json
 import sys
 import tomllib
 from pathlib import Path
@@ -51,6 +50,9 @@ def _compute(case, num, run_dir, quiet: bool) -> None:
         except CheckpointError as exc:
             print(f"[reproduce] cannot resume {run_dir} ({exc}); starting again", file=sys.stderr,
                   flush=True)
+            # the cache's own folder: its unusable checkpoint is replaced (said above)
+            simulate(case, num, out=run_dir, quiet=quiet, overwrite=True)
+            return
     simulate(case, num, out=run_dir, quiet=quiet)
 
 
@@ -64,10 +66,11 @@ def _simulate_one(Wo: float, gamma: float, preset_name: str, run_dir: str, quiet
 class RunCache:
     """Simulation results keyed by a hash of (case metadata, numerics); computed on demand."""
 
-    def __init__(self, root, preset: str = "fast", progress=True):
+    def __init__(self, root, preset: str = "fast", progress=True, label: str = "reproduce"):
         self.root = Path(root)
         self.preset = preset
         self.progress = progress
+        self.label = label
         self._mem = {}
         self.computed, self.reused = [], []
 
@@ -87,41 +90,53 @@ class RunCache:
         if d not in self.computed and d not in self.reused:
             lst.append(d)
 
+    def plan(self, cases) -> tuple:
+        """(to compute, cached): the distinct (Wo, gamma) of `cases` without / with a finished run."""
+        todo, cached = [], []
+        for c in dict.fromkeys(tuple(c) for c in cases):
+            (cached if (self.run_dir(*c) / "summary.json").exists() else todo).append(c)
+        return todo, cached
+
+    def _say(self, msg: str) -> None:
+        if self.progress:
+            print(f"[{self.label}] {msg}", file=sys.stderr, flush=True)
+
     def prefetch(self, cases, jobs: int = 1) -> None:
-        """Compute every missing run of `cases`, `jobs` at a time in separate processes."""
-        missing = []
-        for Wo, g in dict.fromkeys(tuple(c) for c in cases):
-            d = self.run_dir(Wo, g)
-            if (d / "summary.json").exists():
-                self._note(d, False)
-            else:
-                missing.append((Wo, g, d))
-        if not missing:
+        """Compute every missing run of `cases`, `jobs` at a time in separate processes, with a line
+        per finished simulation (percentage, elapsed, ETA)."""
+        import time
+        from ..progress import eta_text
+        todo, cached = self.plan(cases)
+        for c in cached:
+            self._note(self.run_dir(*c), False)
+        if not todo:
             return
+        t0, n = time.monotonic(), len(todo)
+        done = lambda k: eta_text(k, n, time.monotonic() - t0, unit="simulations")  # noqa: E731
         if jobs <= 1:
-            for Wo, g, _ in missing:
-                self.get(Wo, g)
+            for k, (Wo, g) in enumerate(todo):
+                self._say(f"simulation {k + 1}/{n}: Wo={Wo:g} gamma={g:g} (preset {self.preset})")
+                self.get(Wo, g, announce=False)
+                self._say(f"done Wo={Wo:g} gamma={g:g}; {done(k + 1)}")
             return
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor, as_completed
-        if self.progress:
-            print(f"[reproduce] {len(missing)} simulations, {jobs} at a time (preset {self.preset})",
-                  file=sys.stderr, flush=True)
+        self._say(f"{n} simulations, {jobs} at a time (preset {self.preset})")
         with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
-            futs = {pool.submit(_simulate_one, Wo, g, self.preset, str(d), True): (Wo, g, d)
-                    for Wo, g, d in missing}
-            for f in as_completed(futs):
-                Wo, g, d = futs[f]
+            futs = {pool.submit(_simulate_one, Wo, g, self.preset, str(self.run_dir(Wo, g)), True):
+                    (Wo, g) for Wo, g in todo}
+            for k, f in enumerate(as_completed(futs)):
+                Wo, g = futs[f]
+                d = self.run_dir(Wo, g)
                 try:
                     f.result()
                 except Exception as exc:
                     raise RuntimeError(f"simulation Wo={Wo:g} gamma={g:g} failed: {exc} "
                                        f"(see {d / 'run.log'})") from exc
                 self._note(d, True)
-                if self.progress:
-                    print(f"[reproduce] done Wo={Wo:g} gamma={g:g} -> {d}", file=sys.stderr, flush=True)
+                self._say(f"done Wo={Wo:g} gamma={g:g} -> {d}; {done(k + 1)}")
 
-    def get(self, Wo: float, gamma: float) -> dict:
+    def get(self, Wo: float, gamma: float, announce: bool = True) -> dict:
         """The reduced arrays of the run (summary.json arrays + series.npz), computing it if missing."""
         if (Wo, gamma) in self._mem:
             return self._mem[(Wo, gamma)]
@@ -130,9 +145,8 @@ class RunCache:
         if (d / "summary.json").exists():
             self._note(d, False)
         else:
-            if self.progress:
-                print(f"[reproduce] simulating Wo={Wo:g} gamma={gamma:g} (preset {self.preset}) -> {d}",
-                      file=sys.stderr, flush=True)
+            if announce:
+                self._say(f"simulating Wo={Wo:g} gamma={gamma:g} (preset {self.preset}) -> {d}")
             _compute(case, num, d, quiet=not self.progress)
             self._note(d, True)
         data = load_run(d)
@@ -143,12 +157,16 @@ class RunCache:
 def load_run(d) -> dict:
     """summary.json (with its arrays as numpy) merged with series.npz of one run directory."""
     import numpy as np
+    from ..io import read_json
     d = Path(d)
-    with open(d / "summary.json") as fh:
-        s = json.load(fh)
+    s = read_json(d / "summary.json", "a finished run of the figure cache")
     out = {k: (np.asarray(v) if isinstance(v, list) else v) for k, v in s.items()}
-    with np.load(d / "series.npz") as z:
-        out.update({f"series_{k}": z[k] for k in z.files})
+    try:
+        with np.load(d / "series.npz") as z:
+            out.update({f"series_{k}": z[k] for k in z.files})
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{d / 'series.npz'} is missing or damaged ({exc}): remove {d} to compute "
+                         f"the run again") from None
     snap = d / "snapshot_T0.npz"
     if snap.exists():
         with np.load(snap) as z:

@@ -35,6 +35,12 @@ def scaled_field(run: dict, key: str) -> np.ndarray:
     return raw / beta                        # u/(beta h0), h0 = 1
 
 
+# the subdomain each field is drawn on (cell_domain: 1 fluid, 2 solid): the pressure lives in the
+# fluid only (it is pinned to 0 in the solid), the solid figures show the solid
+FLUID, SOLID = 1, 2
+DRAWN_ON = {"P": FLUID}
+
+
 def render_contours(spec, runs, out_dir, rows, name, solid_only=False):
     cases = cases_from_spec(spec)
     fig, ax = subplots(len(rows), len(cases), width=2.9, height=1.7)
@@ -46,12 +52,14 @@ def render_contours(spec, runs, out_dir, rows, name, solid_only=False):
         y = np.asarray(s["coordinates"])
         tri = np.asarray(s["triangles"])
         dom = np.asarray(s["cell_domain"])
-        keep = dom == 2 if solid_only else np.ones(tri.shape[0], bool)
-        T = mtri.Triangulation(y[:, 0] / l, y[:, 1], tri[keep])
         for i, key in enumerate(rows):
             a = ax[i, j]
+            where = SOLID if solid_only else DRAWN_ON.get(key)
+            keep = dom == where if where is not None else np.ones(tri.shape[0], bool)
+            T = mtri.Triangulation(y[:, 0] / l, y[:, 1], tri[keep])
             f = scaled_field(run, key)
-            lo, hi = float(np.min(f)), float(np.max(f))
+            used = np.unique(tri[keep])                # the colour range of the drawn region only
+            lo, hi = float(np.min(f[used])), float(np.max(f[used]))
             if lo < 0 < hi:                  # diverging map, symmetric about zero
                 m = max(-lo, hi)
                 cs = a.tricontourf(T, f, levels=np.linspace(-m, m, 25), cmap="RdBu_r")
@@ -60,8 +68,10 @@ def render_contours(spec, runs, out_dir, rows, name, solid_only=False):
             fig.colorbar(cs, ax=a, label=FIELDS[key][0], shrink=0.9)
             a.set_xlabel(r"$Z$")
             a.set_ylabel(r"$Y$")
-            if solid_only:
+            if where == SOLID:
                 a.set_ylim(1.0, float(np.max(y[:, 1])))
+            elif where == FLUID:
+                a.set_ylim(0.0, 1.0)
             a.set_title(f"({'abcdef'[i * len(cases) + j]}) $\\gamma={g:g}$, $\\mathrm{{Wo}}={Wo:g}$")
             iface = np.isclose(y[:, 1], 1.0)
             order = np.argsort(y[iface, 0])

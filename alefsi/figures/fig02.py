@@ -5,7 +5,7 @@ import numpy as np
 
 from theory import asymptotics, kappa, primary
 
-from .style import COLORS, SeriesLog, save, subplots
+from .style import COLORS, SeriesLog, legend_outside, save, subplots
 
 NEEDS_SIMULATION = False
 
@@ -25,25 +25,30 @@ def render(spec: dict, runs, out_dir) -> list:
         ka = asymptotics.kappa_large_Wo(Wo[big], g, th, vth)
         a.plot(Wo[big], ka.real, "--", color=c, lw=0.9)
         a.plot(Wo[big], ka.imag, "--", color=c, lw=0.9)
-        a.axvline(float(asymptotics.Wo_c(g, th, vth)), color=c, lw=0.6)
+        a.axvline(float(asymptotics.Wo_c(g, th, vth)), color=c, lw=0.6,
+                  label=rf"$\mathrm{{Wo}}_c$, $\gamma={g:g}$")
         log.add("a", f"Re kappa gamma={g:g}", Wo, k.real)
         log.add("a", f"Im kappa gamma={g:g}", Wo, k.imag)
         log.add("a", f"Re kappa large-Wo gamma={g:g}", Wo[big], ka.real, "asymptotic")
         log.add("a", f"Im kappa large-Wo gamma={g:g}", Wo[big], ka.imag, "asymptotic")
-    a.axhline(1 / np.sqrt(th), color="k", ls="-.", lw=1.6)
+    a.axhline(1 / np.sqrt(th), color="k", ls="-.", lw=1.6, label=r"$1/\sqrt{\theta}$")
+    # line styles (proxies with no data): what solid, dotted and dashed mean
+    a.plot([], [], "-", color="0.3", label=r"$\mathrm{Re}[\kappa]$")
+    a.plot([], [], ":", color="0.3", label=r"$\mathrm{Im}[\kappa]$")
+    a.plot([], [], "--", color="0.3", lw=0.9, label=r"large-$\mathrm{Wo}$ asymptotics")
     a.set_xscale("log")
     a.set_xlabel(r"$\mathrm{Wo}$")
     a.set_ylabel(r"$\mathrm{Re}[\kappa]$ (solid), $\mathrm{Im}[\kappa]$ (dotted)")
     a.set_title(rf"(a) $\theta={th:g}$, $\vartheta={vth:g}$")
-    a.legend(loc="upper left")
+    legend_outside(a)
     Z = np.linspace(0, 1, 401)
     for c, W in zip(COLORS, t["shape_Wo"]):
         P = primary(W, t["shape_gamma"], th, vth, Z=Z).P0a.real
         b.plot(Z, P, color=c, label=rf"$\mathrm{{Wo}}={W:g}$")
         log.add("b", f"Re P0a Wo={W:g}", Z, P)
-    b.axhline(0, color="k", lw=0.5)
+    b.axhline(0, color="0.6", lw=0.5)              # a guide at 0, not a reference value
     b.set_xlabel(r"$Z$")
     b.set_ylabel(r"$\mathrm{Re}[P_{0,a}(Z)]$")
     b.set_title(rf"(b) $\gamma={t['shape_gamma']:g}$")
-    b.legend()
+    legend_outside(b)
     return save(fig, out_dir, "fig02", log)

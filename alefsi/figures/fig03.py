@@ -5,7 +5,7 @@ import numpy as np
 
 import theory
 
-from .style import COLORS, SeriesLog, save, subplots
+from .style import COLORS, SeriesLog, legend_outside, save, subplots
 
 NEEDS_SIMULATION = True      # symbols on panel (a); the theory curves need none
 
@@ -34,7 +34,9 @@ def render(spec: dict, runs, out_dir) -> list:
     a.set_xlabel(r"$Z$")
     a.set_ylabel(r"$\langle P_1\rangle$")
     a.set_title(rf"(a) $\gamma={g:g}$ (symbols: simulation)")
-    a.legend(ncol=2)
+    if runs is not None:
+        a.plot([], [], "o", mfc="none", color="0.3", ms=3.5, label="simulation")
+    legend_outside(a)
     Wo = np.linspace(t["Wo_min"], t["Wo_max"], t["n_Wo"])
     G = np.asarray(t["flux_gammas"], dtype=float)
     W2, G2 = np.meshgrid(Wo, G, indexing="ij")
@@ -42,9 +44,9 @@ def render(spec: dict, runs, out_dir) -> list:
     for j, (c, gg) in enumerate(zip(COLORS, G)):
         b.plot(Wo, Q[:, j], color=c, label=rf"$\gamma={gg:g}$")
         log.add("b", f"<Q1> gamma={gg:g}", Wo, Q[:, j])
-    b.axhline(1 / 16, color="k", lw=0.5, ls=":")
+    b.axhline(1 / 16, color="k", lw=0.8, ls=":", label=r"$1/16$ ($\mathrm{Wo}, \gamma \to 0$)")
     b.set_xlabel(r"$\mathrm{Wo}$")
     b.set_ylabel(r"$\langle Q_1\rangle$")
     b.set_title(rf"(b) $\theta={th:g}$, $\vartheta={vth:g}$")
-    b.legend()
+    legend_outside(b)
     return save(fig, out_dir, "fig03", log)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from .simdata import PHASE_LABELS, PHASES, case_panels, cases_from_spec, every, phase_index
-from .style import COLORS, save
+from .style import COLORS, legend_outside, save
 
 NEEDS_SIMULATION = True
 
@@ -24,11 +24,14 @@ def render_phases(spec, runs, out_dir, series_key, theory_key, ylabel, name) -> 
             a.plot(Z[::s], sim[::s], "o", mfc="none", color=c, ms=3)
             log.add(f"({j})", f"theory T={T:.4f} Wo={Wo:g} gamma={g:g}", Z, curve)
             log.add(f"({j})", f"simulation T={T:.4f} Wo={Wo:g} gamma={g:g}", Z, sim, "simulation")
-        a.axhline(0, color="k", lw=0.4)
+        a.axhline(0, color="0.6", lw=0.4)              # a guide at 0
         a.set_xlabel(r"$Z$")
         a.set_ylabel(ylabel)
         a.set_title(f"({'abc'[j]}) $\\gamma={g:g}$, $\\mathrm{{Wo}}={Wo:g}$")
-    panels[0][0].legend(fontsize=6.5)
+    last = panels[-1][0]
+    last.plot([], [], "-", color="0.3", label="theory (curves)")
+    last.plot([], [], "o", mfc="none", color="0.3", ms=3, label="simulation (symbols)")
+    legend_outside(last, fontsize=6.5)
     return save(fig, out_dir, name, log)
 
 

@@ -1,4 +1,5 @@
-"""Fig. 6: pressure field P in the (Z, Y) plane at T = 0 (pressure set to 0 in the solid)."""
+"""Fig. 6: pressure field P in the (Z, Y) plane at T = 0, drawn on the fluid only (the paper sets the
+pressure in the solid to 0; we do not draw that region)."""
 from .contours import render_contours
 from .simdata import cases_from_spec
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from .simdata import case_panels, cases_from_spec, every, phase_index
-from .style import COLORS, save
+from .style import COLORS, legend_outside, save
 
 NEEDS_SIMULATION = True
 
@@ -24,9 +24,9 @@ def render(spec: dict, runs, out_dir) -> list:
             a.plot(Z[::s], sim[::s], "o", mfc="none", color=c, ms=3, label=f"${lab}$ simulation")
             log.add(f"({j})", f"{key} theory T=0 Wo={Wo:g} gamma={g:g}", Z, curve)
             log.add(f"({j})", f"{key} simulation T=0 Wo={Wo:g} gamma={g:g}", Z, sim, "simulation")
-        a.axhline(0, color="k", lw=0.4)
+        a.axhline(0, color="0.6", lw=0.4)              # a guide at 0
         a.set_xlabel(r"$Z$")
         a.set_ylabel(r"$U_Y,\ U_Z$ at $T=0$")
         a.set_title(f"({'abc'[j]}) $\\gamma={g:g}$, $\\mathrm{{Wo}}={Wo:g}$")
-    panels[0][0].legend(fontsize=6.5)
+    legend_outside(panels[-1][0], fontsize=6.5)
     return save(fig, out_dir, "fig09", log)

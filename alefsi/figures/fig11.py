@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from .simdata import every, theory_for
-from .style import COLORS, SeriesLog, save, subplots
+from .style import COLORS, SeriesLog, legend_outside, save, subplots
 
 NEEDS_SIMULATION = True
 
@@ -32,5 +32,6 @@ def render(spec: dict, runs, out_dir) -> list:
         a.set_xlabel(r"$Z$")
         a.set_ylabel(r"$\langle P_1\rangle \equiv \langle P\rangle/\beta$")
         a.set_title(f"({'abc'[j]}) $\\gamma={g:g}$")
-        a.legend(fontsize=6.5)
+    ax[0, -1].plot([], [], "o", mfc="none", color="0.3", ms=3, label="simulation")
+    legend_outside(ax[0, -1], fontsize=6.5)                 # the same Wo in every panel
     return save(fig, out_dir, "fig11", log)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from .simdata import every, theory_for
-from .style import COLORS, SeriesLog, save, subplots
+from .style import COLORS, SeriesLog, legend_outside, save, subplots
 
 NEEDS_SIMULATION = True
 
@@ -33,7 +33,8 @@ def render(spec: dict, runs, out_dir) -> list:
     ax[0, 1].set_ylabel(r"$\langle U_Z\rangle/\beta$")
     for a, lab in zip(ax[0], "ab"):
         a.set_xlabel(r"$Z$")
-        a.axhline(0, color="k", lw=0.4)
+        a.axhline(0, color="0.6", lw=0.4)              # a guide at 0
         a.set_title(f"({lab}) $\\gamma={g:g}$")
-        a.legend(fontsize=6.5)
+    ax[0, -1].plot([], [], "o", mfc="none", color="0.3", ms=3, label="simulation")
+    legend_outside(ax[0, -1], fontsize=6.5)
     return save(fig, out_dir, "fig12", log)

@@ -6,7 +6,7 @@ import numpy as np
 from theory import primary
 from theory.params import paper_foundation
 
-from .style import COLORS, SeriesLog, save, subplots
+from .style import COLORS, SeriesLog, legend_outside, save, subplots
 
 NEEDS_SIMULATION = False
 
@@ -35,5 +35,5 @@ def render(spec: dict, runs, out_dir) -> list:
     for a_, lab in zip(ax[0], "ab"):
         a_.set_xlabel(r"$Z$")
         a_.set_title(rf"({lab}) $\gamma={g:g}$, $\mathrm{{Wo}}={W:g}$")
-        a_.legend()
+    legend_outside(ax[0, -1])                   # the same entries in both panels
     return save(fig, out_dir, "fig13", log)

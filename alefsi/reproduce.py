@@ -1,0 +1,163 @@
+"""`alefsi figure N` and `alefsi reproduce`: the plan, the cached simulations, the figures, the RMSE
+table against the paper's claims (with `--check`), and report.html.
+
+Before any simulation both commands print what they will compute (and what is cached) with a time
+estimate (alefsi.progress); `--dry-run` stops there.  The table names, per quantity, the restriction
+we use, the paper's stated value and that the paper's restriction is unknown; `--check` makes the
+exit status 1 when a quantity is outside the bound we can justify for the preset
+(alefsi.compare.JUSTIFIED_BOUNDS).  No dolfin import until a simulation is computed.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from .errors import CLIError
+
+__all__ = ["QUICK_CASE", "run_cache", "cmd_figure", "cmd_reproduce", "rmse_table"]
+
+QUICK_CASE = (2.0, 1.0)          # (Wo, gamma) of the one simulation in `reproduce --quick`
+
+
+def run_cache(args, label: str):
+    """The RunCache of --cache (default OUT/runs) for --preset, every flag checked first."""
+    from . import inputs
+    from .case import PRESETS
+    from .figures import RunCache
+    if args.preset not in PRESETS:
+        raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {args.preset!r})")
+    if not getattr(args, "dry_run", False):
+        inputs.output_dir(args.out, "--out")
+    cache = Path(args.cache) if args.cache else Path(args.out) / "runs"
+    if args.cache and not getattr(args, "dry_run", False):
+        inputs.output_dir(cache, "--cache")
+    return RunCache(cache, preset=args.preset, label=label)
+
+
+def _cases(n: int) -> list:
+    from . import figures
+    mod = figures.module(n)
+    return list(mod.simulation_cases(figures.load_spec(n))) if mod.NEEDS_SIMULATION else []
+
+
+def _print_plan(what, runs, cases, jobs: int = 1) -> None:
+    from .case import preset
+    from .progress import describe_plan
+    todo, cached = runs.plan(cases)
+    for line in describe_plan(what, todo, cached, runs.preset, preset(runs.preset), jobs=jobs):
+        print(line, flush=True)
+
+
+def cmd_figure(args) -> int:
+    from . import figures
+    if args.n not in figures.FIGURES:
+        raise CLIError(f"figure must be one of {sorted(figures.FIGURES)} (got {args.n})")
+    runs = run_cache(args, label=f"figure {args.n}")
+    cases = _cases(args.n)
+    _print_plan(f"figure {args.n}", runs, cases)
+    if not cases and (args.cache or args.preset != "fast"):
+        print(f"alefsi: warning: figure {args.n} is theory-only: --preset and --cache are ignored",
+              file=sys.stderr)
+    if args.dry_run:
+        return 0
+    runs.prefetch(cases)
+    for p in figures.render(args.n, args.out, runs):
+        print(p)
+    return 0
+
+
+def rmse_table(rows: list) -> str:
+    """The markdown table of alefsi.compare.claim_rows rows, with the notes on the paper's claims
+    and the sources of our bounds once below it."""
+    lines = ["| run | quantity | our restriction | RMSE | paper | our bound | within |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        bound = "-" if r["bound"] is None else f"{r['bound']:g}"
+        within = "not checked" if r["within"] is None else ("yes" if r["within"] else "NO")
+        lines.append(f"| {r['run']} | {r['quantity']} | {r['restriction']} | {r['rmse']:.4f} | "
+                     f"~{r['paper']:g} ({r['paper_where']}; {r['paper_restriction']}) | {bound} | "
+                     f"{within} |")
+    notes = dict.fromkeys(f"{r['paper_where']}: {r['paper_note']}" for r in rows)
+    bounds = dict.fromkeys(f"{r['key']} <= {r['bound']:g}: {r['bound_source']}" for r in rows
+                           if r["bound"] is not None)
+    lines.append("The paper gives one 'maximum RMSE ~ x across all simulations shown' per figure and "
+                 "never says over which stations or phases; " + "; ".join(notes) + ".")
+    lines.append("Our bounds (what correct runs of this preset measured): "
+                 + ("; ".join(bounds) if bounds else "none for this preset (nothing checked)") + ".")
+    return "\n".join(lines)
+
+
+def _label(d: Path, preset_name: str) -> str:
+    """'Wo2_gamma1' of the cache folder 'Wo2_gamma1_fast_<key>'."""
+    return d.name.split(f"_{preset_name}_")[0]
+
+
+def _runs_rows(args, runs) -> tuple:
+    """(claim rows, run summaries) of the simulations the reproduction used."""
+    from . import figures
+    from .compare import claim_rows
+    if args.quick:
+        res = runs.get(*QUICK_CASE)
+        dirs = [Path(res["run_dir"])]
+    else:
+        dirs = list(dict.fromkeys(runs.computed + runs.reused))
+    summaries = [(d, figures.load_run(d)) for d in dirs]
+    rows = [r for d, s in summaries
+            for r in claim_rows(_label(d, args.preset), s.get("rmse", {}), args.preset)]
+    return rows, summaries
+
+
+def _check(args) -> None:
+    from .compare import JUSTIFIED_BOUNDS
+    if args.check and args.preset not in JUSTIFIED_BOUNDS:
+        raise CLIError(f"--check: no justified bounds for preset {args.preset} (measured for "
+                       f"{', '.join(sorted(JUSTIFIED_BOUNDS))})")
+    if args.jobs < 1:
+        raise CLIError(f"--jobs must be >= 1 (got {args.jobs})")
+
+
+def _render_all(args, runs, todo) -> tuple:
+    """Render the figures: (files, [(n, files, seconds)])."""
+    from . import figures
+    made, timings = [], []
+    for n in todo:
+        t = time.perf_counter()
+        files = figures.module(n).render(figures.load_spec(n), None if args.quick else runs, args.out)
+        made += files
+        timings.append((n, files, time.perf_counter() - t))
+        print(f"figure {n}: {', '.join(p.name for p in files)} ({timings[-1][2]:.1f} s)")
+    return made, timings
+
+
+def cmd_reproduce(args) -> int:
+    from . import figures
+    t0 = time.perf_counter()
+    _check(args)
+    runs = run_cache(args, label="reproduce")
+    todo = sorted(figures.FIGURES)
+    if args.quick:
+        todo = [n for n in todo if not figures.module(n).NEEDS_SIMULATION or n == 3]
+        needed = [QUICK_CASE]
+    else:
+        needed = [c for n in todo for c in _cases(n)]
+    _print_plan("reproduce", runs, needed, jobs=args.jobs)
+    if args.dry_run:
+        return 0
+    runs.prefetch(needed, jobs=args.jobs)
+    made, timings = _render_all(args, runs, todo)
+    rows, summaries = _runs_rows(args, runs)
+    if rows:
+        print(rmse_table(rows))
+    from .report import write_report
+    report = write_report(Path(args.out) / "report.html", args=args, figure_files=timings, rows=rows,
+                          summaries=summaries, wall=time.perf_counter() - t0)
+    print(f"reproduce: {len(made)} files and {report.name} in {args.out}, {len(runs.computed)} "
+          f"simulations computed, {len(runs.reused)} reused, {time.perf_counter() - t0:.1f} s")
+    bad = [r for r in rows if r["within"] is False]
+    if args.check and bad:
+        print(f"alefsi: check failed: {len(bad)} quantities outside the bounds justified for preset "
+              f"{args.preset}: " + "; ".join(f"{r['run']} {r['key']} = {r['rmse']:.4f} > {r['bound']:g}"
+                                              for r in bad), file=sys.stderr)
+        return 1
+    return 0
