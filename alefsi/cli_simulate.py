@@ -31,7 +31,16 @@ def flag_of() -> dict:
 
 def _arg_type(f, meta):
     if meta["parse"] is not None:
-        return meta["parse"]
+        parse = meta["parse"]
+
+        def typed(text):                     # argparse shows an ArgumentTypeError's own message
+            try:
+                return parse(text)
+            except ValueError as exc:
+                import argparse
+                raise argparse.ArgumentTypeError(str(exc)) from None
+        typed.__name__ = f.name
+        return typed
     from .case import Numerics
     t = typing.get_type_hints(Numerics)[f.name]
     args = [a for a in typing.get_args(t) if a is not type(None)]
@@ -89,7 +98,8 @@ def _numerics(args):
         num = preset(args.preset, **kw)     # Numerics validates (ValueError names the field)
     except ValueError as exc:
         raise CLIError(flag_message(str(exc), flag_of())) from None
-    ignored_flags(given, num, flag_of())
+    implied = {"mesh": "--resolution"} if "mesh" in kw and "mesh" not in given else {}
+    ignored_flags(given, num, flag_of(), implied=implied)
     return num
 
 

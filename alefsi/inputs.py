@@ -142,14 +142,16 @@ IGNORED_UNLESS = {
 }
 
 
-def ignored_flags(given: dict, numerics, flag_of: dict) -> None:
+def ignored_flags(given: dict, numerics, flag_of: dict, implied: dict | None = None) -> None:
     """Refuse a flag the user gave that the chosen options ignore.
 
     given: Numerics field -> value the user passed; numerics: the resulting Numerics; flag_of:
-    field -> CLI flag."""
+    field -> CLI flag; implied: field -> the flag that implied its value (--resolution: mshr)."""
+    implied = implied or {}
     for name, (dep, values, instead) in IGNORED_UNLESS.items():
         if name in given and getattr(numerics, dep) not in values:
-            how = "given" if dep in given else "of the preset"
+            how = ("given" if dep in given else f"implied by {implied[dep]}" if dep in implied
+                   else "of the preset")
             raise CLIError(f"{flag_of[name]} is ignored with {flag_of.get(dep, dep)} "
                            f"{getattr(numerics, dep)} ({how}): {instead}; drop {flag_of[name]} "
                            f"or choose {flag_of.get(dep, dep)} {' or '.join(values)}")

@@ -98,14 +98,14 @@ def resolution_warnings(case, numerics) -> list:
     stokes = min(np.sqrt(2.0) * case.h0 / g.Wo, case.h0)
     if stokes / dy < MIN_CELLS_STOKES:
         out.append(f"Stokes layer sqrt(2) h0/Wo = {stokes:.3g} h0 is resolved by {stokes / dy:.2g} fluid cells "
-                   f"(dy = {dy:.3g} h0; want >= {MIN_CELLS_STOKES:g}): increase ny_fluid/resolution")
+                   f"(dy = {dy:.3g} h0; want >= {MIN_CELLS_STOKES:g}): increase --ny-fluid (mshr: --resolution)")
     k = abs(complex(theory.kappa(g.Wo, g.gamma, g.theta, g.vartheta)))
     wave = case.length / max(k, 1.0)                # decay/oscillation length of P0a along z
     if wave / dz < MIN_CELLS_WAVE:
         out.append(f"axial pressure length l/|kappa| = {wave:.3g} h0 (|kappa| = {k:.3g}) is resolved by "
-                   f"{wave / dz:.2g} cells (dz = {dz:.3g} h0; want >= {MIN_CELLS_WAVE:g}): increase nz")
+                   f"{wave / dz:.2g} cells (dz = {dz:.3g} h0; want >= {MIN_CELLS_WAVE:g}): increase --nz (mshr: --resolution)")
     if numerics.steps_per_cycle < MIN_STEPS_PER_CYCLE:
-        out.append(f"steps_per_cycle = {numerics.steps_per_cycle} < {MIN_STEPS_PER_CYCLE}: the cycle is "
+        out.append(f"--steps-per-cycle {numerics.steps_per_cycle} < {MIN_STEPS_PER_CYCLE}: the cycle is "
                    f"under-resolved in time")
     return out
 

@@ -20,7 +20,7 @@ def test_under_resolved_settings_warn_with_numbers():
     assert any("Stokes layer" in m and "0.141 h0" in m for m in msgs)
     msgs = resolution_warnings(Case.paper(2.0, 1.0), preset("quick", nz=8, steps_per_cycle=12))
     assert any("axial pressure length" in m for m in msgs)
-    assert any("steps_per_cycle = 12" in m for m in msgs)
+    assert any("--steps-per-cycle 12 < 20" in m for m in msgs)
     big = Case.from_dimensionless(2.0, 1.0, beta=0.08)
     with pytest.warns(ResolutionWarning, match="beta = 0.08"):
         warn_resolution(big, preset("quick"))

@@ -159,7 +159,10 @@ def load_run(d) -> dict:
     import numpy as np
     from ..io import read_json
     d = Path(d)
-    s = read_json(d / "summary.json", "a finished run of the figure cache")
+    try:
+        s = read_json(d / "summary.json", "a finished run of the figure cache")
+    except ValueError as exc:
+        raise ValueError(f"{exc}; remove {d} to compute the run again") from None
     out = {k: (np.asarray(v) if isinstance(v, list) else v) for k, v in s.items()}
     try:
         with np.load(d / "series.npz") as z:
