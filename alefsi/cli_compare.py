@@ -71,6 +71,8 @@ def cmd_compare(args) -> int:
     if args.against is not None:
         inputs.input_path(args.against, "--against")
     if args.plot is not None:
+        if Path(args.plot).suffix.lower() not in (".png", ".pdf", ".svg"):
+            raise CLIError(f"--plot {args.plot}: give a .png, .pdf or .svg file")
         inputs.output_file(args.plot, "--plot")
     pc = _physical(args)
     published = src.is_dir() and not (src / "summary.json").exists() and not (src / "run.json").exists()

@@ -76,7 +76,8 @@ def add_simulate_parser(sub):
                         "without this flag)")
     p.add_argument("--no-compare", action="store_true", help="skip the theory comparison")
     p.add_argument("--quiet", action="store_true",
-                   help="no progress on the terminal (warnings and errors still go to stderr)")
+                   help="no progress on the terminal (the warnings known before the run, and errors, "
+                        "still go to stderr)")
     from .units import add_dimensional_flags
     add_dimensional_flags(p, skip=("nu",), title="a device in physical units (SI; instead of --Wo "
                           "--gamma --beta --eps; --nu is the layer's Poisson ratio)")
@@ -215,7 +216,7 @@ def _cmd_simulate(args):
     try:
         res = simulate(case, numerics, out=out, quiet=args.quiet, compare=not args.no_compare,
                        resume=resume, overwrite=args.overwrite)
-    except (CheckpointError, RunExistsError) as exc:      # input problems: exit 2
+    except (CheckpointError, RunExistsError, ValueError) as exc:   # inputs (e.g. MPI limits): 2
         raise CLIError(str(exc)) from None
     except SolverError as exc:
         if _rank0():

@@ -50,10 +50,10 @@ _FAST12 = "fast on all 12 paper cases (bench/results/simulation.md, Acceptance)"
 JUSTIFIED_BOUNDS = {
     "fast": {"rmse_P": (0.015, f"max 0.0114, {_FAST12}"),
              "rmse_P1": (0.04, f"max 0.0373 (Wo = 3, gamma = 0.5, eps_f Wo^2 = 0.39), {_FAST12}"),
-             "rmse_UY0_interior": (0.02, "max 0.0171 on the 12 cases (candidate C = fast without "
-                                         "grading), 0.0133 with fast on 3 bench cases"),
-             "rmse_UZ0_interior": (0.02, "max 0.0118 on the 12 cases (candidate C), 0.0116 with "
-                                         "fast on 3 bench cases")},
+             "rmse_UY0_interior": (0.02, "max 0.0168 with fast on all 12 paper cases "
+                                         "(bench/results/reproduce_check.md)"),
+             "rmse_UZ0_interior": (0.02, "max 0.0116 with fast on all 12 paper cases "
+                                         "(bench/results/reproduce_check.md)")},
     "quick": {"rmse_P": (0.05, "measured 0.026 at Wo = 2, gamma = 1 (tests/test_sim_theory.py)"),
               "rmse_P1": (0.04, "measured 0.011 at Wo = 2, gamma = 1 (tests/test_sim_theory.py)")},
 }

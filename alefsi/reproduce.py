@@ -49,6 +49,17 @@ def _print_plan(what, runs, cases, jobs: int = 1) -> None:
         print(line, flush=True)
 
 
+def _prefetch(runs, cases, jobs: int = 1) -> bool:
+    """Compute the missing runs; False (after one line on stderr) when a simulation failed."""
+    from .figures import SimulationFailed
+    try:
+        runs.prefetch(cases, jobs=jobs)
+    except SimulationFailed as exc:
+        print(f"alefsi: {exc}", file=sys.stderr)
+        return False
+    return True
+
+
 def cmd_figure(args) -> int:
     from . import figures
     if args.n not in figures.FIGURES:
@@ -61,7 +72,8 @@ def cmd_figure(args) -> int:
               file=sys.stderr)
     if args.dry_run:
         return 0
-    runs.prefetch(cases)
+    if not _prefetch(runs, cases):
+        return 1
     for p in figures.render(args.n, args.out, runs):
         print(p)
     return 0
@@ -144,7 +156,8 @@ def cmd_reproduce(args) -> int:
     _print_plan("reproduce", runs, needed, jobs=args.jobs)
     if args.dry_run:
         return 0
-    runs.prefetch(needed, jobs=args.jobs)
+    if not _prefetch(runs, needed, jobs=args.jobs):
+        return 1
     made, timings = _render_all(args, runs, todo)
     rows, summaries = _runs_rows(args, runs)
     if rows:

@@ -109,9 +109,10 @@ class _Run:
         self.resumed_from = None
         self.min_det_F = float("inf")
         self.loop_time_before = 0.0       # loop time of the run(s) before a resume
+        self.bar = None                   # the terminal progress bar of the loop (alefsi.progress)
 
     def log(self, msg):
-        if getattr(self, "bar", None) is not None:
+        if self.bar is not None:
             self.bar.clear()                 # the terminal bar (alefsi.progress) gives way
         if self.rd is not None:
             self.rd.log(msg)

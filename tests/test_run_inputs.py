@@ -135,3 +135,16 @@ def test_a_beta_beyond_the_solver_fails_instead_of_converging_at_once(tmp_path, 
     assert "warning: beta = 0.9 > 0.05" in err                         # said before the run
     assert not (tmp_path / "b" / "summary.json").exists()
     assert "FAILED" in (tmp_path / "b" / "run.log").read_text()
+
+
+def test_a_failed_simulation_of_reproduce_is_exit_1_and_one_line(tmp_path, monkeypatch, capsys):
+    from alefsi.solver import FSISolver
+
+    def boom(self):
+        raise RuntimeError("boom in the probe")
+    monkeypatch.setattr(FSISolver, "_roundoff_floor", boom)
+    code = main(["reproduce", "--quick", "--preset", "tiny", "--out", str(tmp_path / "out")])
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("alefsi")]
+    assert code == 1 and len(err) == 1
+    assert "simulation Wo=2 gamma=1 failed: boom in the probe" in err[0] and "run.log" in err[0]
+    assert not (tmp_path / "out" / "report.html").exists()

@@ -14,6 +14,10 @@ from pathlib import Path
 
 FIGURES = {2: "fig02", 3: "fig03", 5: "fig05", 6: "fig06", 7: "fig07", 8: "fig08", 9: "fig09", 10: "fig10",
            11: "fig11", 12: "fig12", 13: "fig13"}
+class SimulationFailed(RuntimeError):
+    """A simulation the figures need failed (the message says which and where its run.log is)."""
+
+
 def runs_dir() -> Path:
     """Folder of the figure specs: $ALEFSI_RUNS, else the checkout's runs/ (editable install)."""
     import os
@@ -116,7 +120,11 @@ class RunCache:
         if jobs <= 1:
             for k, (Wo, g) in enumerate(todo):
                 self._say(f"simulation {k + 1}/{n}: Wo={Wo:g} gamma={g:g} (preset {self.preset})")
-                self.get(Wo, g, announce=False)
+                try:
+                    self.get(Wo, g, announce=False)
+                except (RuntimeError, ValueError) as exc:
+                    raise SimulationFailed(f"simulation Wo={Wo:g} gamma={g:g} failed: {exc} (see "
+                                           f"{self.run_dir(Wo, g) / 'run.log'})") from exc
                 self._say(f"done Wo={Wo:g} gamma={g:g}; {done(k + 1)}")
             return
         import multiprocessing as mp
@@ -131,8 +139,8 @@ class RunCache:
                 try:
                     f.result()
                 except Exception as exc:
-                    raise RuntimeError(f"simulation Wo={Wo:g} gamma={g:g} failed: {exc} "
-                                       f"(see {d / 'run.log'})") from exc
+                    raise SimulationFailed(f"simulation Wo={Wo:g} gamma={g:g} failed: {exc} "
+                                           f"(see {d / 'run.log'})") from exc
                 self._note(d, True)
                 self._say(f"done Wo={Wo:g} gamma={g:g} -> {d}; {done(k + 1)}")
 

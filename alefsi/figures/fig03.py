@@ -33,7 +33,7 @@ def render(spec: dict, runs, out_dir) -> list:
             log.add("a", f"<P>/beta simulation Wo={W:g}", Zs, Ps, "simulation")
     a.set_xlabel(r"$Z$")
     a.set_ylabel(r"$\langle P_1\rangle$")
-    a.set_title(rf"(a) $\gamma={g:g}$ (symbols: simulation)")
+    a.set_title(rf"(a) $\gamma={g:g}$")
     if runs is not None:
         a.plot([], [], "o", mfc="none", color="0.3", ms=3.5, label="simulation")
     legend_outside(a)
