@@ -218,6 +218,8 @@ def _cmd_simulate(args):
                        resume=resume, overwrite=args.overwrite)
     except (CheckpointError, RunExistsError, ValueError) as exc:   # inputs (e.g. MPI limits): 2
         raise CLIError(str(exc)) from None
+    except OSError:                        # a file of the run cannot be written: exit 2, named
+        raise
     except SolverError as exc:
         if _rank0():
             print(f"alefsi: simulation failed: {exc}", file=sys.stderr)

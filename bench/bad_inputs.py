@@ -165,6 +165,8 @@ CASES = [
     _b("o3", "simulate --Wo 2 --gamma 1 --out {file}/run", 2, "--out below a file"),
     _b("o4", "simulate --Wo 2 --gamma 1 --out {finished}", 2, "a finished run in --out"),
     _b("o5", "simulate --Wo 2 --gamma 1 --out {killed}", 2, "a resumable checkpoint in --out"),
+    _b("o6", f"simulate --Wo 2 --gamma 1 {TINY} --out {{logdir}}", 2,
+       "--out whose run.log is a folder", slow=True),
     _b("r1", "simulate --resume {missing_dir}", 2, "--resume a missing folder"),
     _b("r2", "simulate --resume {file}", 2, "--resume a file"),
     _b("r3", "simulate --resume {dir}", 2, "--resume a folder without run.json"),
@@ -324,6 +326,8 @@ def make_fixtures(root: Path) -> dict:
         fx[name].mkdir()
         s = (fx["finished"] / "summary.json").read_text()
         (fx[name] / "summary.json").write_text(content if content is not None else s[: len(s) // 3])
+    fx["logdir"] = root / "logdir"
+    (fx["logdir"] / "run.log").mkdir(parents=True)
     _published_fixtures(root, fx)
     fx["bundle"] = write_bundle(fx["finished"], root / "bundle.zip")
     fx["notzip"] = root / "notzip.zip"

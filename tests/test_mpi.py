@@ -61,10 +61,11 @@ def test_two_ranks_equal_serial(tmp_path, extra):
 
 
 def test_failure_on_one_rank_aborts_the_job_instead_of_hanging(tmp_path):
-    """--out is a file: only rank 0 (the writer) fails; the job must end, not wait forever."""
-    blocker = tmp_path / "not_a_dir"
-    blocker.write_text("x")
-    r = _mpirun_simulate("--Wo", "2", "--gamma", "1", "--preset", "tiny", "--out", str(blocker),
+    """run.log is a folder: only rank 0 (the writer) fails, after the up-front checks that every
+    rank makes; the job must end, not wait forever."""
+    run = tmp_path / "run"
+    (run / "run.log").mkdir(parents=True)
+    r = _mpirun_simulate("--Wo", "2", "--gamma", "1", "--preset", "tiny", "--out", str(run),
                          "--quiet")
     assert r.returncode != 0
-    assert "FileExistsError" in r.stderr or "File exists" in r.stderr + r.stdout
+    assert "run.log: Is a directory" in r.stderr

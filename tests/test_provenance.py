@@ -66,8 +66,9 @@ def test_git_commit_outside_a_checkout_is_none(tmp_path):
     assert git_commit(tmp_path) is None
 
 
-@pytest.mark.parametrize("mod", ["dolfin", "petsc4py"])
+@pytest.mark.parametrize("mod", ["dolfin", "petsc4py.PETSc", "mpi4py.MPI"])
 def test_version_line_does_not_import_fenics(mod):
+    """Nor initialise PETSc or MPI: under mpirun only rank 0 writes run.json."""
     code = ("import sys; from alefsi.provenance import version_line, provenance; version_line(); "
             f"provenance(); assert {mod!r} not in sys.modules")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
@@ -77,3 +78,20 @@ def test_version_line_does_not_import_fenics(mod):
 def test_version_line_format_is_parseable():
     from alefsi.provenance import version_line
     assert re.match(r"^alefsi \d+\.\d+\.\d+", version_line())
+
+
+def test_the_commit_is_read_from_packed_refs_and_git_is_not_run_under_mpirun(tmp_path, monkeypatch):
+    """Under mpirun a fork of `git` hung the job: the commit is read from files, "dirty" is None."""
+    from alefsi.provenance import git_commit
+    git = lambda *a: subprocess.run(["git", "-C", str(tmp_path), *a], capture_output=True,  # noqa: E731
+                                    text=True, check=True)
+    git("init", "-q")
+    (tmp_path / "f.txt").write_text("x")
+    git("add", "f.txt")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "c")
+    git("pack-refs", "--all")                                  # the branch ref only in packed-refs
+    head = git("rev-parse", "HEAD").stdout.strip()
+    assert git_commit(tmp_path) == {"commit": head, "dirty": False}
+    monkeypatch.setenv("OMPI_COMM_WORLD_SIZE", "2")
+    monkeypatch.setattr(subprocess, "run", lambda *a, **k: pytest.fail("git was run under mpirun"))
+    assert git_commit(tmp_path) == {"commit": head, "dirty": None}
