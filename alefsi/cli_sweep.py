@@ -26,11 +26,17 @@ def add_sweep_parser(sub):
 
 def _cmd_sweep(args):
     from .case import PRESETS, preset
-    from .cli import parse_range
+    from .inputs import finite_positive, open_unit, output_dir, parse_range
     from .sweep import sweep
     if args.preset not in PRESETS:
         raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {args.preset!r})")
     Wos, gammas = parse_range(args.Wo), parse_range(args.gamma)
+    finite_positive("--Wo", Wos)
+    finite_positive("--gamma", gammas)
+    open_unit("--beta", args.beta)
+    if args.eps is not None:
+        open_unit("--eps", args.eps)
+    output_dir(args.out, "--out")
     rows = sweep(Wos, gammas, method=args.method, numerics=preset(args.preset), beta=args.beta,
                  eps=args.eps, out=args.out, log=(lambda m: None) if args.quiet else print)
     print(f"sweep: {len(rows)} cases -> {args.out}/sweep.csv, {args.out}/sweep_map.png")

@@ -12,15 +12,70 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["theory_curves", "rmse", "compare_with_theory", "INTERIOR", "PAPER_RMSE", "differences",
-           "theory_reduced"]
+           "theory_reduced", "QUANTITIES", "PAPER_CLAIMS", "JUSTIFIED_BOUNDS", "claim_rows",
+           "UNKNOWN_RESTRICTION"]
 
 INTERIOR = (0.15, 0.85)      # Z range of the "interior" RMSEs (clamping layers excluded)
 
-# the paper's stated maxima; displacements also without the clamped-end layers (Z in INTERIOR),
-# which the theory does not model (paper Sec. V.A.2)
-PAPER_RMSE = {"rmse_P": 0.006, "rmse_UY0": 0.007, "rmse_UY0_interior": 0.007, "rmse_UZ0": 0.007,
-              "rmse_UZ0_interior": 0.007, "rmse_P1": 0.03, "rmse_UY1": 0.02, "rmse_UY1_interior": 0.02,
-              "rmse_UZ1": 0.02, "rmse_UZ1_interior": 0.02}
+# --------------------------------------------------------------------------- what the paper claims
+UNKNOWN_RESTRICTION = "paper's restriction unknown"
+# The paper states one "maximum root-mean-squared error ~ value across all simulations shown" per
+# figure and never says over which stations or phases it was taken.  claim -> (value, where, note).
+PAPER_CLAIMS = {
+    "P": (0.006, "Sec. IV.A, Fig. 5", "it plots 0 <= Z <= 1 at 5 phases; clamping has a negligible "
+                                      "effect on the pressure (Sec. V)"),
+    "U0": (0.007, "Sec. IV.A, Fig. 9", "the clamped inlet makes a local disagreement (Sec. IV.A)"),
+    "P1": (0.03, "Sec. IV.B, Fig. 11", "it plots 0 <= Z <= 1"),
+    "U1": (0.02, "Sec. IV.B, Fig. 12", "<U_Z>/beta agrees only for Z >~ 0.5 (Sec. IV.B)"),
+}
+# our RMSE key -> (what is compared, the restriction we use, the paper's claim it is set against)
+_WHOLE, _INNER = "whole channel 0 <= Z <= 1", f"interior {INTERIOR[0]:g} <= Z <= {INTERIOR[1]:g}"
+QUANTITIES = {
+    "rmse_P": ("P(Z,T) vs Re[P0a e^{iT}]", f"{_WHOLE}, every step of the last cycle", "P"),
+    "rmse_UY0": ("U_Y at T = 0 vs Re[UY0a]", f"{_WHOLE}, T = 0", "U0"),
+    "rmse_UY0_interior": ("U_Y at T = 0 vs Re[UY0a]", f"{_INNER}, T = 0", "U0"),
+    "rmse_UZ0": ("U_Z at T = 0 vs Re[UZ0a]", f"{_WHOLE}, T = 0", "U0"),
+    "rmse_UZ0_interior": ("U_Z at T = 0 vs Re[UZ0a]", f"{_INNER}, T = 0", "U0"),
+    "rmse_P1": ("<P>/beta vs <P1>", f"{_WHOLE}, last cycle", "P1"),
+    "rmse_UY1": ("<U_Y>/beta vs theory", f"{_WHOLE}, last cycle", "U1"),
+    "rmse_UY1_interior": ("<U_Y>/beta vs theory", f"{_INNER}, last cycle", "U1"),
+    "rmse_UZ1": ("<U_Z>/beta vs theory", f"{_WHOLE}, last cycle", "U1"),
+    "rmse_UZ1_interior": ("<U_Z>/beta vs theory", f"{_INNER}, last cycle", "U1"),
+}
+PAPER_RMSE = {k: PAPER_CLAIMS[c][0] for k, (_, _, c) in QUANTITIES.items()}   # the paper's values
+# Bounds we can justify, per preset: what correct runs of that preset measured, with the source.
+# Quantities without an entry are not checked (whole-channel displacements: the clamped ends, which
+# the theory's foundation model does not satisfy, dominate them at every resolution we ran).
+_FAST12 = "fast on all 12 paper cases (bench/results/simulation.md, Acceptance)"
+JUSTIFIED_BOUNDS = {
+    "fast": {"rmse_P": (0.015, f"max 0.0114, {_FAST12}"),
+             "rmse_P1": (0.04, f"max 0.0373 (Wo = 3, gamma = 0.5, eps_f Wo^2 = 0.39), {_FAST12}"),
+             "rmse_UY0_interior": (0.02, "max 0.0168 with fast on all 12 paper cases "
+                                         "(bench/results/reproduce_check.md)"),
+             "rmse_UZ0_interior": (0.02, "max 0.0116 with fast on all 12 paper cases "
+                                         "(bench/results/reproduce_check.md)")},
+    "quick": {"rmse_P": (0.05, "measured 0.026 at Wo = 2, gamma = 1 (tests/test_sim_theory.py)"),
+              "rmse_P1": (0.04, "measured 0.011 at Wo = 2, gamma = 1 (tests/test_sim_theory.py)")},
+}
+
+
+def claim_rows(label: str, rm: dict, preset_name: str) -> list:
+    """One row per RMSE of a run: label, key, quantity, restriction, value, the paper's value,
+    where and its restriction note, our bound and its source (None: not checked), and whether the
+    value is within that bound (None: not checked)."""
+    bounds = JUSTIFIED_BOUNDS.get(preset_name, {})
+    rows = []
+    for key, (what, where, claim) in QUANTITIES.items():
+        v = rm.get(key)
+        if not isinstance(v, (int, float)):
+            continue
+        value, sec, note = PAPER_CLAIMS[claim]
+        bound, why = bounds.get(key, (None, None))
+        rows.append({"run": label, "key": key, "quantity": what, "restriction": where,
+                     "rmse": float(v), "paper": value, "paper_where": sec,
+                     "paper_restriction": UNKNOWN_RESTRICTION, "paper_note": note, "bound": bound,
+                     "bound_source": why, "within": None if bound is None else bool(v <= bound)})
+    return rows
 
 
 def rmse(a, b) -> float:
@@ -68,20 +123,53 @@ def compare_with_theory(case, result) -> dict:
 
 
 # --------------------------------------------------------------------------- archives (alefsi compare)
+def _rms(x) -> float:
+    return float(np.sqrt(np.mean(np.abs(np.asarray(x)) ** 2)))
+
+
+def _scalar(x, y):
+    return None if x is None or y is None else float(abs(x - y))
+
+
 def differences(a, b) -> dict:
-    """RMS differences of every reduction of two alefsi.archive.Reduced, on a's stations (b
-    interpolated)."""
-    on_a = lambda y: np.interp(a.Z, b.Z, y)
-    rms = lambda x: float(np.sqrt(np.mean(np.abs(x) ** 2)))
-    return {"P0 (first harmonic of P/p0)": rms(a.P0 - (on_a(b.P0.real) + 1j * on_a(b.P0.imag))),
-            "P1 = <P>/beta": rms(a.P1 - on_a(b.P1)),
-            "U_Y at T=0": rms(a.UY_T0 - on_a(b.UY_T0)), "U_Z at T=0": rms(a.UZ_T0 - on_a(b.UZ_T0)),
-            "<U_Y>/beta": rms(a.UY1 - on_a(b.UY1)), "<U_Z>/beta": rms(a.UZ1 - on_a(b.UZ1))}
+    """RMS differences of every reduction two alefsi.archive.Reduced share, on a's stations (b
+    interpolated); None where one of them lacks the quantity (flow rates, velocity profiles)."""
+    on_a = lambda y: np.interp(a.Z, b.Z, y)                                     # noqa: E731
+    out = {"P0 (first harmonic of P/p0)": _rms(a.P0 - (on_a(b.P0.real) + 1j * on_a(b.P0.imag))),
+           "P1 = <P>/beta": _rms(a.P1 - on_a(b.P1)),
+           "U_Y at T=0": _rms(a.UY_T0 - on_a(b.UY_T0)), "U_Z at T=0": _rms(a.UZ_T0 - on_a(b.UZ_T0)),
+           "<U_Y>/beta": _rms(a.UY1 - on_a(b.UY1)), "<U_Z>/beta": _rms(a.UZ1 - on_a(b.UZ1)),
+           "Q0 inlet (first harmonic of Q)": _scalar(a.Q0_in, b.Q0_in),
+           "Q0 outlet (first harmonic of Q)": _scalar(a.Q0_out, b.Q0_out),
+           "<Q>/beta inlet (theory <Q1>)": _scalar(a.Q1_in, b.Q1_in),
+           "<Q>/beta outlet (theory <Q1>)": _scalar(a.Q1_out, b.Q1_out)}
+    for name in ("in", "mid", "out"):
+        key = f"V_Z(Y) first harmonic, {name}"
+        va, vb = a.VZ0.get(name), b.VZ0.get(name)
+        if va is None or vb is None:
+            out[key] = None
+            continue
+        re, im = (np.interp(a.Y, b.Y, f(vb)) for f in (np.real, np.imag))
+        out[key] = _rms(va - (re + 1j * im))
+    return out
 
 
-def theory_reduced(d, Z):
-    """The theory's counterparts of every reduction (an alefsi.archive.Reduced) for Dimensionless d."""
-    from .archive import Reduced
+def theory_reduced(d, Z, Y=None):
+    """The theory's counterparts of every reduction (an alefsi.archive.Reduced) for Dimensionless d:
+    the curves at Z, the flow-rate harmonic Q0a at Z = 0, 1 and <Q1>, and (Y given) the Womersley
+    profile of V_Z's first harmonic, VZ0a(Y, Z) = phi(Y; Wo) (-P0a'(Z)), at Z = 0, 1/2, 1."""
+    import theory
+    from .archive import PROFILE_STATIONS, Reduced
     th = theory_curves(d, Z)
-    return Reduced(Z=th["Z"], P0=th["P0a"], P1=th["P1"], UY1=th["UY1"], UZ1=th["UZ1"],
-                   UY_T0=np.real(th["UY0a"]), UZ_T0=np.real(th["UZ0a"]), meta={"source": "theory"})
+    r = Reduced(Z=th["Z"], P0=th["P0a"], P1=th["P1"], UY1=th["UY1"], UZ1=th["UZ1"],
+                UY_T0=np.real(th["UY0a"]), UZ_T0=np.real(th["UZ0a"]), meta={"source": "theory"})
+    stations = [z for _, z in PROFILE_STATIONS.values()]
+    pr = theory.primary(d.Wo, d.gamma, d.theta, d.vartheta, control=d.control, Z=stations)
+    r.Q0_in, r.Q0_out = complex(pr.Q0a[0]), complex(pr.Q0a[-1])
+    r.Q1_in = r.Q1_out = float(th["Q1"])
+    if Y is not None:
+        r.Y = np.asarray(Y, dtype=float)
+        phi = theory.womersley.profiles(d.Wo, r.Y)[0]
+        for (name, _), dP in zip(PROFILE_STATIONS.values(), pr.dP0a):
+            r.VZ0[name] = phi * (-dP)
+    return r

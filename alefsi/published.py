@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
+from .archive import PROFILE_STATIONS, PUBLISHED_FILES
 from .io import write_json_atomic
 from .sampling import point_operator
 
@@ -68,9 +69,9 @@ class PublishedLayout:
         self.disp = [point_operator(Vm.sub(j), mc, ipts) for j in (0, 1)]
         yp = np.linspace(0.0, h0, N_PROFILE)
         self.prof = {}
-        for name, zs in (("In", 0.0), ("Mid", l / 2), ("Out", l)):
-            ppts = np.column_stack([np.full_like(yp, zs), yp])
-            self.prof[name] = [point_operator(W.sub(0).sub(j), wc, ppts) for j in (0, 1)]
+        for kind, (_, Zs) in PROFILE_STATIONS.items():          # vDataIn/Mid/Out at Z = 0, 1/2, 1
+            ppts = np.column_stack([np.full_like(yp, Zs * l), yp])
+            self.prof[kind] = [point_operator(W.sub(0).sub(j), wc, ppts) for j in (0, 1)]
         dm = Measures.of(cm)
         v, _ = dolfin.split(solver.vp)
         nanson = Kinematics(solver.uhat).nanson(dm.n_y)
@@ -86,8 +87,9 @@ class PublishedLayout:
         out = {"pmean": par.sum(self.pmean @ x)[:, None] * u.stress,
                "dispdata": np.column_stack([par.sum(M @ m) for M in self.disp]) * u.length,
                "qin": np.array([[_assemble(f) for f in self.qforms]]) * u.velocity * u.length}
-        for name, ops in self.prof.items():
-            out[f"vData{name}"] = np.column_stack([par.sum(M @ x) for M in ops]) * u.velocity
+        for kind, ops in self.prof.items():
+            out[kind] = np.column_stack([par.sum(M @ x) for M in ops]) * u.velocity
+        assert set(out) == set(PUBLISHED_FILES), sorted(out)     # the reader's table of kinds
         return out
 
     def write(self, n: int, keep: int = None) -> None:

@@ -30,14 +30,17 @@ __all__ = ["simulate", "resume"]
 
 
 def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,
-             compare: bool = True, resume: bool = False) -> RunResult:
+             compare: bool = True, resume: bool = False, overwrite: bool = False) -> RunResult:
     """Run the ALE-FSI model for `case` with `numerics` (default: preset 'fast', as the CLI).
 
     out: run directory (run.json, summary.json, series.npz, snapshot_T0.npz, run.log, checkpoint.npz
          while running, fields*.xdmf if asked); None writes nothing.
     compare: add theory-vs-simulation RMSEs (alefsi.compare) to the summary.
     resume: continue the killed run in `out` from its checkpoint (case and numerics must be those of
-         its run.json; `alefsi.resume(out)` reads them for you)."""
+         its run.json; `alefsi.resume(out)` reads them for you).
+    overwrite: a new run into a folder holding a finished run or a resumable checkpoint raises
+         RunExistsError unless overwrite=True (then their files are removed first).
+    Any failure of the run is also written to out/run.log (with the traceback of an unexpected one)."""
     import dolfin
     from .io import RunDir
     from .parallel import check_mpi
@@ -52,10 +55,17 @@ def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = Fals
     check_mpi(num, dolfin.MPI.size(dolfin.MPI.comm_world), resume)
     root = dolfin.MPI.rank(dolfin.MPI.comm_world) == 0
     # under MPI only rank 0 writes and prints; all ranks compute the same reduced outputs
+    if out is not None and root and not resume:
+        from .checkpoint import refuse_to_overwrite
+        refuse_to_overwrite(out, overwrite)
     rd = RunDir(out, quiet=quiet) if out is not None and root else None
     quiet = quiet or not root
     try:
         return _Run(case, num, rd, quiet, compare, out).execute(resume)
+    except BaseException as exc:
+        if rd is not None:
+            rd.log_failure(exc)
+        raise
     finally:
         if rd is not None:
             rd.close()
@@ -101,8 +111,11 @@ class _Run:
         self.resumed_from = None
         self.min_det_F = float("inf")
         self.loop_time_before = 0.0       # loop time of the run(s) before a resume
+        self.bar = None                   # the terminal progress bar of the loop (alefsi.progress)
 
     def log(self, msg):
+        if self.bar is not None:
+            self.bar.clear()                 # the terminal bar (alefsi.progress) gives way
         if self.rd is not None:
             self.rd.log(msg)
         elif not self.quiet:
@@ -185,27 +198,32 @@ class _Run:
         spc, N = num.steps_per_cycle, num.n_steps
         ck = num.checkpoint_interval
         xdmf_steps = {int(round(ph / num.dt)) % spc for ph in num.xdmf_phases}
+        from .progress import Bar
         self.stopped_early = False
         self.t_loop = t_loop = time.time()
-        n_done = n_start
+        self.n_start = n_done = n_start
+        self.bar = Bar(N - n_start, self.case.label or "simulate", enabled=not self.quiet,
+                       at_most=num.stop_tol is not None)
         for n in range(n_start + 1, N + 1):
             t = n * num.dt
             info = self._advance(n, t)
             self._record(n, info)
             self._write_layout(n)
             n_done = n
+            self.bar.update(n - n_start)
             if rd is not None and xdmf_steps and (n % spc) in xdmf_steps:
                 v_f, p_f = solver.vp.split(deepcopy=True)
                 v_f.rename("v", "velocity"); p_f.rename("p", "pressure")
                 rd.write_fields(t, [v_f, p_f, solver.uhat])
             if num.progress_every and n % num.progress_every == 0 and n % spc:
                 self.log(f"  step {n}/{N} t={t:.4f} coupling {info['coupling']} newton "
-                         f"{info['newton_fs']}+{info['newton_mesh']}")
+                         f"{info['newton_fs']}+{info['newton_mesh']}; {self._eta(n, t_loop)}")
             if n % spc == 0 and self._end_of_cycle(n, time.time() - t_loop):
                 self.stopped_early = True
                 break
             if ck and n % ck == 0 and n < N:
                 self._checkpoint(n, time.time() - t_loop)
+        self.bar.close()
         self.wall_loop = self.loop_time_before + time.time() - t_loop
         return self._finish(n_done)
 
@@ -220,6 +238,12 @@ class _Run:
                 self.layout.write(n)
         else:
             self.layout.write(n, keep=num.steps_per_cycle + 1)
+
+    def _eta(self, n: int, t_loop: float) -> str:
+        from .progress import eta_text
+        N = self.num.n_steps
+        return eta_text(n - self.n_start, N - self.n_start, time.time() - t_loop,
+                        at_most=self.num.stop_tol is not None)
 
     def _advance(self, n: int, t: float) -> dict:
         """One step with recovery by time-step halving."""
@@ -305,7 +329,7 @@ class _Run:
         self.log(f"  cycle {c}/{num.cycles} step {n} t={n * num.dt:.4f}: coupling its mean "
                  f"{s.coupling_its[sl].mean():.2f} max {s.coupling_its[sl].max()}, newton fs "
                  f"{s.newton_fs[sl].sum()} mesh {s.newton_mesh[sl].sum()}; max|d<P>/p0| {change:.3e}; "
-                 f"wall {elapsed:.1f} s")
+                 f"{self._eta(n, time.time() - elapsed)}")
         if num.stop_tol is not None and c >= 2 and change < num.stop_tol:
             self.log(f"  stop: cycle-averaged pressure changed by {change:.3e} < stop_tol "
                      f"{num.stop_tol:g}")

@@ -117,3 +117,21 @@ def test_slip_mesh_conditions_and_the_published_coupling_norm():
     assert s.fs_newton.atol == pytest.approx(1e-10 / (CASE.physical.mu_f * CASE.physical.omega
                                                        * CASE.physical.h0), rel=1e-12)
     assert s.mesh_newton.atol == pytest.approx(1e-10 / CASE.physical.h0, rel=1e-12)
+
+
+def test_our_published_layout_reads_back_as_our_run(tiny_run):
+    """`alefsi compare` reads our published-layout files like the published data set: its cycle
+    (the first spc of the spc + 1 files, as the published plotting script: steps N - spc .. N - 1)
+    reduced from the files agrees with the same steps of our own series (500 stations and plain
+    means over 500 heights vs 201 stations and exact height averages)."""
+    from alefsi import archive
+    from alefsi.sampling import first_harmonic
+    out, res = tiny_run
+    spc = TINY["steps_per_cycle"]
+    red = archive.reduce_published(out / "FSIGm1pt0Wo2", CASE.physical, steps_per_cycle=spc)
+    cyc = slice(res.P.shape[0] - spc - 1, res.P.shape[0] - 1)
+    P1 = res.P[cyc].mean(axis=0) / CASE.beta
+    P0 = first_harmonic(res.P[cyc], res.times[cyc], spc)
+    on = lambda y: np.interp(res.Z, red.Z, y)
+    assert np.abs(on(red.P0.real) + 1j * on(red.P0.imag) - P0).max() < 1e-3
+    assert np.abs(on(red.P1) - P1).max() < 0.01 * np.abs(P1).max()
