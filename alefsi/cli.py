@@ -31,13 +31,21 @@ def _add_theory(sub):
         q.add_argument("--control", choices=["pressure", "flow"], default="pressure")
         q.add_argument("--tension", type=float, default=0.0,
                        help="tension coefficient of Appendix C (0 = plain combined foundation)")
-        q.add_argument("--nz", type=int, default=201, help="number of output stations in Z (default 201)")
+        q.add_argument("--nz", type=int, default=None,
+                       help="number of output stations in Z (default 201; 50 with --quadrature published)")
+        q.add_argument("--variant", "--theory", dest="variant", choices=["paper", "published-script"],
+                       default="paper", help="the paper's equations (default) or the published "
+                       "script's (no vartheta term in kappa and in U_Y; docs/theory-variants.md)")
         q.add_argument("--json", action="store_true", help="print one JSON object (single case only)")
         q.add_argument("--out", default=None, help="CSV file for a sweep (default: standard output)")
 
     s = tsub.add_parser("streaming", help="streaming flux <Q1> and pressure <P1>(Z)")
     common(s)
     s.add_argument("--method", choices=["exact", "bvp", "approx"], default="exact")
+    s.add_argument("--quadrature", choices=["exact", "published"], default="exact",
+                   help="Z integrals to round-off (default) or as the published script: trapz/cumtrapz "
+                        "on the stations (50 by default); the published script's theory is "
+                        "--variant published-script --method bvp --quadrature published")
     s.set_defaults(func=_cmd_theory_streaming)
 
     pr = tsub.add_parser("primary", help="primary phasors P0a, UY0a, UZ0a and kappa")
@@ -76,6 +84,8 @@ def _grid(args):
     for flag in ("theta", "vartheta", "tension"):
         if getattr(args, flag) is not None:
             inputs.nonnegative("--" + flag, getattr(args, flag))
+    if args.nz is None:
+        args.nz = 50 if getattr(args, "quadrature", "exact") == "published" else 201
     if args.nz < 2:
         raise CLIError(f"--nz must be >= 2 (got {args.nz})")
     if args.out:
@@ -122,9 +132,11 @@ def _cmd_theory_streaming(args):
     _theory_warnings(args, Wo, gamma, theta, vartheta, n_stations=args.nz if single else None)
     if single:
         r = theory.streaming(Wo[0], gamma[0], theta[0], vartheta[0], control=args.control,
-                             method=args.method, nz=args.nz, tension=args.tension)
+                             method=args.method, nz=args.nz, tension=args.tension,
+                             variant=args.variant, quadrature=args.quadrature)
         out = {"Wo": Wo[0], "gamma": gamma[0], "theta": theta[0], "vartheta": vartheta[0],
-               "control": args.control, "method": args.method,
+               "control": args.control, "method": args.method, "variant": args.variant,
+               "quadrature": args.quadrature,
                "kappa_re": float(np.real(r.kappa)), "kappa_im": float(np.imag(r.kappa)),
                "Q1": float(r.Q1), "Q1_slip": float(r.Q1_slip), "Q1_inertia": float(r.Q1_inertia),
                "Z": r.Z, "P1": r.P1}
@@ -137,8 +149,11 @@ def _cmd_theory_streaming(args):
             print(f"<Q1> = {out['Q1']:.10g}  (slip {out['Q1_slip']:.10g}, inertia {out['Q1_inertia']:.10g})")
             print(f"max|<P1>| = {np.max(np.abs(r.P1)):.10g} at Z = {r.Z[np.argmax(np.abs(r.P1))]:.4g}")
         return 0
+    if args.quadrature == "published":
+        raise CLIError("--quadrature published needs the stations of one case: give one --Wo and "
+                       "one --gamma (a sweep reports <Q1> only)")
     r = theory.streaming(Wo, gamma, theta, vartheta, control=args.control, method=args.method,
-                         Z=np.array([0.0, 1.0]), tension=args.tension)
+                         Z=np.array([0.0, 1.0]), tension=args.tension, variant=args.variant)
     rows = np.column_stack([Wo, gamma, theta, vartheta, np.real(r.kappa), np.imag(r.kappa),
                             r.Q1, r.Q1_slip, r.Q1_inertia])
     _write_csv(args, ["Wo", "gamma", "theta", "vartheta", "kappa_re", "kappa_im", "Q1", "Q1_slip",
@@ -164,8 +179,10 @@ def _cmd_theory_primary(args):
     vartheta = args.vartheta if args.vartheta is not None else d.vartheta
     _theory_warnings(args, Wo, gamma, theta, vartheta, n_stations=args.nz)
     r = theory.primary(Wo[0], gamma[0], theta, vartheta, control=args.control, nz=args.nz,
-                       uz_shear=d.uz_shear, uz_grad=d.uz_grad, tension=args.tension)
+                       uz_shear=d.uz_shear, uz_grad=d.uz_grad, tension=args.tension,
+                       variant=args.variant)
     out = {"Wo": Wo[0], "gamma": gamma[0], "theta": theta, "vartheta": vartheta,
+           "variant": args.variant,
            "kappa_re": float(np.real(r.kappa)), "kappa_im": float(np.imag(r.kappa)),
            "f0": [r.f0.real, r.f0.imag], "f1": [r.f1.real, r.f1.imag], "Z": r.Z,
            "P0a_re": r.P0a.real, "P0a_im": r.P0a.imag, "UY0a_re": r.UY0a.real, "UY0a_im": r.UY0a.imag,
@@ -230,6 +247,12 @@ def _add_figures(sub):
         q.add_argument("--dry-run", action="store_true",
                        help="list the simulations it would compute (and the cached ones) with a time "
                             "estimate, then stop")
+        q.add_argument("--theory", choices=["paper", "published-script"], default=None,
+                       help="theory curves: the paper's equations or the published script's (no "
+                            "vartheta term); default: each figure's, as the paper shows it "
+                            "(runs/figNN.toml [variant])")
+        q.add_argument("--solid", choices=["neohookean", "svk"], default=None,
+                       help="solid law of the simulations (default: the figures' own, neohookean)")
     f.set_defaults(func=_cmd_figure)
     r.set_defaults(func=_cmd_reproduce)
 

@@ -63,6 +63,9 @@ def add_simulate_parser(sub):
     p.add_argument("--method", choices=["time", "perturbation"], default="time",
                    help="time (default: time stepping) or perturbation (the O(beta) FEM: the periodic "
                         "primary state and the streaming mean from two linear solves, no time steps)")
+    p.add_argument("--theory", choices=["paper", "published-script"], default="paper",
+                   help="the RMSEs against the paper's equations (default) or the published script's "
+                        "theory (no vartheta term)")
     p.add_argument("--preset", default="fast",
                    help="numerics preset: fast (default: BDF2, kept LU factors, ~1e4 cells, stops on "
                         "cycle convergence), paper (the published, faithful setting), coarse, quick, tiny")
@@ -190,7 +193,8 @@ def _perturbation(args, case, numerics, out, resume):
         print(f"alefsi: warning: --{dest.replace('_', '-')} does nothing with --method perturbation "
               f"(no time steps; --steps-per-cycle still sets the stabilisation's dt)", file=sys.stderr)
     from .perturbation import simulate_perturbation
-    res = simulate_perturbation(case, numerics, out=out, quiet=args.quiet, compare=not args.no_compare)
+    res = simulate_perturbation(case, numerics, out=out, quiet=args.quiet, compare=not args.no_compare,
+                                theory=args.theory)
     s = res.summary
     rm = {k: v for k, v in s.get("rmse", {}).items() if k.startswith("rmse") and isinstance(v, float)}
     print(json.dumps({"run_dir": str(res.run_dir), "method": "perturbation", "cells": s["mesh"]["cells"],
@@ -249,7 +253,7 @@ def _cmd_simulate(args):
     from .timeloop import simulate        # imports dolfin lazily
     try:
         res = simulate(case, numerics, out=out, quiet=args.quiet, compare=not args.no_compare,
-                       resume=resume, overwrite=args.overwrite)
+                       resume=resume, overwrite=args.overwrite, theory=args.theory)
     except (CheckpointError, RunExistsError, ValueError) as exc:   # inputs (e.g. MPI limits): 2
         raise CLIError(str(exc)) from None
     except OSError:                        # a file of the run cannot be written: exit 2, named

@@ -85,15 +85,16 @@ def rmse(a, b) -> float:
     return float(np.sqrt(np.mean((a - b) ** 2)))
 
 
-def theory_curves(d, Z) -> dict:
+def theory_curves(d, Z, variant: str = "paper") -> dict:
     """Theory at stations Z for the Dimensionless set d (primary phasors, streaming P1, UY1, UZ1)."""
     import theory
-    return theory.for_case(d, Z=np.asarray(Z, dtype=float))
+    return theory.for_case(d, Z=np.asarray(Z, dtype=float), variant=variant)
 
 
-def compare_with_theory(case, result) -> dict:
-    """RMSEs of a RunResult (alefsi.results) against the theory for case.groups (module docstring)."""
-    th = theory_curves(case.groups, result.Z)
+def compare_with_theory(case, result, variant: str = "paper") -> dict:
+    """RMSEs of a RunResult (alefsi.results) against the theory for case.groups (module docstring);
+    variant: the paper's equations or the published script's (theory.variants)."""
+    th = theory_curves(case.groups, result.Z, variant)
     spc = result.steps_per_cycle
     T = result.times[-spc:]
     P_th = np.real(th["P0a"][None, :] * np.exp(1j * T)[:, None])
@@ -116,6 +117,7 @@ def compare_with_theory(case, result) -> dict:
         "rmse_UZ1_interior": rmse(result.UZ1_sim[inner], th["UZ1"][inner]),
         "paper_max": {"rmse_P": PAPER_RMSE["rmse_P"], "rmse_UY0/UZ0": PAPER_RMSE["rmse_UY0"],
                       "rmse_P1": PAPER_RMSE["rmse_P1"], "rmse_UY1/UZ1": PAPER_RMSE["rmse_UY1"]},
+        "theory_variant": variant,
         "theory": {"kappa": [th["kappa"].real, th["kappa"].imag], "P1": th["P1"], "Q1": th["Q1"],
                    "P0a_re": th["P0a"].real, "P0a_im": th["P0a"].imag, "UY1": th["UY1"],
                    "UZ1": th["UZ1"]},

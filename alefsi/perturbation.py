@@ -127,9 +127,13 @@ class PerturbationSolver:
         w, q, w_m = dolfin.TestFunctions(self.M)
         dt_stab = dolfin.Constant(self.num.dt)
         fl = fluid_residual(Kinematics(uhat), self.mat, dm, v, p, dvdt, vhat, w, q, self.p_in, dt_stab)
-        R = (fl["galerkin"] + fl["supg_pspg"] + fl["lsic"] + fl["backflow"] + fl["inlet_traction"]
-             + solid_residual(self.mat, dm, uhat, dvdt, w) + mesh_residual(dm, uhat, w_m))
+        fluid = fl["galerkin"] + fl["supg_pspg"] + fl["lsic"] + fl["backflow"] + fl["inlet_traction"]
+        solid, mesh = solid_residual(self.mat, dm, uhat, dvdt, w), mesh_residual(dm, uhat, w_m)
+        R = fluid + solid + mesh
         self.R = dolfin.Form(R, form_compiler_parameters=self.fcp)
+        # the three blocks of R, for the decomposition of the mean forcing (mean_parts)
+        self.R_parts = {name: dolfin.Form(f, form_compiler_parameters=self.fcp)
+                        for name, f in (("fluid", fluid), ("solid", solid), ("mesh", mesh))}
         self.A_form = dolfin.Form(dolfin.derivative(R, self.w), form_compiler_parameters=self.fcp)
         self.B_form = dolfin.Form(dolfin.derivative(R, self.wdot), form_compiler_parameters=self.fcp)
 
@@ -193,14 +197,35 @@ class PerturbationSolver:
             const.assign(value)
 
     # ------------------------------------------------------------------ the two problems
-    def _residual(self, w, wdot, p_in: float) -> np.ndarray:
+    def _residual(self, w, wdot, p_in: float, form=None) -> np.ndarray:
         import dolfin
         self.w.vector().set_local(w)
         self.w.vector().apply("insert")
         self.wdot.vector().set_local(wdot)
         self.wdot.vector().apply("insert")
         self.p_in.assign(p_in)
-        return _vec(dolfin.assemble(self.R))
+        return _vec(dolfin.assemble(self.R if form is None else form))
+
+    def mean_forcing(self, w1, form=None) -> np.ndarray:
+        """<R2> of the whole residual (or of one of its blocks, `form`) at the primary state w1."""
+        s, n = AMPLITUDE, self.M.dim()
+        R2 = np.zeros(n)
+        for j in range(N_PHASES):
+            T = 2 * math.pi * j / N_PHASES
+            e = np.exp(1j * T)
+            R2 += self._residual(s * np.real(w1 * e), s * np.real(1j * w1 * e),
+                                 s * self.case.p0 * math.cos(T), form)
+        return R2 / (N_PHASES * s ** 2)
+
+    def mean_parts(self, w1) -> dict:
+        """The cycle mean <w2> split by the block of the residual whose quadratic part drives it
+        (fluid: advection, ALE geometry, stabilisation, backflow, inlet; solid: the material law's
+        second order; mesh: the mesh-motion law's): the mean problem is linear in its forcing, so
+        the parts add up to <w2>."""
+        A, _, _ = self.operators()
+        L2 = self._keep @ A + self._K_A + self._I_bc
+        return {name: _solve_real(L2, -(self._keep @ self.mean_forcing(w1, form)))
+                for name, form in self.R_parts.items()}
 
     def operators(self):
         """(A, B, b): the Jacobians at rest (no load) and the inlet load vector at p_in = p0."""
@@ -226,13 +251,7 @@ class PerturbationSolver:
         w1 = _solve_complex(L1, rhs)
         t2 = time.perf_counter()
         # order beta^2: the cycle mean of the quadratic part, at a small amplitude s
-        s, R2 = AMPLITUDE, np.zeros(n)
-        for j in range(N_PHASES):
-            T = 2 * math.pi * j / N_PHASES
-            e = np.exp(1j * T)
-            R2 += self._residual(s * np.real(w1 * e), s * np.real(1j * w1 * e),
-                                 s * self.case.p0 * math.cos(T))
-        R2 /= N_PHASES * s ** 2
+        R2 = self.mean_forcing(w1)
         t3 = time.perf_counter()
         w2 = _solve_real(keep @ A + self._K_A + self._I_bc, -(keep @ R2))
         t4 = time.perf_counter()
@@ -257,7 +276,8 @@ class PerturbationSolver:
 
 
 def simulate_perturbation(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,
-                          compare: bool = True, solver: PerturbationSolver = None):
+                          compare: bool = True, solver: PerturbationSolver = None,
+                          theory: str = "paper"):
     """One case by the perturbation method -> alefsi.results.RunResult with the reduced arrays of a
     time-domain run (first harmonic + mean, reconstructed on the cycle's steps_per_cycle phases);
     summary.json, series.npz and snapshot_T0.npz in `out` as a time-domain run writes them.
@@ -312,7 +332,7 @@ def simulate_perturbation(case: Case, numerics: Numerics = None, out=None, quiet
                         "series and the T = 0 values are their sum on the cycle's phases")}
     if compare:
         from .compare import compare_with_theory
-        summary["rmse"] = compare_with_theory(case, result)
+        summary["rmse"] = compare_with_theory(case, result, theory)
     result.summary = summary
     if out is not None:
         rd = RunDir(out, quiet=quiet)

@@ -127,19 +127,24 @@ def _provenance_section(wall: float, args) -> str:
     return _table(["", ""], [[e(k), e(str(v))] for k, v in items])
 
 
-def _figures_section(figure_files) -> str:
+def _figures_section(figure_files, args=None) -> str:
     from . import figures
     e = html.escape
     out = []
     for n, files, seconds in figure_files:
         spec = figures.load_spec(n)
+        theory, solid = figures.figure_variant(spec, getattr(args, "theory", None),
+                                               getattr(args, "solid", None))
+        sim = f", {solid} solid" if figures.module(n).NEEDS_SIMULATION else ""
+        drawn = (f'<span class="note">[drawn with the {theory} theory{sim}: '
+                 f'{e(spec.get("variant", {}).get("why", ""))}]</span> ')
         png = next((f for f in files if Path(f).suffix == ".png"), None)
         if png is None:
             continue
         data = base64.b64encode(Path(png).read_bytes()).decode("ascii")
         cap = latex_to_html(spec.get("caption", spec.get("title", "")))
         out.append(f'<figure id="fig{n:02d}"><img alt="Figure {n}" src="data:image/png;base64,{data}">'
-                   f"<figcaption><b>Fig. {n}</b> (the paper's caption). {cap} "
+                   f"<figcaption><b>Fig. {n}</b> (the paper's caption). {cap} {drawn}"
                    f'<span class="note">[rendered in {seconds:.1f} s; files: '
                    f"{e(', '.join(Path(f).name for f in files))}]</span></figcaption></figure>")
     return "".join(out)
@@ -156,7 +161,7 @@ def render_report(*, args, figure_files, rows, summaries, wall) -> str:
             f"<p>Made by <code>alefsi reproduce</code> ({html.escape(mode)}) on {when}.</p>"
             f"<h2>RMSE: theory vs simulation, against the paper's claims</h2>{_rmse_section(rows)}"
             f"<h2>Simulations</h2>{_runs_section(summaries)}"
-            f"<h2>Figures</h2>{_figures_section(figure_files)}"
+            f"<h2>Figures</h2>{_figures_section(figure_files, args)}"
             f"<h2>Provenance and timings</h2>{_provenance_section(wall, args)}"
             "</body></html>\n")
 

@@ -32,7 +32,8 @@ def run_cache(args, label: str):
     cache = Path(args.cache) if args.cache else Path(args.out) / "runs"
     if args.cache and not getattr(args, "dry_run", False):
         inputs.output_dir(cache, "--cache")
-    return RunCache(cache, preset=args.preset, label=label)
+    return RunCache(cache, preset=args.preset, label=label, solid=getattr(args, "solid", None) or
+                    "neohookean")
 
 
 def _cases(n: int) -> list:
@@ -74,7 +75,7 @@ def cmd_figure(args) -> int:
         return 0
     if not _prefetch(runs, cases):
         return 1
-    for p in figures.render(args.n, args.out, runs):
+    for p in figures.render(args.n, args.out, runs, theory=args.theory, solid=runs.solid):
         print(p)
     return 0
 
@@ -135,7 +136,8 @@ def _render_all(args, runs, todo) -> tuple:
     made, timings = [], []
     for n in todo:
         t = time.perf_counter()
-        files = figures.module(n).render(figures.load_spec(n), None if args.quick else runs, args.out)
+        files = figures.render(n, args.out, None if args.quick else runs, theory=args.theory,
+                               solid=runs.solid)
         made += files
         timings.append((n, files, time.perf_counter() - t))
         print(f"figure {n}: {', '.join(p.name for p in files)} ({timings[-1][2]:.1f} s)")

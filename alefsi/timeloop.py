@@ -30,12 +30,14 @@ __all__ = ["simulate", "resume"]
 
 
 def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,
-             compare: bool = True, resume: bool = False, overwrite: bool = False) -> RunResult:
+             compare: bool = True, resume: bool = False, overwrite: bool = False,
+             theory: str = "paper") -> RunResult:
     """Run the ALE-FSI model for `case` with `numerics` (default: preset 'fast', as the CLI).
 
     out: run directory (run.json, summary.json, series.npz, snapshot_T0.npz, run.log, checkpoint.npz
          while running, fields*.xdmf if asked); None writes nothing.
-    compare: add theory-vs-simulation RMSEs (alefsi.compare) to the summary.
+    compare: add theory-vs-simulation RMSEs (alefsi.compare) to the summary; theory: against the
+         paper's equations ("paper") or the published script's ("published-script").
     resume: continue the killed run in `out` from its checkpoint (case and numerics must be those of
          its run.json; `alefsi.resume(out)` reads them for you).
     overwrite: a new run into a folder holding a finished run or a resumable checkpoint raises
@@ -61,7 +63,9 @@ def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = Fals
     rd = RunDir(out, quiet=quiet) if out is not None and root else None
     quiet = quiet or not root
     try:
-        return _Run(case, num, rd, quiet, compare, out).execute(resume)
+        run = _Run(case, num, rd, quiet, compare, out)
+        run.theory_variant = theory
+        return run.execute(resume)
     except BaseException as exc:
         if rd is not None:
             rd.log_failure(exc)
@@ -403,7 +407,7 @@ class _Run:
     def _rmse(self, result) -> dict:
         from .compare import compare_with_theory
         try:
-            return compare_with_theory(self.case, result)
+            return compare_with_theory(self.case, result, self.theory_variant)
         except ImportError as exc:        # theory not available: say so in the summary
             self.log(f"  warning: no theory comparison ({exc})")
             return {"error": f"theory unavailable: {exc}"}

@@ -60,19 +60,23 @@ def _compute(case, num, run_dir, quiet: bool) -> None:
     simulate(case, num, out=run_dir, quiet=quiet)
 
 
-def _simulate_one(Wo: float, gamma: float, preset_name: str, run_dir: str, quiet: bool) -> str:
+def _simulate_one(Wo: float, gamma: float, preset_name: str, solid: str, run_dir: str,
+                  quiet: bool) -> str:
     """One cached run (a top-level function so that a process pool can call it)."""
     from ..case import Case, preset
-    _compute(Case.paper(Wo, gamma), preset(preset_name), run_dir, quiet)
+    _compute(Case.paper(Wo, gamma), preset(preset_name, solid=solid), run_dir, quiet)
     return run_dir
 
 
 class RunCache:
     """Simulation results keyed by a hash of (case metadata, numerics); computed on demand."""
 
-    def __init__(self, root, preset: str = "fast", progress=True, label: str = "reproduce"):
+    def __init__(self, root, preset: str = "fast", progress=True, label: str = "reproduce",
+                 solid: str = None):
+        from ..case import preset as _preset
         self.root = Path(root)
         self.preset = preset
+        self.solid = solid or _preset(preset).solid    # the solid law of the runs (default: the preset's)
         self.progress = progress
         self.label = label
         self._mem = {}
@@ -81,9 +85,14 @@ class RunCache:
     def key(self, Wo: float, gamma: float):
         from ..case import Case, preset
         case = Case.paper(Wo, gamma)
-        num = preset(self.preset)
+        num = self.numerics()
         from ..checkpoint import run_key          # the same key a run directory's run.json holds
         return case, num, run_key(case, num)[:16]
+
+    def numerics(self):
+        from ..case import preset
+        num = preset(self.preset)
+        return num if num.solid == self.solid else num.with_(solid=self.solid)
 
     def run_dir(self, Wo: float, gamma: float) -> Path:
         h = self.key(Wo, gamma)[2]
@@ -131,7 +140,8 @@ class RunCache:
         from concurrent.futures import ProcessPoolExecutor, as_completed
         self._say(f"{n} simulations, {jobs} at a time (preset {self.preset})")
         with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
-            futs = {pool.submit(_simulate_one, Wo, g, self.preset, str(self.run_dir(Wo, g)), True):
+            futs = {pool.submit(_simulate_one, Wo, g, self.preset, self.solid, str(self.run_dir(Wo, g)),
+                                True):
                     (Wo, g) for Wo, g in todo}
             for k, f in enumerate(as_completed(futs)):
                 Wo, g = futs[f]
@@ -186,7 +196,41 @@ def load_run(d) -> dict:
     return out
 
 
-def render(n: int, out_dir, runs: RunCache | None) -> list:
+THEORY_VARIANTS = ("paper", "published-script")
+
+
+def figure_variant(spec: dict, theory: str = None, solid: str = None) -> tuple:
+    """(theory variant, solid law) a figure is drawn with: its spec's [variant] table (what matches
+    what the paper reports; runs/figNN.toml says why), unless the command asks for another."""
+    declared = spec.get("variant", {})
+    v = theory or declared.get("theory", "paper")
+    s = solid or declared.get("solid", "neohookean")
+    if v not in THEORY_VARIANTS:
+        raise ValueError(f"--theory must be one of {', '.join(THEORY_VARIANTS)} (got {v!r})")
+    return v, s
+
+
+def render(n: int, out_dir, runs: RunCache | None, theory: str = None, solid: str = None) -> list:
+    """Figure n as PNG, PDF and CSV; the CSV's last two columns say which theory variant and solid
+    law it was drawn with."""
     spec = load_spec(n)
     mod = module(n)
-    return mod.render(spec, runs if mod.NEEDS_SIMULATION else None, out_dir)
+    spec["theory_variant"], spec["solid_law"] = figure_variant(spec, theory, solid)
+    if mod.NEEDS_SIMULATION and runs is not None and runs.solid != spec["solid_law"]:
+        raise ValueError(f"figure {n} is drawn with the {spec['solid_law']} solid but the run cache "
+                         f"holds {runs.solid} runs (--solid)")
+    files = mod.render(spec, runs if mod.NEEDS_SIMULATION else None, out_dir)
+    for f in files:
+        if f.suffix == ".csv":
+            _tag_csv(f, spec["theory_variant"], spec["solid_law"] if mod.NEEDS_SIMULATION else "")
+    return files
+
+
+def _tag_csv(path: Path, variant: str, solid: str) -> None:
+    """Append the columns theory_variant, solid_law to a figure's CSV (atomic rewrite)."""
+    import os
+    lines = path.read_text().splitlines()
+    out = [lines[0] + ",theory_variant,solid_law"] + [ln + f",{variant},{solid}" for ln in lines[1:]]
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text("\n".join(out) + "\n")
+    os.replace(tmp, path)

@@ -5,6 +5,7 @@ import numpy as np
 
 import theory
 
+from .simdata import variant
 from .style import COLORS, SeriesLog, legend_outside, save, subplots
 
 NEEDS_SIMULATION = True      # symbols on panel (a); the theory curves need none
@@ -22,7 +23,7 @@ def render(spec: dict, runs, out_dir) -> list:
     log = SeriesLog()
     g = t["profile_gamma"]
     for c, W in zip(COLORS, t["profile_Wo"]):
-        r = theory.streaming(W, g, th, vth, nz=201)
+        r = theory.streaming(W, g, th, vth, nz=201, variant=variant(spec))
         a.plot(r.Z, r.P1, color=c, label=rf"$\mathrm{{Wo}}={W:g}$")
         log.add("a", f"<P1> Wo={W:g}", r.Z, r.P1)
         run = runs.get(W, g) if runs is not None and (W, g) in simulation_cases(spec) else None
@@ -40,7 +41,7 @@ def render(spec: dict, runs, out_dir) -> list:
     Wo = np.linspace(t["Wo_min"], t["Wo_max"], t["n_Wo"])
     G = np.asarray(t["flux_gammas"], dtype=float)
     W2, G2 = np.meshgrid(Wo, G, indexing="ij")
-    Q = theory.streaming(W2, G2, th, vth, Z=[0.0, 1.0]).Q1
+    Q = theory.streaming(W2, G2, th, vth, Z=[0.0, 1.0], variant=variant(spec)).Q1
     for j, (c, gg) in enumerate(zip(COLORS, G)):
         b.plot(Wo, Q[:, j], color=c, label=rf"$\gamma={gg:g}$")
         log.add("b", f"<Q1> gamma={gg:g}", Wo, Q[:, j])

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .simdata import every, theory_for
+from .simdata import every, theory_for, variant
 from .style import COLORS, SeriesLog, legend_outside, save, subplots
 
 NEEDS_SIMULATION = True
@@ -23,7 +23,7 @@ def render(spec: dict, runs, out_dir) -> list:
         for c, W in zip(COLORS, s["Wos"]):
             run = runs.get(W, g)
             Z = np.asarray(run["Z"])
-            th = theory_for(W, g, Z)
+            th = theory_for(W, g, Z, variant(spec))
             st = every(Z)
             a.plot(Z, th["P1"], color=c, label=rf"$\mathrm{{Wo}}={W:g}$")
             a.plot(Z[::st], np.asarray(run["P1_sim"])[::st], "o", mfc="none", color=c, ms=3)

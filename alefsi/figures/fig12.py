@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .simdata import every, theory_for
+from .simdata import every, theory_for, variant
 from .style import COLORS, SeriesLog, legend_outside, save, subplots
 
 NEEDS_SIMULATION = True
@@ -22,7 +22,7 @@ def render(spec: dict, runs, out_dir) -> list:
     for c, W in zip(COLORS, s["Wos"]):
         run = runs.get(W, g)
         Z = np.asarray(run["Z"])
-        th = theory_for(W, g, Z)
+        th = theory_for(W, g, Z, variant(spec))
         st = every(Z)
         for a, key, sim_key in ((ax[0, 0], "UY1", "UY1_sim"), (ax[0, 1], "UZ1", "UZ1_sim")):
             a.plot(Z, th[key], color=c, label=rf"$\mathrm{{Wo}}={W:g}$")

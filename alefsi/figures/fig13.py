@@ -6,6 +6,7 @@ import numpy as np
 from theory import primary
 from theory.params import paper_foundation
 
+from .simdata import variant
 from .style import COLORS, SeriesLog, legend_outside, save, subplots
 
 NEEDS_SIMULATION = False
@@ -18,13 +19,13 @@ def render(spec: dict, runs, out_dir) -> list:
     Z = np.linspace(0, 1, t["nz"])
     fig, ax = subplots(1, 2, width=3.3)
     log = SeriesLog()
-    plain = primary(W, g, th, vth, Z=Z)
+    plain = primary(W, g, th, vth, Z=Z, variant=variant(spec))
     ax[0, 0].plot(Z, plain.UY0a.real, "k--", lw=0.9, label="no tension")
     ax[0, 1].plot(Z, plain.P0a.real, "k--", lw=0.9, label="no tension")
     log.add("a", "Re UY0a no tension", Z, plain.UY0a.real)
     log.add("b", "Re P0a no tension", Z, plain.P0a.real)
     for c, T in zip(COLORS, t["tensions"]):
-        r = primary(W, g, th, vth, Z=Z, tension=T)
+        r = primary(W, g, th, vth, Z=Z, tension=T, variant=variant(spec))
         lab = rf"$\mathcal{{T}}={T:g}$"
         ax[0, 0].plot(Z, r.UY0a.real, color=c, label=lab)
         ax[0, 1].plot(Z, r.P0a.real, color=c, label=lab)

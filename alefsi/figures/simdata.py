@@ -20,9 +20,16 @@ def phase_index(run: dict, T: float) -> int:
     return int(last[np.argmin(d)])
 
 
-def theory_for(Wo: float, gamma: float, Z) -> dict:
-    """Every theory curve at stations Z for the paper's case (Wo, gamma)."""
-    return theory.for_case(paper_physical(Wo, gamma).dimensionless(), Z=np.asarray(Z, dtype=float))
+def theory_for(Wo: float, gamma: float, Z, variant: str = "paper") -> dict:
+    """Every theory curve at stations Z for the paper's case (Wo, gamma) (theory.variants)."""
+    return theory.for_case(paper_physical(Wo, gamma).dimensionless(), Z=np.asarray(Z, dtype=float),
+                           variant=variant)
+
+
+def variant(spec: dict) -> str:
+    """The theory variant a figure is drawn with (set by alefsi.figures.render from the spec's
+    [variant] table and the command's --theory)."""
+    return spec.get("theory_variant", "paper")
 
 
 def every(Z, n: int = 25):
@@ -44,5 +51,5 @@ def case_panels(spec: dict, runs, width: float = 2.9):
     for j, (Wo, g) in enumerate(cases):
         run = runs.get(Wo, g)
         Z = np.asarray(run["Z"])
-        panels.append((ax[0, j], j, Wo, g, run, Z, theory_for(Wo, g, Z)))
+        panels.append((ax[0, j], j, Wo, g, run, Z, theory_for(Wo, g, Z, variant(spec))))
     return fig, SeriesLog(), panels

@@ -1,0 +1,82 @@
+"""Which theory does the FEM support: the paper's equations or the published script's (issue 11)?
+
+On the paper's 12 simulated cases (gamma in {0.5, 0.75, 1, 1.5} x Wo in {1, 2, 3}, the paper's
+dimensional cases), the RMSE of the FEM against both theory variants (theory.variants): the first
+harmonic of the pressure P0, the streaming pressure <P>/beta, the streaming flux <Q1> (relative
+difference) and the streaming displacements <U_Y>/beta, <U_Z>/beta over 0.15 <= Z <= 0.85.  FEM: the
+perturbation method on the `fast` mesh (exact to the theory's order, no time error) with the
+neo-Hookean solid (the paper's text) and, for the displacements, also with SVK (the published
+scripts').  Writes bench/results/variants_vs_fem.md.
+
+    .venv/bin/python bench/variants_vs_fem.py
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+CASES = [(g, w) for g in (0.5, 0.75, 1.0, 1.5) for w in (1.0, 2.0, 3.0)]
+VARIANTS = ("paper", "published-script")
+INTERIOR = (0.15, 0.85)
+
+
+def rms(a):
+    return float(np.sqrt(np.mean(np.abs(np.asarray(a)) ** 2)))
+
+
+def errors(res, case, variant):
+    import theory
+    Z = res.Z
+    th = theory.for_case(case.groups, Z=Z, variant=variant)
+    m = (Z >= INTERIOR[0]) & (Z <= INTERIOR[1])
+    return {"P0": rms(res.P0_sim - th["P0a"]), "P1": rms(res.P1_sim - th["P1"]),
+            "Q1": (res.summary["Q1_in_sim"] - th["Q1"]) / th["Q1"],
+            "UY1": rms((res.UY1_sim - th["UY1"])[m]), "UZ1": rms((res.UZ1_sim - th["UZ1"])[m])}
+
+
+def main():
+    from alefsi.case import Case, preset
+    from alefsi.perturbation import PerturbationSolver, simulate_perturbation
+    rows = []
+    for law in ("neohookean", "svk"):
+        num = preset("fast", solid=law)
+        solver = None
+        for g, w in CASES:
+            case = Case.paper(w, g)
+            if solver is None or abs(solver.cm.length - case.length) > 1e-9 * case.length:
+                solver = PerturbationSolver(case, num)
+            res = simulate_perturbation(case, num, quiet=True, compare=False, solver=solver)
+            rows.append((law, g, w, {v: errors(res, case, v) for v in VARIANTS}))
+            print(law, g, w, {v: {k: round(x, 4) for k, x in rows[-1][3][v].items()} for v in VARIANTS},
+                  flush=True)
+    lines = ["# The FEM against the two theory variants (12 paper cases, perturbation FEM, `fast` mesh)", "",
+             "paper = the paper's equations (kappa and U_Y with the vartheta f1 term); published-script = "
+             "FinalPlotting.m's (no vartheta term; docs/theory-variants.md).  RMSE over the 201 stations "
+             "(P0: complex first harmonic of P/p0; P1: <P>/beta), displacements over 0.15 <= Z <= 0.85; "
+             "dQ1: (FEM - theory)/theory of the rectified flux.", "",
+             "| solid | gamma | Wo | P0 paper | P0 script | P1 paper | P1 script | dQ1 paper | dQ1 script "
+             "| <U_Y> paper | <U_Y> script | <U_Z> paper | <U_Z> script |", "|" + "---|" * 13]
+    for law, g, w, e in rows:
+        p, s = e["paper"], e["published-script"]
+        lines.append(f"| {law} | {g:g} | {w:g} | {p['P0']:.4f} | {s['P0']:.4f} | {p['P1']:.4f} | {s['P1']:.4f} "
+                     f"| {p['Q1']:+.3f} | {s['Q1']:+.3f} | {p['UY1']:.3f} | {s['UY1']:.3f} | {p['UZ1']:.3f} "
+                     f"| {s['UZ1']:.3f} |")
+    lines += ["", "Mean over the 12 cases:", "", "| solid | variant | P0 | P1 | abs dQ1 | <U_Y> | <U_Z> |",
+              "|---|---|---|---|---|---|---|"]
+    for law in ("neohookean", "svk"):
+        for v in VARIANTS:
+            es = [e[v] for l_, _, _, e in rows if l_ == law]
+            lines.append(f"| {law} | {v} | " + " | ".join(
+                f"{np.mean([abs(x[k]) for x in es]):.4f}" for k in ("P0", "P1", "Q1", "UY1", "UZ1")) + " |")
+    text = "\n".join(lines) + "\n"
+    (ROOT / "bench" / "results" / "variants_vs_fem.md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
