@@ -321,6 +321,9 @@ class Numerics:
                            "projection (the published scripts')", choices=SOLID_TARGETS)
     write_published_layout: bool = _f(False, "write the last cycle's per-step CSV files as the "
                                       "published scripts name and fill them (RUN_DIR/FSIGm..Wo..)")
+    backflow: bool = _f(True, "the outlet backflow stabilisation of eq:weak fluid (the paper's); "
+                        "without it the FEM's mean outlet pressure loses an O(rho <v^2>) term the "
+                        "theory does not have (docs/perturbation.md)")
 
     def __post_init__(self):
         if self.mesh not in MESH_KINDS:
@@ -342,9 +345,9 @@ class Numerics:
                               ("solid_target", SOLID_TARGETS)):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} must be one of {allowed} (got {getattr(self, name)!r})")
-        if not isinstance(self.write_published_layout, bool):
-            raise ValueError(f"write_published_layout must be True or False "
-                             f"(got {self.write_published_layout!r})")
+        for name in ("write_published_layout", "backflow"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be True or False (got {getattr(self, name)!r})")
         if self.newton_atol_si is not None:
             check_positive("newton_atol_si", self.newton_atol_si)
         if not (0.0 < self.refactor_ratio < 1.0):

@@ -69,10 +69,15 @@ def add_simulate_parser(sub):
     p.add_argument("--preset", default="fast",
                    help="numerics preset: fast (default: BDF2, kept LU factors, ~1e4 cells, stops on "
                         "cycle convergence), paper (the published, faithful setting), coarse, quick, tiny")
+    import argparse
     for dest, f, meta in numerics_flags():
-        p.add_argument("--" + dest.replace("_", "-") if meta["flag"] is None else meta["flag"],
-                       dest=dest, type=_arg_type(f, meta), choices=meta["choices"], default=None,
-                       help=meta["help"])
+        flag = "--" + dest.replace("_", "-") if meta["flag"] is None else meta["flag"]
+        if _arg_type(f, meta) is bool:           # --name / --no-name
+            p.add_argument(flag, dest=dest, action=argparse.BooleanOptionalAction, default=None,
+                           help=meta["help"])
+            continue
+        p.add_argument(flag, dest=dest, type=_arg_type(f, meta), choices=meta["choices"],
+                       default=None, help=meta["help"])
     p.add_argument("--out", default=None, help="run directory (required unless --resume)")
     p.add_argument("--resume", metavar="DIR", default=None,
                    help="continue the killed (or failed) run in DIR from its checkpoint, with the "

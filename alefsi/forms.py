@@ -21,7 +21,7 @@ from ufl import Identity, Jacobian, det, dot, grad, inner, inv, sqrt, sym, tr
 from .mesh import Ids
 
 __all__ = ["neo_hookean_S", "svk_S", "mesh_motion_S", "solid_S", "Kinematics", "Material",
-           "Measures", "fluid_residual", "solid_residual", "mesh_residual", "FSIForms",
+           "Measures", "fluid_residual", "fluid_sum", "solid_residual", "mesh_residual", "FSIForms",
            "time_domain_forms"]
 
 
@@ -176,6 +176,15 @@ def mesh_residual(dm: Measures, uhat, w_m):
     return inner(F_hat * mesh_motion_S(F_hat), grad(w_m)) * dm.dx_f
 
 
+def fluid_sum(pieces: dict, backflow: bool = True):
+    """The fluid residual: the sum of its named pieces (the outlet backflow term unless backflow is
+    False)."""
+    R = pieces["galerkin"] + pieces["supg_pspg"] + pieces["lsic"]
+    if backflow:
+        R = R + pieces["backflow"]
+    return R + pieces["inlet_traction"]
+
+
 # --------------------------------------------------------------------------- the time-domain forms
 @dataclass
 class FSIForms:
@@ -208,8 +217,7 @@ def time_domain_forms(cm, case, numerics, W, Vm, levels: dict, a, dt, p_in) -> F
     u_s = solid_displacement(a, dt, v, uhat_n, uhat_nm1)     # v = du_s/dt|_X, same scheme
 
     fluid = fluid_residual(Kinematics(uhat), mat, dm, v, p, dvdt, vhat, w, q, p_in, dt)
-    R_fs = (fluid["galerkin"] + fluid["supg_pspg"] + fluid["lsic"] + fluid["backflow"]
-            + fluid["inlet_traction"] + solid_residual(mat, dm, u_s, dvdt, w))
+    R_fs = fluid_sum(fluid, numerics.backflow) + solid_residual(mat, dm, u_s, dvdt, w)
     R_mesh = mesh_residual(dm, uhat, dolfin.TestFunction(Vm))
     return FSIForms(R_fs=R_fs, J_fs=dolfin.derivative(R_fs, levels["vp"]), R_mesh=R_mesh,
                     J_mesh=dolfin.derivative(R_mesh, uhat), inlet_load=fluid["inlet_traction"])

@@ -120,14 +120,15 @@ class PerturbationSolver:
     def _forms(self, case) -> None:
         import dolfin
         import ufl
-        from .forms import Kinematics, Material, Measures, fluid_residual, mesh_residual, solid_residual
+        from .forms import (Kinematics, Material, Measures, fluid_residual, fluid_sum, mesh_residual,
+                            solid_residual)
         self.mat, dm = Material.of(case, self.num), Measures.of(self.cm)
         v, p, uhat = ufl.split(self.w)
         dvdt, _, vhat = ufl.split(self.wdot)
         w, q, w_m = dolfin.TestFunctions(self.M)
         dt_stab = dolfin.Constant(self.num.dt)
         fl = fluid_residual(Kinematics(uhat), self.mat, dm, v, p, dvdt, vhat, w, q, self.p_in, dt_stab)
-        fluid = fl["galerkin"] + fl["supg_pspg"] + fl["lsic"] + fl["backflow"] + fl["inlet_traction"]
+        fluid = fluid_sum(fl, self.num.backflow)
         solid, mesh = solid_residual(self.mat, dm, uhat, dvdt, w), mesh_residual(dm, uhat, w_m)
         R = fluid + solid + mesh
         self.R = dolfin.Form(R, form_compiler_parameters=self.fcp)

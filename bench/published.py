@@ -12,6 +12,9 @@ folder (and, for the timing table, at a file of its per-step wall times).
         the flow-rate amplitude (qin) and the velocity amplitude (vData).
     bench/published.py timing --resolution 700 --steps 4 [--set k=v ...]
         our per-step wall time (steps 2..), with the split: solve / published-layout output.
+    bench/published.py published-timing PUBLISHED_DIR --resolution 700 [--load L]
+        a record of the published script's per-step times, from the steps_timing.txt your copy of
+        it wrote (columns: count t coupling newton_fs newton_mesh wall solve output ...).
     bench/published.py report
         bench/results/published.md from the records in bench/results/published_runs/*.json.
 """
@@ -147,6 +150,63 @@ def cmd_timing(args):
               f"{rec['per_step_output_s']:.3f} s/step (steps 2..{args.steps}), setup {run['setup_s']:.1f} s")
 
 
+def cmd_published_timing(args):
+    rows = np.loadtxt(Path(args.published_dir) / "steps_timing.txt", ndmin=2)
+    st = rows[1:] if len(rows) > 1 else rows
+    rec = {"kind": "published-timing", "label": f"published_N{args.resolution}_s{len(rows)}",
+           "resolution": args.resolution, "steps": len(rows), "ranks": 1,
+           "per_step_wall_s": float(st[:, 5].mean()), "per_step_solve_s": float(st[:, 6].mean()),
+           "per_step_output_s": float(st[:, 7].mean()),
+           "iterations_last": {"coupling": int(rows[-1, 2]), "newton_fs": int(rows[-1, 3]),
+                               "newton_mesh": int(rows[-1, 4])},
+           "load_before": args.load, "source": str(args.published_dir)}
+    (OUT / f"{rec['label']}.json").write_text(json.dumps(rec, indent=1))
+    print(f"{rec['label']}: wall {rec['per_step_wall_s']:.3f} s/step (solve {rec['per_step_solve_s']:.3f}, "
+          f"output {rec['per_step_output_s']:.3f}), steps 2..{len(rows)}")
+
+
+def cmd_report(args):
+    recs = [json.loads(p.read_text()) for p in sorted(OUT.glob("*.json"))]
+    lines = ["# `--preset paper` and the published script, side by side (issue 11)", "",
+             "Made by bench/published.py from the records in bench/results/published_runs/.  The "
+             "published script was run from a copy outside this repository (its per-step times from "
+             "its own timers); the same case (gamma = 1, Wo = 2), the same mshr mesh, one run at a "
+             "time; load = `uptime` before the run.", "", "## Equivalence", "",
+             "RMS over the steps and the stations of (ours - published), relative to p0 (pmean), "
+             "beta h0 (dispdata), the largest published |value| (qin, vData).", "",
+             "| record | mesh | steps | pmean | dispdata | qin | vDataIn | vDataMid | vDataOut |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in recs:
+        if r["kind"] != "equivalence":
+            continue
+        d = r["difference"]
+        lines.append(f"| {r['label']} | mshr {r['resolution']} ({r['run']['cells']} cells) | {r['steps']} | "
+                     + " | ".join(f"{d[k]['rms_rel']:.1e}" for k in FILES) + " |")
+    lines += ["", "## Per-step wall time", "",
+              "Steps 2.. of each run (the first step factorises and compiles).  wall = solve + output; "
+              "output = the per-step files of the published layout (the published script evaluates "
+              "252,053 points per step; ours applies precomputed sparse operators).", "",
+              "| run | mesh | ranks | wall s/step | solve s/step | output s/step | load before | ratio ours/published |",
+              "|---|---|---|---|---|---|---|---|"]
+    pub = {r["resolution"]: r for r in recs if r["kind"] == "published-timing"}
+    for r in sorted((r for r in recs if r["kind"] in ("timing", "published-timing")),
+                    key=lambda r: (r["resolution"], r["kind"] != "published-timing", r.get("ranks", 1))):
+        if r["kind"] == "published-timing":
+            wall, solve, out = r["per_step_wall_s"], r["per_step_solve_s"], r["per_step_output_s"]
+            name, ratio = "published script", "1"
+        else:
+            solve, out = r["per_step_solve_s"], r["per_step_output_s"]
+            wall = solve + out
+            name = f"ours, paper preset ({r['numerics']['newton']}, {r['numerics']['lu_method']})"
+            p = pub.get(r["resolution"])
+            ratio = f"{wall / p['per_step_wall_s']:.2f}" if p else "-"
+        lines.append(f"| {name} | mshr {r['resolution']} | {r.get('ranks', 1)} | {wall:.3f} | {solve:.3f} "
+                     f"| {out:.3f} | {r.get('load_before', '')} | {ratio} |")
+    text = "\n".join(lines) + "\n"
+    (ROOT / "bench" / "results" / "published.md").write_text(text)
+    print(text)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -159,10 +219,15 @@ def main(argv=None):
         q.add_argument("--resolution", type=int, default=200)
         q.add_argument("--steps", type=int, default=20)
         q.add_argument("--set", action="append", default=[], help="Numerics field=value (JSON value)")
+    pt = sub.add_parser("published-timing")
+    pt.add_argument("published_dir")
+    pt.add_argument("--resolution", type=int, required=True)
+    pt.add_argument("--load", default="")
     sub.add_parser("report")
     args = ap.parse_args(argv)
     OUT.mkdir(parents=True, exist_ok=True)
-    {"equivalence": cmd_equivalence, "timing": cmd_timing, "report": lambda a: None}[args.cmd](args)
+    {"equivalence": cmd_equivalence, "timing": cmd_timing, "published-timing": cmd_published_timing,
+     "report": cmd_report}[args.cmd](args)
 
 
 if __name__ == "__main__":

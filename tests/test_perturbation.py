@@ -118,3 +118,17 @@ def test_cli_perturbation_run_and_sweep(tmp_path):
                         "--write-published-layout", "--out", str(tmp_path / "x")],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "write-published-layout" in r.stderr
+
+
+def test_the_outlet_backflow_term_shifts_the_mean_outlet_pressure():
+    """At large Wo^2/gamma (here 45) the outlet backflow stabilisation, active while the outflow
+    reverses, imposes a mean outlet pressure of order rho <v^2> (in units of beta p0 ~ Wo^2/gamma)
+    that the theory's <P1>(1) = 0 does not have: measured <P>/beta(Z=1) = -0.111 with it, -0.001
+    without; <Q1> 0.0710 with it and 0.0610 without (the theory's limit 1/16 = 0.0625)."""
+    case = Case.from_dimensionless(0.3, 0.002, beta=1e-3, eps_f=0.05)
+    num = Numerics(mesh="structured", nz=80, ny_fluid=8, ny_solid=4, n_stations=41)
+    on = simulate_perturbation(case, num, quiet=True, compare=False)
+    off = simulate_perturbation(case, num.with_(backflow=False), quiet=True, compare=False)
+    assert on.P1_sim[-1] < -0.05 and abs(off.P1_sim[-1]) < 0.01
+    assert abs(off.summary["Q1_in_sim"] - 1 / 16) < 0.05 / 16
+    assert on.summary["Q1_in_sim"] > 1.08 / 16
