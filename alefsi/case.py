@@ -26,13 +26,12 @@ PAPER_RHO_S_SCALED = PAPER.rho_s * PAPER.h0 ** 2 * PAPER.omega / PAPER.mu_f
 
 def _scale_physical(pc: PhysicalCase) -> PhysicalCase:
     """The same case in units h0 = 1, mu_f = 1, omega = 1 (dynamic similarity)."""
-    if pc.p0 is None:
-        raise ValueError("the ALE-FSI solver supports pressure control only (give p0, not q0)")
     L, P = pc.h0, pc.mu_f * pc.omega            # length unit, pressure (stress) unit
     rho_unit = pc.mu_f / (pc.h0 ** 2 * pc.omega)  # density unit
+    load = {"p0": pc.p0 / P} if pc.p0 is not None else {"q0": pc.q0 / (L ** 2 * pc.omega)}
     return PhysicalCase(h0=1.0, b0=pc.b0 / L, l=pc.l / L, nu=pc.nu, rho_f=pc.rho_f / rho_unit,
                         mu_f=1.0, omega=1.0, rho_s=pc.rho_s / rho_unit, G=pc.shear_modulus / P,
-                        p0=pc.p0 / P)
+                        **load)
 
 
 @dataclass(frozen=True)
@@ -52,8 +51,6 @@ class Case:
         for name, want in (("h0", 1.0), ("mu_f", 1.0), ("omega", 1.0)):
             if abs(getattr(s, name) - want) > 1e-12:
                 raise ValueError(f"Case.scaled must have {name} = 1 (got {getattr(s, name)!r})")
-        if s.p0 is None:
-            raise ValueError("the ALE-FSI solver supports pressure control only (p0 must be given)")
         object.__setattr__(self, "groups", s.dimensionless())
         if self.physical is not None:
             _check_same_groups(self.physical.dimensionless(), self.groups)
@@ -71,12 +68,17 @@ class Case:
     @classmethod
     def from_dimensionless(cls, Wo: float, gamma: float, beta: float = 0.0034, nu: float = PAPER.nu,
                            eps_f: Optional[float] = None, eps_s: Optional[float] = None,
-                           rho_s: float = PAPER_RHO_S_SCALED, label: str = "") -> "Case":
+                           rho_s: float = PAPER_RHO_S_SCALED, label: str = "",
+                           control: str = "pressure") -> "Case":
         """Scaled case with the requested groups.
 
         eps_f defaults to the paper's h0/l at this gamma, eps_s to eps_f (b0 = h0); rho_s is the
         scaled solid density rho_s h0^2 omega/mu_f (default: the paper's 1000 kg/m^3, ~0.3037).
+        control="flow": the inlet flow-rate amplitude q0 is imposed (Appendix B); beta is then based
+        on the pressure scale p_c = mu_f q0/(eps_f h0^2) (perturbation method only).
         """
+        if control not in ("pressure", "flow"):
+            raise ValueError(f"control must be 'pressure' or 'flow' (got {control!r})")
         for name, v in (("Wo", Wo), ("gamma", gamma), ("beta", beta), ("rho_s", rho_s)):
             check_positive(name, v)
         check_poisson(nu)
@@ -90,11 +92,13 @@ class Case:
         C_W_target = gamma / l ** 2
         C_W_unit_G = compliances(nu, b0, 1.0)[0]
         G = C_W_unit_G / C_W_target
-        p0 = beta / C_W_target                      # beta = C_W p0 / h0
+        p0 = beta / C_W_target                      # beta = C_W p_c / h0
+        load = {"p0": p0} if control == "pressure" else {"q0": p0 * eps_f}   # q0 = p_c eps_f h0^2/mu_f
         scaled = PhysicalCase(h0=1.0, b0=b0, l=l, nu=nu, rho_f=Wo ** 2, mu_f=1.0, omega=1.0,
-                              rho_s=rho_s, G=G, p0=p0)
+                              rho_s=rho_s, G=G, **load)
         case = cls(scaled=scaled, label=label)
-        want = Dimensionless(Wo=Wo, gamma=gamma, beta=beta, nu=nu, eps_f=eps_f, eps_s=eps_s)
+        want = Dimensionless(Wo=Wo, gamma=gamma, beta=beta, nu=nu, eps_f=eps_f, eps_s=eps_s,
+                             control=control)
         _check_same_groups(want, case.groups)
         return case
 
@@ -135,7 +139,17 @@ class Case:
 
     @property
     def p0(self) -> float:
-        return self.scaled.p0
+        """The pressure scale p_c: p0 under pressure control, mu_f q0/(eps_f h0^2) under flow control."""
+        return self.scaled.pressure_scale
+
+    @property
+    def control(self) -> str:
+        return self.groups.control
+
+    @property
+    def q0(self):
+        """The imposed inlet flow-rate amplitude (flow control; None under pressure control)."""
+        return self.scaled.q0
 
     @property
     def mu_s(self) -> float:

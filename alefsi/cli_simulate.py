@@ -63,6 +63,10 @@ def add_simulate_parser(sub):
     p.add_argument("--method", choices=["time", "perturbation"], default="time",
                    help="time (default: time stepping) or perturbation (the O(beta) FEM: the periodic "
                         "primary state and the streaming mean from two linear solves, no time steps)")
+    p.add_argument("--control", choices=["pressure", "flow"], default="pressure",
+                   help="inlet condition: pressure amplitude p0 (the paper's) or flow-rate amplitude "
+                        "q0 (Appendix B; --method perturbation only; --beta is then C_W mu_f q0/(eps "
+                        "h0^3))")
     p.add_argument("--theory", choices=["paper", "published-script"], default="paper",
                    help="the RMSEs against the paper's equations (default) or the published script's "
                         "theory (no vartheta term)")
@@ -136,9 +140,10 @@ def _case(args):
         inputs.open_unit("--eps", args.eps, "the aspect ratio h0/l")
     if args.nu is not None:
         inputs.poisson("--nu", args.nu)
-    if args.beta is None and args.nu is None and args.eps is None:
+    flow = getattr(args, "control", "pressure") == "flow"
+    if args.beta is None and args.nu is None and args.eps is None and not flow:
         return Case.paper(args.Wo, args.gamma)
-    kw = {}
+    kw = {"control": "flow"} if flow else {}
     if args.beta is not None:
         kw["beta"] = args.beta
     if args.nu is not None:

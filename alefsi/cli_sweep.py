@@ -18,6 +18,8 @@ def add_sweep_parser(sub):
     p.add_argument("--eps", type=float, default=None,
                    help="aspect ratio eps_f = eps_s (default: the paper's h0/l at each gamma)")
     p.add_argument("--preset", default="fast", help="numerics preset (default fast)")
+    p.add_argument("--control", choices=["pressure", "flow"], default="pressure",
+                   help="inlet condition (flow: Appendix B, perturbation method only)")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_sweep)
@@ -37,7 +39,10 @@ def _cmd_sweep(args):
     if args.eps is not None:
         open_unit("--eps", args.eps)
     output_dir(args.out, "--out")
+    if args.control == "flow" and args.method != "perturbation":
+        raise CLIError("--control flow needs --method perturbation")
     rows = sweep(Wos, gammas, method=args.method, numerics=preset(args.preset), beta=args.beta,
-                 eps=args.eps, out=args.out, log=(lambda m: None) if args.quiet else print)
+                 eps=args.eps, out=args.out, log=(lambda m: None) if args.quiet else print,
+                 control=args.control)
     print(f"sweep: {len(rows)} cases -> {args.out}/sweep.csv, {args.out}/sweep_map.png")
     return 0

@@ -51,6 +51,7 @@ class Perturbation:
     """The two solutions as dof vectors of M (scaled units) and the sampled reductions."""
     w1: np.ndarray          # complex: w1(T) = Re[w1 e^{iT}]
     w2: np.ndarray          # real: the cycle mean <w2> at reference points
+    p_in: tuple             # (complex amplitude, mean) of the inlet pressure (scaled units)
     timings: dict
 
 
@@ -132,6 +133,8 @@ class PerturbationSolver:
         solid, mesh = solid_residual(self.mat, dm, uhat, dvdt, w), mesh_residual(dm, uhat, w_m)
         R = fluid + solid + mesh
         self.R = dolfin.Form(R, form_compiler_parameters=self.fcp)
+        # the inflow rate int_inlet v.(-n) as a linear functional of w (flow control)
+        self._inflow_form = dolfin.derivative(dolfin.dot(v, -dm.n_y) * dm.ds_in, self.w)
         # the three blocks of R, for the decomposition of the mean forcing (mean_parts)
         self.R_parts = {name: dolfin.Form(f, form_compiler_parameters=self.fcp)
                         for name, f in (("fluid", fluid), ("solid", solid), ("mesh", mesh))}
@@ -207,22 +210,26 @@ class PerturbationSolver:
         self.p_in.assign(p_in)
         return _vec(dolfin.assemble(self.R if form is None else form))
 
-    def mean_forcing(self, w1, form=None) -> np.ndarray:
-        """<R2> of the whole residual (or of one of its blocks, `form`) at the primary state w1."""
+    def mean_forcing(self, w1, form=None, p_hat=None) -> np.ndarray:
+        """<R2> of the whole residual (or of one of its blocks, `form`) at the primary state w1 with
+        the inlet pressure Re[p_hat e^{iT}] (default p0)."""
         s, n = AMPLITUDE, self.M.dim()
+        p_hat = complex(self.case.p0) if p_hat is None else p_hat
         R2 = np.zeros(n)
         for j in range(N_PHASES):
             T = 2 * math.pi * j / N_PHASES
             e = np.exp(1j * T)
             R2 += self._residual(s * np.real(w1 * e), s * np.real(1j * w1 * e),
-                                 s * self.case.p0 * math.cos(T), form)
+                                 s * float(np.real(p_hat * e)), form)
         return R2 / (N_PHASES * s ** 2)
 
     def mean_parts(self, w1) -> dict:
         """The cycle mean <w2> split by the block of the residual whose quadratic part drives it
         (fluid: advection, ALE geometry, stabilisation, backflow, inlet; solid: the material law's
         second order; mesh: the mesh-motion law's): the mean problem is linear in its forcing, so
-        the parts add up to <w2>."""
+        the parts add up to <w2> (pressure control)."""
+        if self.case.control != "pressure":
+            raise ValueError("mean_parts: pressure control only")
         A, _, _ = self.operators()
         L2 = self._keep @ A + self._K_A + self._I_bc
         return {name: _solve_real(L2, -(self._keep @ self.mean_forcing(w1, form)))
@@ -232,6 +239,7 @@ class PerturbationSolver:
         """(A, B, b): the Jacobians at rest (no load) and the inlet load vector at p_in = p0."""
         import dolfin
         n = self.M.dim()
+        self.inflow = _vec(dolfin.assemble(self._inflow_form))
         self.w.vector().zero()
         self.wdot.vector().zero()
         self.p_in.assign(0.0)
@@ -241,23 +249,35 @@ class PerturbationSolver:
         return A, B, b
 
     def solve(self) -> Perturbation:
+        """Both orders.  Pressure control: p_in = p0 cos T.  Flow control (Appendix B): the inlet
+        pressure is the unknown that makes the inlet flow rate q0 cos T (first order) and zero on
+        average (the mean): a scalar Lagrange multiplier, one extra back-solve per order."""
         t0 = time.perf_counter()
         A, B, b = self.operators()
         t1 = time.perf_counter()
-        keep, n = self._keep, A.shape[0]
+        keep, flow = self._keep, self.case.control == "flow"
+        unit = -(keep @ b) / self.case.p0                    # the load per unit inlet pressure
+        unit[self.inlet_rows] = 1.0                          # p = p_in on the inlet rows
         # order beta: rows of A + iB replaced by the Dirichlet and kinematic rows
         L1 = (keep @ (A + 1j * B) + self._K_A + 1j * self._K_B + self._I_bc).tocsc()
-        rhs = -(keep @ b).astype(complex)
-        rhs[self.inlet_rows] = self.case.p0                  # p = p0 e^{iT} on the inlet rows
-        w1 = _solve_complex(L1, rhs)
+        x1 = _solve_complex(L1, unit.astype(complex))        # the response to p_in = e^{iT}
+        p_hat = self.case.q0 / (self.inflow @ x1) if flow else complex(self.case.p0)
+        w1 = p_hat * x1
         t2 = time.perf_counter()
         # order beta^2: the cycle mean of the quadratic part, at a small amplitude s
-        R2 = self.mean_forcing(w1)
+        R2 = self.mean_forcing(w1, p_hat=p_hat)
         t3 = time.perf_counter()
-        w2 = _solve_real(keep @ A + self._K_A + self._I_bc, -(keep @ R2))
+        L2 = keep @ A + self._K_A + self._I_bc
+        if flow:                                             # <p_in2> so that the mean flux is zero
+            y, x2 = (_solve_real(L2, r) for r in (-(keep @ R2), unit))
+            p_mean = -(self.inflow @ y) / (self.inflow @ x2)
+            w2 = y + p_mean * x2
+        else:
+            p_mean, w2 = 0.0, _solve_real(L2, -(keep @ R2))
         t4 = time.perf_counter()
-        return Perturbation(w1=w1, w2=w2, timings={"assemble_s": t1 - t0, "first_order_s": t2 - t1,
-                                                   "mean_forcing_s": t3 - t2, "mean_s": t4 - t3})
+        return Perturbation(w1=w1, w2=w2, p_in=(p_hat, float(p_mean)),
+                            timings={"assemble_s": t1 - t0, "first_order_s": t2 - t1,
+                                     "mean_forcing_s": t3 - t2, "mean_s": t4 - t3})
 
     # ------------------------------------------------------------------ reductions
     def spatial_correction(self, w1) -> np.ndarray:
@@ -327,7 +347,11 @@ def simulate_perturbation(case: Case, numerics: Numerics = None, out=None, quiet
                         "vertices": solver.cm.mesh.num_vertices()},
                "steps": 0, "warnings": [], "wall_time_s": wall, "setup_time_s": t_setup,
                "timings": pert.timings, "phases_of_the_mean": N_PHASES, "amplitude_s": AMPLITUDE,
-               "tau_M_dt": num.dt, **reduced_arrays(result, case),
+               "tau_M_dt": num.dt, "control": case.control,
+               "inlet_pressure": {"amplitude_over_p_c": [pert.p_in[0].real / case.p0,
+                                                         pert.p_in[0].imag / case.p0],
+                                  "mean_over_beta_p_c": pert.p_in[1] / (case.p0 * case.beta)},
+               **reduced_arrays(result, case),
                "P1_spatial_sim": P1_spatial,
                "note": ("order-beta solution: first harmonic and cycle mean (no second harmonic); the "
                         "series and the T = 0 values are their sum on the cycle's phases")}

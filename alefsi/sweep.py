@@ -22,11 +22,11 @@ COLUMNS = ("Wo", "gamma", "beta", "eps", "cells", "wall_s", "rmse_P0", "rmse_P1"
 PAPER_CASES = [(w, g) for g in (0.5, 0.75, 1.0, 1.5) for w in (1.0, 2.0, 3.0)]
 
 
-def _case(Wo, gamma, beta, eps):
+def _case(Wo, gamma, beta, eps, control="pressure"):
     from .case import Case
     kw = {} if eps is None else {"eps_f": eps}
     return Case.from_dimensionless(float(Wo), float(gamma), beta=beta, label=f"Wo={Wo:g} gamma={gamma:g}",
-                                   **kw)
+                                   control=control, **kw)
 
 
 def _row(case, result, wall, cells) -> dict:
@@ -39,7 +39,7 @@ def _row(case, result, wall, cells) -> dict:
 
 
 def sweep(Wos, gammas, *, method="perturbation", numerics=None, beta=0.0034, eps=None, out=None,
-          log=print) -> list:
+          log=print, control="pressure") -> list:
     """Every (Wo, gamma) of the grid; rows as dicts (COLUMNS).  log(msg) receives one progress line per
     case (count, percentage, elapsed, estimated time left)."""
     from .case import preset
@@ -50,7 +50,7 @@ def sweep(Wos, gammas, *, method="perturbation", numerics=None, beta=0.0034, eps
     rows, t0 = [], time.perf_counter()
     solver = None
     for k, (Wo, g) in enumerate(cases, 1):
-        case = _case(Wo, g, beta, eps)
+        case = _case(Wo, g, beta, eps, control)
         t = time.perf_counter()
         if method == "perturbation":
             from .perturbation import PerturbationSolver, simulate_perturbation

@@ -53,6 +53,9 @@ def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = Fals
         raise TypeError(f"numerics must be an alefsi.case.Numerics (got {type(num).__name__})")
     if resume and out is None:
         raise ValueError("resume=True needs the run directory (out)")
+    if case.control != "pressure":
+        raise ValueError("flow-rate control is solved by the perturbation method only "
+                         "(--method perturbation); the time-domain model imposes the inlet pressure")
     dolfin.set_log_level(dolfin.LogLevel.WARNING)
     check_mpi(num, dolfin.MPI.size(dolfin.MPI.comm_world), resume)
     root = dolfin.MPI.rank(dolfin.MPI.comm_world) == 0

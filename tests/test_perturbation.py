@@ -132,3 +132,24 @@ def test_the_outlet_backflow_term_shifts_the_mean_outlet_pressure():
     assert on.P1_sim[-1] < -0.05 and abs(off.P1_sim[-1]) < 0.01
     assert abs(off.summary["Q1_in_sim"] - 1 / 16) < 0.05 / 16
     assert on.summary["Q1_in_sim"] > 1.08 / 16
+
+
+def test_flow_rate_control_against_appendix_b():
+    """Flow control (Appendix B): the inlet pressure is the unknown that gives the inlet flow rate
+    q0 cos T and a zero mean flux; the FEM follows the theory's flow-control P0a (eq:
+    Pa0_soln_q_control) and <P1> (eq:P1_avg_q_control): measured RMSE 2.3 % and 1.2 % of their
+    maxima on this mesh; the time-domain solver refuses flow control (it imposes the pressure)."""
+    case = Case.from_dimensionless(2.0, 1.0, control="flow")
+    res = simulate_perturbation(case, preset("fast", nz=64, ny_fluid=6, ny_solid=4, n_stations=65),
+                                quiet=True)
+    s = res.summary
+    assert s["control"] == "flow"
+    assert s["Q_in_harmonic"][0] == pytest.approx(1.0, abs=1e-7) and abs(s["Q_in_harmonic"][1]) < 1e-7
+    assert abs(s["Q1_in_sim"]) < 1e-5 and abs(s["Q1_out_sim"]) < 1e-5
+    d = case.groups
+    pr = theory.primary(d.Wo, d.gamma, d.theta, d.vartheta, control="flow", Z=res.Z)
+    st = theory.streaming(d.Wo, d.gamma, d.theta, d.vartheta, control="flow", Z=res.Z)
+    assert rms(res.P0_sim - pr.P0a) < 0.05 * np.abs(pr.P0a).max()
+    assert rms(res.P1_sim - st.P1) < 0.03 * np.abs(st.P1).max()
+    with pytest.raises(ValueError, match="perturbation"):
+        alefsi.simulate(case, preset("tiny"), quiet=True)

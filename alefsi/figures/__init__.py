@@ -12,8 +12,9 @@ import sys
 import tomllib
 from pathlib import Path
 
+# 14 is not in the paper: the model-validity map of the perturbation FEM (issue 12)
 FIGURES = {2: "fig02", 3: "fig03", 5: "fig05", 6: "fig06", 7: "fig07", 8: "fig08", 9: "fig09", 10: "fig10",
-           11: "fig11", 12: "fig12", 13: "fig13"}
+           11: "fig11", 12: "fig12", 13: "fig13", 14: "fig14"}
 class SimulationFailed(RuntimeError):
     """A simulation the figures need failed (the message says which and where its run.log is)."""
 
@@ -170,6 +171,28 @@ class RunCache:
         data = load_run(d)
         self._mem[(Wo, gamma)] = data
         return data
+
+
+def perturbation_grid(runs, Wos, gammas, beta: float = 0.0034, eps=None, **overrides) -> list:
+    """Rows of alefsi.sweep (perturbation FEM, the cache's preset and solid law, Numerics fields
+    replaced by `overrides`) for the grid, cached as a CSV in the run cache (keyed by the grid and
+    the numerics); computed when missing."""
+    import csv
+    import hashlib
+    import json as _json
+    from ..sweep import COLUMNS, sweep, write
+    num = runs.numerics().with_(**overrides)
+    key = hashlib.sha256(_json.dumps({"Wo": list(map(float, Wos)), "gamma": list(map(float, gammas)),
+                                      "beta": beta, "eps": eps, "numerics": num.as_dict()},
+                                     sort_keys=True, default=str).encode()).hexdigest()[:16]
+    folder = runs.root / f"perturbation_grid_{key}"
+    path = folder / "sweep.csv"
+    if not path.exists():
+        runs._say(f"perturbation FEM on {len(Wos) * len(gammas)} cases -> {folder}")
+        write(sweep(Wos, gammas, method="perturbation", numerics=num, beta=beta, eps=eps,
+                    log=runs._say), folder)
+    with open(path) as fh:
+        return [{k: float(v) for k, v in r.items() if k in COLUMNS} for r in csv.DictReader(fh)]
 
 
 def load_run(d) -> dict:

@@ -1,4 +1,6 @@
-"""Fig. 3: (a) <P1>(Z) at fixed gamma for several Wo (+ simulation symbols); (b) <Q1>(Wo) for four gamma."""
+"""Fig. 3: (a) <P1>(Z) at fixed gamma for several Wo (+ simulation symbols); (b) <Q1>(Wo) for four
+gamma (+ the rectified flux of the perturbation FEM, issue 12, at the caption's theta and vartheta:
+eps fixed at the paper's value for gamma = 0.75, which is what fixes theta and vartheta)."""
 from __future__ import annotations
 
 import numpy as np
@@ -45,6 +47,17 @@ def render(spec: dict, runs, out_dir) -> list:
     for j, (c, gg) in enumerate(zip(COLORS, G)):
         b.plot(Wo, Q[:, j], color=c, label=rf"$\gamma={gg:g}$")
         log.add("b", f"<Q1> gamma={gg:g}", Wo, Q[:, j])
+    pert = spec.get("perturbation")
+    if runs is not None and pert:
+        from theory.params import paper_eps
+        from . import perturbation_grid
+        rows = perturbation_grid(runs, pert["Wos"], G, eps=float(paper_eps(g)))
+        for c, gg in zip(COLORS, G):
+            r = [x for x in rows if abs(x["gamma"] - gg) < 1e-9]
+            Wp, Qp = [x["Wo"] for x in r], [x["Q1_sim"] for x in r]
+            b.plot(Wp, Qp, "s", mfc="none", color=c, ms=3.5)
+            log.add("b", f"<Q>/beta perturbation FEM gamma={gg:g}", Wp, Qp, "simulation")
+        b.plot([], [], "s", mfc="none", color="0.3", ms=3.5, label="perturbation FEM")
     b.axhline(1 / 16, color="k", lw=0.8, ls=":", label=r"$1/16$ ($\mathrm{Wo}, \gamma \to 0$)")
     b.set_xlabel(r"$\mathrm{Wo}$")
     b.set_ylabel(r"$\langle Q_1\rangle$")

@@ -1,0 +1,56 @@
+"""Fig. 14 (not in the paper; issue 12): the model-validity map.  RMSE between the lubrication
+theory and the perturbation FEM (exact to the theory's order, no time error) of the streaming
+pressure <P1> and of the primary harmonic P0 over (Wo, gamma), the paper's geometry at each gamma,
+with and without the outlet backflow term (its mean outlet pressure ~ rho <v^2> is not in the
+theory); the paper's 12 simulated cases marked."""
+from __future__ import annotations
+
+import numpy as np
+
+from .style import SeriesLog, legend_outside, save, subplots
+
+NEEDS_SIMULATION = True
+PAPER_CASES = [(w, g) for g in (0.5, 0.75, 1.0, 1.5) for w in (1.0, 2.0, 3.0)]
+
+
+def simulation_cases(spec: dict) -> list:
+    return []                       # no time-domain runs: the perturbation grid is computed in render
+
+
+def _panel(fig, a, rows, key, title, log, name):
+    from matplotlib.colors import LogNorm
+    Wo, g = np.array([r["Wo"] for r in rows]), np.array([r["gamma"] for r in rows])
+    uW, uG = np.unique(Wo), np.unique(g)
+    V = np.full((uG.size, uW.size), np.nan)
+    V[np.searchsorted(uG, g), np.searchsorted(uW, Wo)] = [r[key] for r in rows]
+    sc = a.pcolormesh(uW, uG, V, shading="nearest", cmap="viridis",
+                      norm=LogNorm(vmin=5e-3, vmax=max(np.nanmax(V), 6e-3)))
+    fig.colorbar(sc, ax=a).set_label("RMSE", fontsize=8)
+    a.set_yscale("log")
+    a.set_yticks(uG)
+    a.set_yticklabels([f"{x:g}" for x in uG])
+    a.minorticks_off()
+    pw, pg = zip(*PAPER_CASES)
+    a.plot(pw, pg, "o", mfc="none", mec="r", ms=6, label="the paper's simulated cases")
+    a.set_xlabel(r"$\mathrm{Wo}$")
+    a.set_ylabel(r"$\gamma$")
+    a.set_title(title, fontsize=8)
+    for gg in uG:
+        r = [x for x in rows if x["gamma"] == gg]
+        log.add(name, f"{key} gamma={gg:g}", [x["Wo"] for x in r], [x[key] for x in r], "simulation")
+
+
+def render(spec: dict, runs, out_dir) -> list:
+    from . import perturbation_grid
+    m = spec["map"]
+    fig, ax = subplots(1, 3, width=3.0, height=2.6)
+    log = SeriesLog()
+    with_bf = perturbation_grid(runs, m["Wos"], m["gammas"]) if runs is not None else []
+    if not with_bf:
+        return save(fig, out_dir, "fig14", log)
+    no_bf = perturbation_grid(runs, m["Wos"], m["gammas"], backflow=False)
+    _panel(fig, ax[0, 0], with_bf, "rmse_P1", r"(a) $\langle P_1\rangle$", log, "a")
+    _panel(fig, ax[0, 1], no_bf, "rmse_P1", r"(b) $\langle P_1\rangle$, no outlet backflow term", log, "b")
+    _panel(fig, ax[0, 2], with_bf, "rmse_P0", r"(c) $P_0$ (first harmonic)", log, "c")
+    legend_outside(ax[0, 0])
+    return save(fig, out_dir, "fig14", log)
