@@ -24,10 +24,12 @@ SECONDS_PER_STEP = {
     "coarse": (0.88, "354 s for 400 steps (docs/simulation.md, Measurements)"),
     "quick": (0.18, "~27 s for 150 steps (docs/simulation.md, Measurements)"),
     "tiny": (0.055, "17.6 s cold of which 15 s setup, 48 steps (docs/simulation.md)"),
-    "paper": (54.0, "54 s/step at 187 884 cells (docs/simulation.md, Measurements)"),
+    "paper": (4.8, "4.8 s/step serial at 187 911 cells (bench/results/published.md)"),
+    "paper-text": (54.0, "54 s/step at 187 884 cells (docs/simulation.md, Measurements)"),
 }
 SETUP_SECONDS = 2.0         # mesh, forms (warm cache), probe, sampling operators of a ~1e4-cell case
 FIRST_COMPILE_SECONDS = 15.0
+PERTURBATION_SECONDS = 1.2  # one perturbation-FEM case in a sweep (bench/results/perturbation.md: 96 in 112 s)
 
 
 def fmt_duration(seconds: float) -> str:
@@ -106,11 +108,16 @@ def estimate_seconds(preset_name: str, numerics) -> tuple:
 
 
 def describe_plan(what: str, to_compute: list, cached: list, preset_name: str, numerics,
-                  jobs: int = 1) -> list:
-    """Lines saying which simulations `what` will compute, which are cached, and how long."""
+                  jobs: int = 1, perturbation: int = 0) -> list:
+    """Lines saying which simulations `what` will compute, which are cached, and how long;
+    `perturbation` perturbation-FEM cases (periodic state, computed in one process, cached)."""
     lines = []
+    if perturbation:
+        lines.append(f"{what}: {perturbation} perturbation-FEM cases (periodic state, about "
+                     f"{PERTURBATION_SECONDS:g} s each when not cached: "
+                     f"{fmt_duration(perturbation * PERTURBATION_SECONDS)} at most)")
     if not to_compute and not cached:
-        return [f"{what}: theory only, no simulation"]
+        return lines or [f"{what}: theory only, no simulation"]
     case = lambda c: f"Wo={c[0]:g} gamma={c[1]:g}"                     # noqa: E731
     lines.append(f"{what}: {len(to_compute) + len(cached)} simulations (preset {preset_name}): "
                  f"{len(to_compute)} to compute, {len(cached)} cached")

@@ -42,11 +42,12 @@ def _cases(n: int) -> list:
     return list(mod.simulation_cases(figures.load_spec(n))) if mod.NEEDS_SIMULATION else []
 
 
-def _print_plan(what, runs, cases, jobs: int = 1) -> None:
+def _print_plan(what, runs, cases, jobs: int = 1, perturbation: int = 0) -> None:
     from .case import preset
     from .progress import describe_plan
     todo, cached = runs.plan(cases)
-    for line in describe_plan(what, todo, cached, runs.preset, preset(runs.preset), jobs=jobs):
+    for line in describe_plan(what, todo, cached, runs.preset, preset(runs.preset), jobs=jobs,
+                              perturbation=perturbation):
         print(line, flush=True)
 
 
@@ -67,8 +68,9 @@ def cmd_figure(args) -> int:
         raise CLIError(f"figure must be one of {sorted(figures.FIGURES)} (got {args.n})")
     runs = run_cache(args, label=f"figure {args.n}")
     cases = _cases(args.n)
-    _print_plan(f"figure {args.n}", runs, cases)
-    if not cases and (args.cache or args.preset != "fast"):
+    n_pert = figures.perturbation_count(args.n)
+    _print_plan(f"figure {args.n}", runs, cases, perturbation=n_pert)
+    if not cases and not n_pert and (args.cache or args.preset != "fast"):
         print(f"alefsi: warning: figure {args.n} is theory-only: --preset and --cache are ignored",
               file=sys.stderr)
     if args.dry_run:
@@ -155,7 +157,8 @@ def cmd_reproduce(args) -> int:
         needed = [QUICK_CASE]
     else:
         needed = [c for n in todo for c in _cases(n)]
-    _print_plan("reproduce", runs, needed, jobs=args.jobs)
+    _print_plan("reproduce", runs, needed, jobs=args.jobs,
+                perturbation=0 if args.quick else sum(figures.perturbation_count(n) for n in todo))
     if args.dry_run:
         return 0
     if not _prefetch(runs, needed, jobs=args.jobs):

@@ -1,7 +1,8 @@
 """The paper's figures, one module each, driven by the declarative specs in runs/figNN.toml.
 
 A figure module exposes `render(spec, runs, out_dir) -> [files]`, `NEEDS_SIMULATION` and, when it needs
-simulations, `simulation_cases(spec) -> [(Wo, gamma), ...]`.  `runs` is a RunCache: simulations are
+simulations, `simulation_cases(spec) -> [(Wo, gamma), ...]` (time-domain runs) and, optionally,
+`perturbation_cases(spec) -> int` (perturbation-FEM cases it computes in render, cached as grids).  `runs` is a RunCache: simulations are
 looked up by a hash of case + numerics and computed only when missing.  Theory-only figures never
 import dolfin (the RunCache imports the solver lazily, on the first missing run).
 """
@@ -38,6 +39,13 @@ def load_spec(n: int) -> dict:
         raise ValueError(f"figure must be one of {sorted(FIGURES)} (got {n})")
     with open(spec_path(n), "rb") as fh:
         return tomllib.load(fh)
+
+
+def perturbation_count(n: int) -> int:
+    """How many perturbation-FEM cases figure n computes (0 for most figures)."""
+    mod = module(n)
+    count = getattr(mod, "perturbation_cases", None)
+    return int(count(load_spec(n))) if count else 0
 
 
 def module(n: int):

@@ -17,6 +17,11 @@ def simulation_cases(spec: dict) -> list:
     return [tuple(c) for c in spec.get("simulation", {}).get("cases", [])]
 
 
+def perturbation_cases(spec: dict) -> int:
+    p = spec.get("perturbation")
+    return len(p["Wos"]) * len(spec["theory"]["flux_gammas"]) if p else 0
+
+
 def render(spec: dict, runs, out_dir) -> list:
     t = spec["theory"]
     th, vth = t["theta"], t["vartheta"]

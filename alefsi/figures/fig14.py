@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .style import SeriesLog, legend_outside, save, subplots
+from .style import SeriesLog, save, subplots
 
 NEEDS_SIMULATION = True
 PAPER_CASES = [(w, g) for g in (0.5, 0.75, 1.0, 1.5) for w in (1.0, 2.0, 3.0)]
@@ -17,15 +17,16 @@ def simulation_cases(spec: dict) -> list:
     return []                       # no time-domain runs: the perturbation grid is computed in render
 
 
-def _panel(fig, a, rows, key, title, log, name):
-    from matplotlib.colors import LogNorm
+def perturbation_cases(spec: dict) -> int:
+    return 2 * len(spec["map"]["Wos"]) * len(spec["map"]["gammas"])    # with and without backflow
+
+
+def _panel(a, rows, key, title, log, name, norm):
     Wo, g = np.array([r["Wo"] for r in rows]), np.array([r["gamma"] for r in rows])
     uW, uG = np.unique(Wo), np.unique(g)
     V = np.full((uG.size, uW.size), np.nan)
     V[np.searchsorted(uG, g), np.searchsorted(uW, Wo)] = [r[key] for r in rows]
-    sc = a.pcolormesh(uW, uG, V, shading="nearest", cmap="viridis",
-                      norm=LogNorm(vmin=5e-3, vmax=max(np.nanmax(V), 6e-3)))
-    fig.colorbar(sc, ax=a).set_label("RMSE", fontsize=8)
+    sc = a.pcolormesh(uW, uG, V, shading="nearest", cmap="viridis", norm=norm)
     a.set_yscale("log")
     a.set_yticks(uG)
     a.set_yticklabels([f"{x:g}" for x in uG])
@@ -38,6 +39,7 @@ def _panel(fig, a, rows, key, title, log, name):
     for gg in uG:
         r = [x for x in rows if x["gamma"] == gg]
         log.add(name, f"{key} gamma={gg:g}", [x["Wo"] for x in r], [x[key] for x in r], "simulation")
+    return sc
 
 
 def render(spec: dict, runs, out_dir) -> list:
@@ -49,8 +51,13 @@ def render(spec: dict, runs, out_dir) -> list:
     if not with_bf:
         return save(fig, out_dir, "fig14", log)
     no_bf = perturbation_grid(runs, m["Wos"], m["gammas"], backflow=False)
-    _panel(fig, ax[0, 0], with_bf, "rmse_P1", r"(a) $\langle P_1\rangle$", log, "a")
-    _panel(fig, ax[0, 1], no_bf, "rmse_P1", r"(b) $\langle P_1\rangle$, no outlet backflow term", log, "b")
-    _panel(fig, ax[0, 2], with_bf, "rmse_P0", r"(c) $P_0$ (first harmonic)", log, "c")
-    legend_outside(ax[0, 0])
+    from matplotlib.colors import LogNorm
+    top = max(max(r[k] for r in rows) for rows, k in
+              ((with_bf, "rmse_P1"), (no_bf, "rmse_P1"), (with_bf, "rmse_P0")))
+    norm = LogNorm(vmin=5e-3, vmax=max(top, 6e-3))   # one scale: the panels compare by colour
+    _panel(ax[0, 0], with_bf, "rmse_P1", r"(a) $\langle P_1\rangle$", log, "a", norm)
+    _panel(ax[0, 1], no_bf, "rmse_P1", r"(b) $\langle P_1\rangle$, no outlet backflow term", log, "b", norm)
+    sc = _panel(ax[0, 2], with_bf, "rmse_P0", r"(c) $P_0$ (first harmonic)", log, "c", norm)
+    fig.colorbar(sc, ax=ax[0, :].tolist()).set_label("RMSE (theory - perturbation FEM)", fontsize=8)
+    fig.suptitle("circles: the paper's 12 simulated cases", fontsize=8)
     return save(fig, out_dir, "fig14", log)
