@@ -112,12 +112,11 @@ def describe_plan(what: str, to_compute: list, cached: list, preset_name: str, n
     """Lines saying which simulations `what` will compute, which are cached, and how long;
     `perturbation` perturbation-FEM cases (periodic state, computed in one process, cached)."""
     lines = []
-    if perturbation:
-        lines.append(f"{what}: {perturbation} perturbation-FEM cases (periodic state, about "
-                     f"{PERTURBATION_SECONDS:g} s each when not cached: "
-                     f"{fmt_duration(perturbation * PERTURBATION_SECONDS)} at most)")
+    pert = (f"{what}: {perturbation} perturbation-FEM cases (periodic state, about "
+            f"{PERTURBATION_SECONDS:g} s each when not cached: "
+            f"{fmt_duration(perturbation * PERTURBATION_SECONDS)} at most)") if perturbation else None
     if not to_compute and not cached:
-        return lines or [f"{what}: theory only, no simulation"]
+        return [pert or f"{what}: theory only, no simulation"]
     case = lambda c: f"Wo={c[0]:g} gamma={c[1]:g}"                     # noqa: E731
     lines.append(f"{what}: {len(to_compute) + len(cached)} simulations (preset {preset_name}): "
                  f"{len(to_compute)} to compute, {len(cached)} cached")
@@ -133,4 +132,4 @@ def describe_plan(what: str, to_compute: list, cached: list, preset_name: str, n
                          f"were never compiled on this machine)")
     if cached:
         lines.append("  cached: " + ", ".join(case(c) for c in cached))
-    return lines
+    return lines + ([pert] if pert else [])

@@ -262,9 +262,55 @@ class FSISolver:
         from .checkpoint import STATE_FIELDS
         return {f: tuple(self.levels[f].vector().local_range()) for f in STATE_FIELDS}
 
+    def state_order(self) -> dict:
+        """Per time level, its global dof indices in an order independent of the partition: by the
+        mesh's global vertex number, then component (every field is P1).  dolfin's parallel dof
+        numbering follows the partition, which is not reproducible between runs, so a checkpoint
+        holds each vector in this order and any number of ranks can resume it.  Collective."""
+        if getattr(self, "_order", None) is None:
+            import numpy as np
+            mesh = self.cm.mesh
+            gv = np.asarray(mesh.topology().global_indices(0), dtype=np.int64)
+
+            def order(V, leaves):
+                dm = V.dofmap()
+                r0, r1 = dm.ownership_range()
+                l2g = np.asarray(dm.tabulate_local_to_global_dofs(), dtype=np.int64)
+                keys, dofs = [], []
+                for k, path in enumerate(leaves):
+                    S = V
+                    for i in path:
+                        S = S.sub(i)
+                    g = l2g[np.asarray(S.dofmap().entity_dofs(mesh, 0), dtype=np.int64)]
+                    own = (g >= r0) & (g < r1)
+                    keys.append(gv[own] * len(leaves) + k)
+                    dofs.append(g[own])
+                keys = self.par.allgather_concat(np.concatenate(keys))
+                dofs = self.par.allgather_concat(np.concatenate(dofs))
+                if dofs.size != V.dim() or np.unique(keys).size != keys.size:
+                    raise RuntimeError("the state's dofs are not one per vertex and component")
+                return dofs[np.argsort(keys, kind="stable")]
+
+            w = order(self.W, [(0, 0), (0, 1), (1,)])
+            m = order(self.Vm, [(0,), (1,)])
+            self._order = {f: (w if f.startswith("vp") else m) for f in self.levels}
+        return self._order
+
     def global_state(self, state: dict):
-        """A local state (get_state) as global vectors on rank 0 (None elsewhere); collective."""
-        return self.par.gather_owned(state, self.state_ranges(), self.state_sizes())
+        """A local state (get_state) as global vectors in state_order on rank 0 (None elsewhere);
+        collective."""
+        full = self.par.gather_owned(state, self.state_ranges(), self.state_sizes())
+        order = self.state_order()
+        return None if full is None else {f: v[order[f]] for f, v in full.items()}
+
+    def local_state(self, state: dict) -> dict:
+        """This rank's part (for set_state) of global vectors in state_order (global_state's inverse)."""
+        import numpy as np
+        order, full = self.state_order(), {}
+        for f, v in state.items():
+            full[f] = np.empty_like(v)
+            full[f][order[f]] = v
+        return self.par.owned_part(full, self.state_ranges())
 
     def invalidate(self) -> None:
         """Renew kept LU factors at the next solve (checkpoints, after dt changes)."""

@@ -180,10 +180,17 @@ class _Run:
         rd, solver = self.rd, self.solver
         n_start, state, arrays, info = load_checkpoint(self.out, self.key, solver.state_sizes())
         ranks = int(info.get("mpi_ranks", 1))
-        if ranks != solver.par.size:
-            raise CheckpointError(f"{self.out}: the checkpoint was written by {ranks} MPI rank(s); "
-                                  f"resume it with mpirun -n {ranks} (this run has {solver.par.size})")
-        solver.set_state(solver.par.owned_part(state, solver.state_ranges()))
+        if info.get("dof_order") == "vertex":       # any number of ranks (FSISolver.state_order)
+            solver.set_state(solver.local_state(state))
+        elif ranks == 1 == solver.par.size:         # written before the vertex order: dolfin's
+            solver.set_state(state)
+        else:
+            raise CheckpointError(f"{self.out}: the checkpoint holds dolfin's dof order of {ranks} "
+                                  f"rank(s) (an earlier alefsi version); resume it serially, as it "
+                                  f"was written" if ranks == 1 else
+                                  f"{self.out}: the checkpoint was written by {ranks} MPI ranks in "
+                                  f"dolfin's dof order (an earlier alefsi version), which depends on "
+                                  f"the partition; it cannot be resumed reliably: start the run again")
         solver.invalidate()                # as the uninterrupted run did after writing it
         solver.set_counters(info.get("factorizations", {}))
         self.series.load(arrays, n_start)
@@ -347,7 +354,7 @@ class _Run:
         return {"cycle_change": self.cycle_change, "recoveries": self.recoveries,
                 "checkpoints": self.checkpoints, "min_det_F": self.min_det_F,
                 "factorizations": self.solver.factorizations, "mpi_ranks": self.solver.par.size,
-                "loop_time_s": self.loop_time_before + elapsed, **extra}
+                "dof_order": "vertex", "loop_time_s": self.loop_time_before + elapsed, **extra}
 
     def _save(self, n: int, state: dict, series: dict, **extra):
         """checkpoint.npz of step n (global vectors, written by rank 0; collective under MPI)."""

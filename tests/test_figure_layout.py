@@ -52,12 +52,25 @@ class FakeRuns:
                 "snapshot": _snapshot(l)}
 
 
+def fake_perturbation_grid(runs, Wos, gammas, beta=0.0034, eps=None, **overrides):
+    """What figures.perturbation_grid returns (sweep rows), the flux from the theory and RMSEs
+    that grow with Wo^2/gamma as the FEM's do."""
+    rows = []
+    for g in gammas:
+        for w in Wos:
+            d = paper_physical(w, g).dimensionless()
+            rows.append({"Wo": float(w), "gamma": float(g), "Q1_sim": float(theory.for_case(d)["Q1"]),
+                         "rmse_P1": 0.01 * (1 + w * w / g), "rmse_P0": 0.005 * (1 + w)})
+    return rows
+
+
 @pytest.fixture(scope="module")
 def rendered(tmp_path_factory):
     """Every figure rendered once; {n: figure} captured before save() closes it."""
     out = tmp_path_factory.mktemp("figs")
-    kept, close = [], style.plt.close
+    kept, close, grid = [], style.plt.close, figures.perturbation_grid
     style.plt.close = kept.append
+    figures.perturbation_grid = fake_perturbation_grid
     try:
         figs = {}
         for n in sorted(figures.FIGURES):
@@ -66,6 +79,7 @@ def rendered(tmp_path_factory):
             figs[n] = kept[-1]
     finally:
         style.plt.close = close
+        figures.perturbation_grid = grid
     yield figs
     for f in figs.values():
         close(f)

@@ -97,36 +97,66 @@ def test_two_ranks_equal_serial_with_the_paper_preset_on_an_mshr_mesh(tmp_path):
         assert np.abs(a - b).max() <= 1e-8 * scale, f.name
 
 
-def test_two_ranks_checkpoint_and_resume(tmp_path):
-    """Checkpoints under MPI hold the global vectors (gathered by rank 0); a run killed after one and
-    resumed with the same number of ranks continues the uninterrupted run.  Under MPI the arithmetic
-    is reproducible to round-off, not bit for bit (two identical 2-rank runs were seen to differ by
-    9e-15 in P), so the test allows 1e-12."""
-    import signal
+def _kill_at_checkpoint(cmd, killed, step=24):
+    """Run cmd (writing into `killed`) and SIGKILL its processes once it logged checkpoint `step`."""
     import time
-    args = ["--Wo", "2", "--gamma", "1", *PAPER_TINY, "--cycles", "4", "--checkpoint-every", "12",
-            "--no-compare", "--quiet"]
-    full, killed = tmp_path / "full", tmp_path / "killed"
-    assert _mpirun_simulate(*args, "--out", str(full)).returncode == 0
-    cmd = ["mpirun", "-n", "2", "--oversubscribe", ALEFSI, "simulate", *args, "--out", str(killed)]
-    if os.geteuid() == 0:
-        cmd.insert(1, "--allow-run-as-root")
     env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "PMI_"))}
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     log, deadline = killed / "run.log", time.time() + 120
     while time.time() < deadline and p.poll() is None:
-        if log.exists() and "checkpoint step 24" in log.read_text():
+        if log.exists() and f"checkpoint step {step}" in log.read_text():
             subprocess.run(["pkill", "-KILL", "-f", f"out {killed}"])     # the ranks themselves
             break
         time.sleep(0.01)
     p.wait(timeout=60)
     assert not (killed / "summary.json").exists() and (killed / "checkpoint.npz").exists()
+
+
+RESUME_ARGS = ["--Wo", "2", "--gamma", "1", *PAPER_TINY, "--cycles", "4", "--checkpoint-every", "12",
+               "--no-compare", "--quiet"]
+
+
+def test_two_ranks_checkpoint_and_resume(tmp_path):
+    """Checkpoints under MPI hold the global vectors (gathered by rank 0) in an order independent of
+    the partition (by global vertex number: dolfin's parallel dof numbering differs between runs,
+    and a checkpoint in it was restored scrambled about one time in two); a run killed after one and
+    resumed continues the uninterrupted run.  Under MPI the arithmetic is reproducible to round-off,
+    not bit for bit (two identical 2-rank runs were seen to differ by 9e-15 in P), so the test
+    allows 1e-12.  Three kills and resumes, so that a partition-dependent restore would show."""
+    full = tmp_path / "full"
+    assert _mpirun_simulate(*RESUME_ARGS, "--out", str(full)).returncode == 0
+    a = np.load(full / "series.npz")
+    for i in range(3):
+        killed = tmp_path / f"killed{i}"
+        cmd = ["mpirun", "-n", "2", "--oversubscribe", ALEFSI, "simulate", *RESUME_ARGS, "--out",
+               str(killed)]
+        if os.geteuid() == 0:
+            cmd.insert(1, "--allow-run-as-root")
+        _kill_at_checkpoint(cmd, killed)
+        r = _mpirun_simulate("--resume", str(killed), "--no-compare", "--quiet")
+        assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+        b = np.load(killed / "series.npz")
+        for k in ("P", "UY", "UZ", "Q_in"):
+            np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-12, err_msg=k)
+        for k in ("coupling_its", "newton_fs", "newton_mesh"):
+            assert np.array_equal(a[k], b[k]), k
+        s = json.loads((killed / "summary.json").read_text())
+        assert s["resumed_from_step"] == 24 and s["mesh"]["mpi_ranks"] == 2
+        assert "recover" not in (killed / "run.log").read_text()
+
+
+def test_a_serial_checkpoint_resumes_on_two_ranks(tmp_path):
+    """The vertex order makes a checkpoint independent of the number of ranks: a serial run killed
+    after a checkpoint and resumed by 2 ranks gives the serial answer (to round-off amplified by
+    the solves, as 2 ranks == serial)."""
+    full, killed = tmp_path / "full", tmp_path / "killed"
+    ser = [ALEFSI, "simulate", *RESUME_ARGS]
+    assert subprocess.run([*ser, "--out", str(full)], capture_output=True).returncode == 0
+    _kill_at_checkpoint([*ser, "--out", str(killed)], killed)
     r = _mpirun_simulate("--resume", str(killed), "--no-compare", "--quiet")
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     a, b = np.load(full / "series.npz"), np.load(killed / "series.npz")
     for k in ("P", "UY", "UZ", "Q_in"):
-        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-12, err_msg=k)
-    for k in ("coupling_its", "newton_fs", "newton_mesh"):
-        assert np.array_equal(a[k], b[k]), k
+        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-8, err_msg=k)
     s = json.loads((killed / "summary.json").read_text())
     assert s["resumed_from_step"] == 24 and s["mesh"]["mpi_ranks"] == 2
