@@ -67,23 +67,10 @@ def _vec(b) -> np.ndarray:
 
 
 def _solve_real(M: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
-    """A real sparse system by PETSc's SuperLU (measured 3x faster than scipy's splu here)."""
-    from petsc4py import PETSc
-    M = M.tocsr()
-    P = PETSc.Mat().createAIJ(size=M.shape, csr=(M.indptr, M.indices, M.data),
-                              comm=PETSc.COMM_SELF)
-    ksp = PETSc.KSP().create(comm=PETSc.COMM_SELF)
-    ksp.setOperators(P)
-    ksp.setType("preonly")
-    pc = ksp.getPC()
-    pc.setType("lu")
-    pc.setFactorSolverType("superlu")
-    x, b = P.createVecRight(), P.createVecLeft()
-    b.setArray(rhs)
-    ksp.solve(b, x)
-    if ksp.getConvergedReason() < 0:
-        raise RuntimeError(f"LU solve failed (PETSc reason {ksp.getConvergedReason()})")
-    return x.getArray().copy()
+    """A real sparse system by scipy's SuperLU, as the complex one.  (PETSc's SuperLU through
+    petsc4py was 10 % faster but kept 20-30 MB per factorisation after every object was destroyed:
+    a 192-case sweep grew to 24 GB and was killed.)"""
+    return _solve_complex(M.tocsc(), rhs)
 
 
 def _solve_complex(M: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
@@ -243,8 +230,12 @@ class PerturbationSolver:
         self.w.vector().zero()
         self.wdot.vector().zero()
         self.p_in.assign(0.0)
-        A = _csr(dolfin.assemble(self.A_form))
-        B = _csr(dolfin.assemble(self.B_form))
+        if not hasattr(self, "_tensors"):
+            # assembled into the same two matrices every time: a matrix read by getValuesCSR is
+            # never freed (petsc4py 3.18), so fresh ones grew a sweep by ~11 MB each
+            self._tensors = (dolfin.PETScMatrix(), dolfin.PETScMatrix())
+        A = _csr(dolfin.assemble(self.A_form, tensor=self._tensors[0]))
+        B = _csr(dolfin.assemble(self.B_form, tensor=self._tensors[1]))
         b = self._residual(np.zeros(n), np.zeros(n), self.case.p0)
         return A, B, b
 
@@ -284,16 +275,25 @@ class PerturbationSolver:
         """<uhat . grad p> at the vertices (the mean at fixed spatial points is <p2> minus it), as a
         DG1 field sampled like p: returned as values of the pressure sub-space's line average."""
         import dolfin
-        f_r, f_i = dolfin.Function(self.M), dolfin.Function(self.M)
-        f_r.vector().set_local(w1.real); f_r.vector().apply("insert")
-        f_i.vector().set_local(w1.imag); f_i.vector().apply("insert")
-        _, p_r, u_r = dolfin.split(f_r)
-        _, p_i, u_i = dolfin.split(f_i)
-        # <Re[u e^{iT}] . Re[grad p e^{iT}]> = (u_r . grad p_r + u_i . grad p_i) / 2
-        expr = 0.5 * (dolfin.dot(u_r, dolfin.grad(p_r)) + dolfin.dot(u_i, dolfin.grad(p_i)))
         if not hasattr(self, "_DG"):
-            self._DG = dolfin.FunctionSpace(self.cm.mesh, "DG", 1)
-        return dolfin.project(expr, self._DG), self._DG
+            # the L2 projection onto DG1 is cell-local: one LocalSolver, built once per mesh
+            # (dolfin.project assembled and factorised a global system every call, and its PETSc
+            # LU kept ~20 MB each time)
+            self._DG = DG = dolfin.FunctionSpace(self.cm.mesh, "DG", 1)
+            self._w1r, self._w1i = dolfin.Function(self.M), dolfin.Function(self.M)
+            _, p_r, u_r = dolfin.split(self._w1r)
+            _, p_i, u_i = dolfin.split(self._w1i)
+            # <Re[u e^{iT}] . Re[grad p e^{iT}]> = (u_r . grad p_r + u_i . grad p_i) / 2
+            expr = 0.5 * (dolfin.dot(u_r, dolfin.grad(p_r)) + dolfin.dot(u_i, dolfin.grad(p_i)))
+            q, r = dolfin.TrialFunction(DG), dolfin.TestFunction(DG)
+            self._dg_solver = dolfin.LocalSolver(q * r * dolfin.dx, expr * r * dolfin.dx)
+            self._dg_solver.factorize()
+        for f, x in ((self._w1r, w1.real), (self._w1i, w1.imag)):
+            f.vector().set_local(x)
+            f.vector().apply("insert")
+        out = dolfin.Function(self._DG)
+        self._dg_solver.solve_local_rhs(out)
+        return out, self._DG
 
 
 def simulate_perturbation(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,

@@ -29,7 +29,7 @@ SECONDS_PER_STEP = {
 }
 SETUP_SECONDS = 2.0         # mesh, forms (warm cache), probe, sampling operators of a ~1e4-cell case
 FIRST_COMPILE_SECONDS = 15.0
-PERTURBATION_SECONDS = 1.2  # one perturbation-FEM case in a sweep (bench/results/perturbation.md: 96 in 112 s)
+PERTURBATION_SECONDS = 0.8  # one perturbation-FEM case in a sweep (bench/results/perturbation.md: 96 in 75 s)
 
 
 def fmt_duration(seconds: float) -> str:

@@ -153,3 +153,26 @@ def test_flow_rate_control_against_appendix_b():
     assert rms(res.P1_sim - st.P1) < 0.03 * np.abs(st.P1).max()
     with pytest.raises(ValueError, match="perturbation"):
         alefsi.simulate(case, preset("tiny"), quiet=True)
+
+
+def test_a_sweep_on_one_mesh_does_not_grow_in_memory():
+    """Cases that reuse one mesh must not keep their matrices or factors: an earlier version grew by
+    ~125 MB per case on the fast mesh (~25 MB on this tiny one; a matrix read by petsc4py's
+    getValuesCSR is never freed) and `reproduce --all` was killed at 24 GB.  The resident size after
+    the 2nd case and after the 8th may differ by allocator noise only."""
+    import ctypes
+    import gc
+    from alefsi.sweep import sweep
+    libc = ctypes.CDLL("libc.so.6")
+
+    def rss_mb():
+        gc.collect()
+        libc.malloc_trim(0)                      # the freed memory back to the system first
+        with open("/proc/self/status") as fh:
+            return next(int(x.split()[1]) for x in fh if x.startswith("VmRSS")) / 1024
+
+    seen = []
+    num = preset("fast", nz=128, ny_fluid=8, ny_solid=6)
+    sweep([0.5 + 0.25 * k for k in range(8)], [1.0], numerics=num,
+          log=lambda msg: seen.append(rss_mb()))
+    assert seen[-1] - seen[1] < 20.0, [round(x) for x in seen]
