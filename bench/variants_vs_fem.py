@@ -9,6 +9,12 @@ neo-Hookean solid (the paper's text) and, for the displacements, also with SVK (
 scripts').  Writes bench/results/variants_vs_fem.md.
 
     .venv/bin/python bench/variants_vs_fem.py
+    .venv/bin/python bench/variants_vs_fem.py --time-domain OUT/runs
+
+The second form takes the time-domain runs instead (the `fast` runs of the 12 cases in a run cache,
+e.g. the one `alefsi reproduce --all --out OUT` leaves) and writes bench/results/variants_vs_td.md:
+the same table for the simulations the figures show (their time-stepping and transient error
+included).
 """
 from __future__ import annotations
 
@@ -39,7 +45,41 @@ def errors(res, case, variant):
             "UY1": rms((res.UY1_sim - th["UY1"])[m]), "UZ1": rms((res.UZ1_sim - th["UZ1"])[m])}
 
 
+class _TimeDomainRun:
+    """The arrays errors() reads, from a finished time-domain run folder (no dolfin)."""
+
+    def __init__(self, d):
+        from alefsi.figures import load_run
+        s = load_run(d)
+        self.Z, self.P1_sim, self.UY1_sim, self.UZ1_sim = s["Z"], s["P1_sim"], s["UY1_sim"], s["UZ1_sim"]
+        self.P0_sim = s["P0_sim_re"] + 1j * s["P0_sim_im"]
+        self.summary = s
+
+
+def time_domain(cache: Path):
+    from alefsi.case import Case
+    rows = []
+    for g, w in CASES:
+        found = sorted(cache.glob(f"Wo{w:g}_gamma{g:g}_fast_*/summary.json"))
+        if len(found) != 1:
+            sys.exit(f"{cache}: {len(found)} finished fast runs of Wo={w:g} gamma={g:g} (want 1)")
+        res = _TimeDomainRun(found[0].parent)
+        rows.append(("neohookean", g, w, {v: errors(res, Case.paper(w, g), v) for v in VARIANTS}))
+    title = (f"# The FEM against the two theory variants (12 paper cases, time-domain `fast` runs of "
+             f"{cache.name}/)")
+    return rows, title, "variants_vs_td.md"
+
+
 def main():
+    if len(sys.argv) == 3 and sys.argv[1] == "--time-domain":
+        report(*time_domain(Path(sys.argv[2])))
+    elif len(sys.argv) == 1:
+        report(*perturbation_runs())
+    else:
+        sys.exit(__doc__)
+
+
+def perturbation_runs():
     from alefsi.case import Case, preset
     from alefsi.perturbation import PerturbationSolver, simulate_perturbation
     rows = []
@@ -54,7 +94,13 @@ def main():
             rows.append((law, g, w, {v: errors(res, case, v) for v in VARIANTS}))
             print(law, g, w, {v: {k: round(x, 4) for k, x in rows[-1][3][v].items()} for v in VARIANTS},
                   flush=True)
-    lines = ["# The FEM against the two theory variants (12 paper cases, perturbation FEM, `fast` mesh)", "",
+    return rows, ("# The FEM against the two theory variants (12 paper cases, perturbation FEM, "
+                  "`fast` mesh)"), "variants_vs_fem.md"
+
+
+def report(rows, title, name):
+    laws = list(dict.fromkeys(r[0] for r in rows))
+    lines = [title, "",
              "paper = the paper's equations (kappa and U_Y with the vartheta f1 term); published-script = "
              "FinalPlotting.m's (no vartheta term; docs/theory-variants.md).  RMSE over the 201 stations "
              "(P0: complex first harmonic of P/p0; P1: <P>/beta), displacements over 0.15 <= Z <= 0.85; "
@@ -68,13 +114,13 @@ def main():
                      f"| {s['UZ1']:.3f} |")
     lines += ["", "Mean over the 12 cases:", "", "| solid | variant | P0 | P1 | abs dQ1 | <U_Y> | <U_Z> |",
               "|---|---|---|---|---|---|---|"]
-    for law in ("neohookean", "svk"):
+    for law in laws:
         for v in VARIANTS:
             es = [e[v] for l_, _, _, e in rows if l_ == law]
             lines.append(f"| {law} | {v} | " + " | ".join(
                 f"{np.mean([abs(x[k]) for x in es]):.4f}" for k in ("P0", "P1", "Q1", "UY1", "UZ1")) + " |")
     text = "\n".join(lines) + "\n"
-    (ROOT / "bench" / "results" / "variants_vs_fem.md").write_text(text)
+    (ROOT / "bench" / "results" / name).write_text(text)
     print(text)
 
 
