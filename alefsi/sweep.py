@@ -3,9 +3,11 @@
 With method="perturbation" one PerturbationSolver per mesh (a mesh per gamma at fixed eps rule and
 beta: l = 1/eps_f(gamma)) is built and its compiled forms, factorisation structure and sampling
 operators are reused for every Wo; method="time" runs the time-domain model case by case.  Writes
-DIR/sweep.csv (one row per case) and the model-validity map DIR/sweep_map.png/.pdf: the RMS
-difference between the lubrication theory and the FEM of <P1> and of the first harmonic P0 over
-(Wo, gamma), the paper's 12 simulated cases marked.
+DIR/sweep.csv (one row per case), DIR/sweep_profiles.npz (per case the streaming pressure profile
+<P>/beta(Z) at the stations: arrays Wo, gamma, Z, P1 with one row of P1 per case, in the CSV's order)
+and the model-validity map DIR/sweep_map.png/.pdf: the RMS difference between the lubrication theory
+and the FEM of <P1> and of the first harmonic P0 over (Wo, gamma), the paper's 12 simulated cases
+marked.
 """
 from __future__ import annotations
 
@@ -35,7 +37,8 @@ def _row(case, result, wall, cells) -> dict:
     return {"Wo": g.Wo, "gamma": g.gamma, "beta": g.beta, "eps": g.eps_f, "cells": cells,
             "wall_s": wall, "rmse_P0": s["rmse"]["rmse_P0a_harmonic"], "rmse_P1": s["rmse"]["rmse_P1"],
             "max_P1_sim": float(np.max(result.P1_sim)), "max_P1_theory": float(np.max(th["P1"])),
-            "Q1_sim": float(s["Q1_in_sim"]), "Q1_theory": float(th["Q1"])}
+            "Q1_sim": float(s["Q1_in_sim"]), "Q1_theory": float(th["Q1"]),
+            "Z_profile": np.asarray(result.Z, dtype=float), "P1_profile": np.asarray(result.P1_sim, dtype=float)}
 
 
 def sweep(Wos, gammas, *, method="perturbation", numerics=None, beta=0.0034, eps=None, out=None,
@@ -77,7 +80,8 @@ def sweep(Wos, gammas, *, method="perturbation", numerics=None, beta=0.0034, eps
 
 
 def write(rows, out) -> list:
-    """DIR/sweep.csv and the map DIR/sweep_map.png, .pdf; returns the paths."""
+    """DIR/sweep.csv, DIR/sweep_profiles.npz (when the rows carry profiles) and the map
+    DIR/sweep_map.png, .pdf; returns the paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "sweep.csv"
@@ -86,7 +90,12 @@ def write(rows, out) -> list:
         w.writeheader()
         for r in rows:
             w.writerow({k: (f"{r[k]:.10g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
-    return [path, *plot_map(rows, out / "sweep_map")]
+    paths = [path]
+    if rows and all("P1_profile" in r for r in rows):
+        paths.append(out / "sweep_profiles.npz")
+        np.savez(paths[-1], Wo=[r["Wo"] for r in rows], gamma=[r["gamma"] for r in rows],
+                 Z=rows[0]["Z_profile"], P1=np.vstack([r["P1_profile"] for r in rows]))
+    return [*paths, *plot_map(rows, out / "sweep_map")]
 
 
 def plot_map(rows, stem) -> list:

@@ -52,15 +52,19 @@ class FakeRuns:
                 "snapshot": _snapshot(l)}
 
 
-def fake_perturbation_grid(runs, Wos, gammas, beta=0.0034, eps=None, **overrides):
-    """What figures.perturbation_grid returns (sweep rows), the flux from the theory and RMSEs
-    that grow with Wo^2/gamma as the FEM's do."""
+def fake_perturbation_grid(runs, Wos, gammas, beta=0.0034, eps=None, profiles=False, **overrides):
+    """What figures.perturbation_grid returns (sweep rows), the flux and profile from the theory and
+    RMSEs that grow with Wo^2/gamma as the FEM's do."""
     rows = []
+    Z = np.linspace(0, 1, 101)
     for g in gammas:
         for w in Wos:
             d = paper_physical(w, g).dimensionless()
-            rows.append({"Wo": float(w), "gamma": float(g), "Q1_sim": float(theory.for_case(d)["Q1"]),
+            th = theory.for_case(d, Z=Z)
+            rows.append({"Wo": float(w), "gamma": float(g), "Q1_sim": float(th["Q1"]),
                          "rmse_P1": 0.01 * (1 + w * w / g), "rmse_P0": 0.005 * (1 + w)})
+            if profiles:
+                rows[-1].update(Z_profile=Z, P1_profile=np.asarray(th["P1"]))
     return rows
 
 

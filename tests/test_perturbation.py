@@ -114,6 +114,13 @@ def test_cli_perturbation_run_and_sweep(tmp_path):
     th = theory.streaming(2.0, 1.0, *theory.params.paper_foundation(1.0)).Q1
     assert float(rows[1]["Q1_theory"]) == pytest.approx(float(th), rel=1e-3)
     assert (tmp_path / "sw" / "sweep_map.png").stat().st_size > 0
+    with np.load(tmp_path / "sw" / "sweep_profiles.npz") as z:   # the profiles, in the CSV's order
+        assert list(z["Wo"]) == [1.0, 2.0] and np.allclose(z["Z"], s["Z"])
+        # the sweep's Wo = 2 row (solver reused after Wo = 1) is the run above; that run took the paper's
+        # dimensional values (Wo = 2.0000016, gamma = 0.9999919), hence 1e-4 (the rows differ by ~0.1)
+        assert np.allclose(z["P1"][1], s["P1_sim"], rtol=0, atol=1e-4)
+        assert not np.allclose(z["P1"][0], s["P1_sim"], rtol=0, atol=1e-2)
+        assert float(rows[1]["max_P1_sim"]) == pytest.approx(z["P1"][1].max(), rel=1e-8)
     r = subprocess.run([ALEFSI, "simulate", "--method", "perturbation", "--Wo", "2", "--gamma", "1",
                         "--write-published-layout", "--out", str(tmp_path / "x")],
                        capture_output=True, text=True)

@@ -181,26 +181,40 @@ class RunCache:
         return data
 
 
-def perturbation_grid(runs, Wos, gammas, beta: float = 0.0034, eps=None, **overrides) -> list:
+def perturbation_grid(runs, Wos, gammas, beta: float = 0.0034, eps=None, profiles: bool = False,
+                      **overrides) -> list:
     """Rows of alefsi.sweep (perturbation FEM, the cache's preset and solid law, Numerics fields
     replaced by `overrides`) for the grid, cached as a CSV in the run cache (keyed by the grid and
-    the numerics); computed when missing."""
+    the numerics); computed when missing.  profiles=True: each row also carries its streaming
+    pressure profile (Z_profile, P1_profile) from the cached sweep_profiles.npz."""
     import csv
     import hashlib
     import json as _json
+    import numpy as np
     from ..sweep import COLUMNS, sweep, write
     num = runs.numerics().with_(**overrides)
     key = hashlib.sha256(_json.dumps({"Wo": list(map(float, Wos)), "gamma": list(map(float, gammas)),
                                       "beta": beta, "eps": eps, "numerics": num.as_dict()},
                                      sort_keys=True, default=str).encode()).hexdigest()[:16]
     folder = runs.root / f"perturbation_grid_{key}"
-    path = folder / "sweep.csv"
-    if not path.exists():
+    path, prof = folder / "sweep.csv", folder / "sweep_profiles.npz"
+    if not path.exists() or (profiles and not prof.exists()):   # caches older than the profiles
         runs._say(f"perturbation FEM on {len(Wos) * len(gammas)} cases -> {folder}")
         write(sweep(Wos, gammas, method="perturbation", numerics=num, beta=beta, eps=eps,
                     log=runs._say), folder)
     with open(path) as fh:
-        return [{k: float(v) for k, v in r.items() if k in COLUMNS} for r in csv.DictReader(fh)]
+        rows = [{k: float(v) for k, v in r.items() if k in COLUMNS} for r in csv.DictReader(fh)]
+    if profiles:
+        try:
+            with np.load(prof) as z:
+                Z, P1 = z["Z"], z["P1"]
+        except (OSError, ValueError, KeyError) as exc:
+            raise ValueError(f"{prof} is damaged ({exc}): remove {folder} to compute it again") from None
+        if P1.shape != (len(rows), Z.size):
+            raise ValueError(f"{prof} does not match {path}: remove {folder} to compute it again")
+        for r, p in zip(rows, P1):
+            r["Z_profile"], r["P1_profile"] = Z, p
+    return rows
 
 
 def load_run(d) -> dict:
