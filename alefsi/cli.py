@@ -77,8 +77,8 @@ def _grid(args):
     """(Wo, gamma) of the sweep, every flag of the theory commands checked before any work."""
     import numpy as np
     from . import inputs
-    Wo = parse_range(args.Wo)
-    gamma = parse_range(args.gamma)
+    Wo = parse_range(args.Wo, "--Wo")
+    gamma = parse_range(args.gamma, "--gamma")
     inputs.finite_positive("--Wo", Wo)
     inputs.finite_positive("--gamma", gamma)
     for flag in ("theta", "vartheta", "tension"):
@@ -236,10 +236,11 @@ def _add_figures(sub):
     g.add_argument("--all", action="store_true", help="every figure (default)")
     g.add_argument("--quick", action="store_true",
                    help="theory figures + one simulation (Wo=2, gamma=1) with its RMSE table")
-    r.add_argument("--jobs", type=int, default=1, help="simulations run in parallel (processes)")
     r.add_argument("--check", action="store_true",
                    help="exit 1 when an RMSE is outside the bound justified for the preset")
     for q in (f, r):
+        q.add_argument("--jobs", type=int, default=1,
+                       help="processes: simulations and perturbation-FEM grids run in parallel")
         q.add_argument("--preset", default="fast",
                        help="numerics preset of the simulations (default: fast)")
         q.add_argument("--out", default="out", help="output folder (default ./out)")

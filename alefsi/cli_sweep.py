@@ -21,6 +21,8 @@ def add_sweep_parser(sub):
     p.add_argument("--control", choices=["pressure", "flow"], default="pressure",
                    help="inlet condition (flow: Appendix B, perturbation method only)")
     p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--jobs", type=int, default=1,
+                   help="processes (perturbation method): the gamma values are shared among them")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_sweep)
     return p
@@ -28,11 +30,11 @@ def add_sweep_parser(sub):
 
 def _cmd_sweep(args):
     from .case import PRESETS, preset
-    from .inputs import finite_positive, open_unit, output_dir, parse_range
+    from .inputs import finite_positive, jobs_count, open_unit, output_dir, parse_range
     from .sweep import sweep
     if args.preset not in PRESETS:
         raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {args.preset!r})")
-    Wos, gammas = parse_range(args.Wo), parse_range(args.gamma)
+    Wos, gammas = parse_range(args.Wo, "--Wo"), parse_range(args.gamma, "--gamma")
     finite_positive("--Wo", Wos)
     finite_positive("--gamma", gammas)
     open_unit("--beta", args.beta)
@@ -41,8 +43,11 @@ def _cmd_sweep(args):
     output_dir(args.out, "--out")
     if args.control == "flow" and args.method != "perturbation":
         raise CLIError("--control flow needs --method perturbation")
+    jobs_count(args.jobs)
+    if args.jobs > 1 and args.method != "perturbation":
+        raise CLIError("--jobs needs --method perturbation (time-domain sweeps run one case at a time)")
     rows = sweep(Wos, gammas, method=args.method, numerics=preset(args.preset), beta=args.beta,
                  eps=args.eps, out=args.out, log=(lambda m: None) if args.quiet else print,
-                 control=args.control)
+                 control=args.control, jobs=args.jobs)
     print(f"sweep: {len(rows)} cases -> {args.out}/sweep.csv, {args.out}/sweep_map.png")
     return 0

@@ -7,6 +7,7 @@ file and says what is wrong:
                       is meant and the reverse, try a real write: permissions, read-only file
                       systems), input_path;
   physics ranges      finite_positive, open_unit (eps, beta in (0, 1)), poisson;
+  processes           jobs_count (--jobs >= 1; a warning beyond the usable cores);
   flags an option ignores   ignored_flags (a table: which flag needs which option value);
   messages            flag_message: a validated dataclass's message with its field names replaced
                       by the flags that set them.
@@ -25,7 +26,7 @@ import numpy as np
 from .errors import CLIError
 
 __all__ = ["output_dir", "output_file", "input_path", "finite_positive", "open_unit", "poisson",
-           "nonnegative", "ignored_flags", "IGNORED_UNLESS", "flag_message", "fmt", "parse_range"]
+           "nonnegative", "jobs_count", "ignored_flags", "IGNORED_UNLESS", "flag_message", "fmt", "parse_range"]
 
 
 def fmt(v) -> str:
@@ -123,6 +124,18 @@ def open_unit(flag: str, value, meaning: str = "") -> None:
                        f"(got {fmt(v)})")
 
 
+def jobs_count(jobs: int, flag: str = "--jobs") -> None:
+    """A process count: >= 1; more than the usable cores is allowed but said (each process then
+    runs slower, and the work is not done sooner)."""
+    import sys
+    if jobs < 1:
+        raise CLIError(f"{flag} must be >= 1 (got {jobs})")
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    if cores and jobs > cores:
+        print(f"alefsi: warning: {flag} {jobs} is more than the {cores} usable cores of this machine",
+              file=sys.stderr)
+
+
 def poisson(flag: str, value) -> None:
     v = float(value)
     if not (math.isfinite(v) and 0.0 <= v < 0.5):
@@ -167,8 +180,9 @@ def flag_message(message: str, flag_of: dict) -> str:
     return message
 
 
-def parse_range(text: str):
-    """'x' -> [x];  'a:b:n' -> n points from a to b (inclusive);  'a,b,c' -> list."""
+def parse_range(text: str, flag: str = ""):
+    """'x' -> [x];  'a:b:n' -> n points from a to b (inclusive);  'a,b,c' -> list.  `flag`: the
+    option's name for the message."""
     import numpy as np
     try:
         if ":" in text:
@@ -183,4 +197,5 @@ def parse_range(text: str):
             return np.array([float(t) for t in text.split(",")])
         return np.array([float(text)])
     except ValueError:
-        raise CLIError(f"cannot read {text!r}: use a number, a list 'a,b,c' or a range 'start:stop:count'")
+        raise CLIError(f"{flag + ': ' if flag else ''}cannot read {text!r}: use a number, a list "
+                       f"'a,b,c' or a range 'start:stop:count'") from None

@@ -110,11 +110,13 @@ def estimate_seconds(preset_name: str, numerics) -> tuple:
 def describe_plan(what: str, to_compute: list, cached: list, preset_name: str, numerics,
                   jobs: int = 1, perturbation: int = 0) -> list:
     """Lines saying which simulations `what` will compute, which are cached, and how long;
-    `perturbation` perturbation-FEM cases (periodic state, computed in one process, cached)."""
+    `perturbation` perturbation-FEM cases (periodic state, cached; `jobs` processes share a grid's
+    gamma values, which the estimate, an upper bound, does not count on)."""
     lines = []
+    procs = f"; {jobs} processes" if jobs > 1 else ""
     pert = (f"{what}: {perturbation} perturbation-FEM cases (periodic state, about "
             f"{PERTURBATION_SECONDS:g} s each when not cached: "
-            f"{fmt_duration(perturbation * PERTURBATION_SECONDS)} at most)") if perturbation else None
+            f"{fmt_duration(perturbation * PERTURBATION_SECONDS)} at most{procs})") if perturbation else None
     if not to_compute and not cached:
         return [pert or f"{what}: theory only, no simulation"]
     case = lambda c: f"Wo={c[0]:g} gamma={c[1]:g}"                     # noqa: E731

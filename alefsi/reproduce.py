@@ -27,13 +27,14 @@ def run_cache(args, label: str):
     from .figures import RunCache
     if args.preset not in PRESETS:
         raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {args.preset!r})")
+    inputs.jobs_count(args.jobs)
     if not getattr(args, "dry_run", False):
         inputs.output_dir(args.out, "--out")
     cache = Path(args.cache) if args.cache else Path(args.out) / "runs"
     if args.cache and not getattr(args, "dry_run", False):
         inputs.output_dir(cache, "--cache")
     return RunCache(cache, preset=args.preset, label=label, solid=getattr(args, "solid", None) or
-                    "neohookean")
+                    "neohookean", jobs=args.jobs)
 
 
 def _cases(n: int) -> list:
@@ -69,13 +70,13 @@ def cmd_figure(args) -> int:
     runs = run_cache(args, label=f"figure {args.n}")
     cases = _cases(args.n)
     n_pert = figures.perturbation_count(args.n)
-    _print_plan(f"figure {args.n}", runs, cases, perturbation=n_pert)
+    _print_plan(f"figure {args.n}", runs, cases, jobs=args.jobs, perturbation=n_pert)
     if not cases and not n_pert and (args.cache or args.preset != "fast"):
         print(f"alefsi: warning: figure {args.n} is theory-only: --preset and --cache are ignored",
               file=sys.stderr)
     if args.dry_run:
         return 0
-    if not _prefetch(runs, cases):
+    if not _prefetch(runs, cases, jobs=args.jobs):
         return 1
     for p in figures.render(args.n, args.out, runs, theory=args.theory, solid=runs.solid):
         print(p)
@@ -128,8 +129,6 @@ def _check(args) -> None:
     if args.check and args.preset not in JUSTIFIED_BOUNDS:
         raise CLIError(f"--check: no justified bounds for preset {args.preset} (measured for "
                        f"{', '.join(sorted(JUSTIFIED_BOUNDS))})")
-    if args.jobs < 1:
-        raise CLIError(f"--jobs must be >= 1 (got {args.jobs})")
 
 
 def _render_all(args, runs, todo) -> tuple:

@@ -41,14 +41,72 @@ def _row(case, result, wall, cells) -> dict:
             "Z_profile": np.asarray(result.Z, dtype=float), "P1_profile": np.asarray(result.P1_sim, dtype=float)}
 
 
+def _progress(k, n, row, t0) -> str:
+    elapsed = time.perf_counter() - t0
+    left = elapsed / k * (n - k)
+    return (f"[sweep] {k}/{n} ({100 * k // n}%) Wo={row['Wo']:g} gamma={row['gamma']:g}: "
+            f"rmse_P1 {row['rmse_P1']:.4f} rmse_P0 {row['rmse_P0']:.4f} ({row['wall_s']:.1f} s); "
+            f"elapsed {elapsed:.0f} s, about {left:.0f} s left")
+
+
 def sweep(Wos, gammas, *, method="perturbation", numerics=None, beta=0.0034, eps=None, out=None,
-          log=print, control="pressure") -> list:
-    """Every (Wo, gamma) of the grid; rows as dicts (COLUMNS).  log(msg) receives one progress line per
-    case (count, percentage, elapsed, estimated time left)."""
+          log=print, control="pressure", jobs: int = 1) -> list:
+    """Every (Wo, gamma) of the grid, gamma outer and Wo inner; rows as dicts (COLUMNS + the profile
+    arrays Z_profile, P1_profile).  log(msg) receives one progress line per case (count, percentage,
+    elapsed, estimated time left).  jobs > 1 (perturbation method): the gamma values (one mesh
+    each) are shared among `jobs` processes; the rows are the serial sweep's, in its order."""
     from .case import preset
     num = preset("fast") if numerics is None else numerics
     if method not in ("perturbation", "time"):
         raise ValueError(f"method must be 'perturbation' or 'time' (got {method!r})")
+    if jobs < 1:
+        raise ValueError(f"jobs must be >= 1 (got {jobs})")
+    gammas = list(dict.fromkeys(float(g) for g in gammas))
+    if jobs > 1 and method == "perturbation" and len(gammas) > 1:
+        rows = _sweep_parallel(Wos, gammas, num, beta, eps, control, jobs, log)
+    else:
+        rows = _sweep_serial(Wos, gammas, num, beta, eps, control, method, log)
+    if out is not None:
+        write(rows, out)
+    return rows
+
+
+def _sweep_group(Wos, j, gamma, num, beta, eps, control, queue) -> int:
+    """The j-th gamma (one mesh) in a worker process; every row goes to `queue` as it is done, as
+    (its index in the serial sweep's order, row)."""
+    rows = _sweep_serial(Wos, [gamma], num, beta, eps, control, "perturbation", lambda m: None,
+                         on_row=lambda k, row: queue.put((j * len(Wos) + k, row)))
+    return len(rows)
+
+
+def _sweep_parallel(Wos, gammas, num, beta, eps, control, jobs, log) -> list:
+    """The gamma groups on a pool of spawned processes; rows collected from a queue as they finish
+    (progress lines in the parent), a worker's failure raised here."""
+    import multiprocessing as mp
+    import queue as _queue
+    from concurrent.futures import ProcessPoolExecutor
+    ctx = mp.get_context("spawn")
+    n, got, t0 = len(Wos) * len(gammas), [], time.perf_counter()
+    with ctx.Manager() as manager, ProcessPoolExecutor(max_workers=min(jobs, len(gammas)),
+                                                       mp_context=ctx) as pool:
+        q = manager.Queue()
+        futs = [pool.submit(_sweep_group, Wos, j, g, num, beta, eps, control, q)
+                for j, g in enumerate(gammas)]
+        while len(got) < n:
+            try:
+                got.append(q.get(timeout=0.5))
+                log(_progress(len(got), n, got[-1][1], t0))
+            except _queue.Empty:
+                for f in futs:
+                    if f.done() and f.exception() is not None:
+                        raise f.exception()
+                if all(f.done() for f in futs) and q.empty():
+                    raise RuntimeError(f"sweep workers ended after {len(got)} of {n} cases")
+    return [row for _, row in sorted(got, key=lambda x: x[0])]
+
+
+def _sweep_serial(Wos, gammas, num, beta, eps, control, method, log, on_row=None) -> list:
+    """The grid in this process, one PerturbationSolver per mesh; on_row(k, row) after case k."""
     cases = [(float(w), float(g)) for g in gammas for w in Wos]
     rows, t0 = [], time.perf_counter()
     solver = None
@@ -69,13 +127,9 @@ def sweep(Wos, gammas, *, method="perturbation", numerics=None, beta=0.0034, eps
             cells = result.summary["mesh"]["cells"]
         wall = time.perf_counter() - t
         rows.append(_row(case, result, wall, cells))
-        elapsed = time.perf_counter() - t0
-        left = elapsed / k * (len(cases) - k)
-        log(f"[sweep] {k}/{len(cases)} ({100 * k // len(cases)}%) Wo={Wo:g} gamma={g:g}: "
-            f"rmse_P1 {rows[-1]['rmse_P1']:.4f} rmse_P0 {rows[-1]['rmse_P0']:.4f} ({wall:.1f} s); "
-            f"elapsed {elapsed:.0f} s, about {left:.0f} s left")
-    if out is not None:
-        write(rows, out)
+        if on_row is not None:
+            on_row(k - 1, rows[-1])
+        log(_progress(k, len(cases), rows[-1], t0))
     return rows
 
 

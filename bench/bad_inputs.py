@@ -202,6 +202,18 @@ CASES = [
     _b("f12", "reproduce --quick --check --preset tiny --out {new}", 2,
        "--check with a preset without justified bounds"),
     _b("f13", "reproduce --quick --out {badcache}", 2, "a damaged run in the cache"),
+    _b("f14", "figure 5 --jobs 0 --out {new}", 2, "figure --jobs 0"),
+    # ------------------------------------------------------------------ sweep
+    _b("sw1", "sweep --Wo a --gamma 1 --out {new}", 2, "--Wo not a number"),
+    _b("sw2", "sweep --Wo 1 --gamma -1 --out {new}", 2, "a negative --gamma"),
+    _b("sw3", "sweep --Wo 1 --gamma 1 --beta 1.5 --out {new}", 2, "--beta outside (0, 1)"),
+    _b("sw4", "sweep --Wo 1 --gamma 1,2 --jobs 0 --out {new}", 2, "--jobs 0"),
+    _b("sw5", "sweep --Wo 1 --gamma 1,2 --method time --jobs 2 --out {new}", 2,
+       "--jobs with the time method"),
+    _b("sw6", "sweep --Wo 1 --gamma 1 --method time --control flow --out {new}", 2,
+       "--control flow with the time method"),
+    _b("sw7", "sweep --Wo 1 --gamma 1 --out {file}", 2, "--out is a file"),
+    _b("sw8", "sweep --Wo 1 --gamma 1 --preset bogus --out {new}", 2, "unknown preset"),
     # ------------------------------------------------------------------ compare
     _b("c1", "compare {missing_dir}", 2, "a missing archive"),
     _b("c2", "compare {notzip}", 2, "a file that is not a zip"),

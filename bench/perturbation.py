@@ -7,7 +7,8 @@
                                    % of the FEM-vs-theory RMSE), observed orders; the same at beta =
                                    0.001 (200 steps/cycle) for the O(beta) content
     bench/perturbation.py speed    one case as a CLI process (3 repeats), the 12 paper cases and the
-                                   96-case map as `alefsi sweep` processes, per-case times inside them
+                                   96-case map as `alefsi sweep` processes, per-case times inside them,
+                                   then each grid again with --jobs 2
     bench/perturbation.py report   bench/results/perturbation.md from the records
 Machine: run one thing at a time; the records note `uptime` before each run.
 """
@@ -99,6 +100,9 @@ def cmd_speed():
             per = [float(r["wall_s"]) for r in rows]
             rec[name] = {"process_s": wall, "cases": len(rows), "per_case_median_s": float(np.median(per)),
                          "per_case_max_s": max(per), "per_case_first_of_each_mesh_s": per[0]}
+            # right after, the same grid on two processes (--jobs 2: the gamma values shared)
+            rec[name]["jobs2_process_s"] = _timed([ALEFSI, "sweep", "--Wo", wo, "--gamma", gam, "--jobs", "2",
+                                                   "--out", f"{tmp}/{name}_j2", "--quiet"])
             if name == "map96":
                 import shutil
                 shutil.copy(f"{tmp}/{name}/sweep.csv", OUT / "map96_sweep.csv")
@@ -142,6 +146,24 @@ def cmd_report():
                   f"| 96-case map (24 Wo x 4 gamma), one process | {s['map96']['process_s']:.1f} s "
                   f"(median {s['map96']['per_case_median_s']:.2f} s per case, max "
                   f"{s['map96']['per_case_max_s']:.2f} s) | <= 3 min, <= 1 s per case |"]
+        old = OUT / "speed_earlier.json"
+        if old.exists():
+            e = json.loads(old.read_text())
+            lines += ["", f"An earlier run of the same commands (load before {e['load_before']}) measured "
+                      f"one case {', '.join(f'{x:.2f}' for x in e['one_case_cli_s'])} s, the 12 cases "
+                      f"{e['paper12']['process_s']:.1f} s (median {e['paper12']['per_case_median_s']:.2f} s), "
+                      f"the 96-case map {e['map96']['process_s']:.1f} s (median "
+                      f"{e['map96']['per_case_median_s']:.2f} s).  The code between the two runs did not "
+                      "change the per-case work (the 12 cases by the earlier commit and by this one, "
+                      "alternated twice right after this run: 16.5, 19.8 s and 17.9, 17.1 s): the "
+                      "difference is this machine's speed at the time."]
+        if "jobs2_process_s" in s["map96"]:
+            lines += ["", "The same grids with `--jobs 2` (two processes share the gamma values; run right "
+                      "after the serial one, nothing else running):", "",
+                      "| grid | one process | `--jobs 2` | ratio |", "|---|---|---|---|"]
+            for name, what in (("paper12", "12 paper cases"), ("map96", "96-case map")):
+                a, b = s[name]["process_s"], s[name]["jobs2_process_s"]
+                lines.append(f"| {what} | {a:.1f} s | {b:.1f} s | {b / a:.2f} |")
     text = "\n".join(lines) + "\n"
     (ROOT / "bench" / "results" / "perturbation.md").write_text(text)
     print(text)

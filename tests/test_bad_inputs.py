@@ -30,6 +30,7 @@ SUBSET = [
     ("o1", "--out"), ("o2", "--out"), ("o4", "--overwrite"), ("o5", "--resume"),
     ("r1", "--resume"), ("r4", "run.json"), ("r5", "run.json"), ("r6", "--Wo"), ("r8", "--overwrite"),
     ("f1", "figure"), ("f3", "--out"), ("f6", "--cache"), ("f8", "--jobs"), ("f12", "--check"),
+    ("f14", "--jobs"), ("sw1", "--Wo"), ("sw4", "--jobs"), ("sw5", "--jobs"), ("sw7", "--out"),
     ("c1", "does not exist"), ("c2", "notzip.zip"), ("c3", "other.zip"), ("c4", "checksum"),
     ("c5", "--case"), ("c9", "pmean000160.csv"), ("c10", "pmean000170.csv"),
     ("c11", "dispdata000165.csv"), ("c12", "pmean000161.csv"), ("c13", "pmean000162.csv"),

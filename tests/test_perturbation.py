@@ -183,3 +183,20 @@ def test_a_sweep_on_one_mesh_does_not_grow_in_memory():
     sweep([0.5 + 0.25 * k for k in range(8)], [1.0], numerics=num,
           log=lambda msg: seen.append(rss_mb()))
     assert seen[-1] - seen[1] < 20.0, [round(x) for x in seen]
+
+
+def test_a_sweep_on_two_processes_is_the_serial_sweep():
+    """--jobs 2 shares the gamma values (meshes) between two spawned processes: the rows, their
+    order and the profiles are the serial sweep's, bit for bit (the same operations per mesh)."""
+    from alefsi.sweep import COLUMNS, sweep
+    num = preset("tiny")
+    lines = []
+    serial = sweep([1.0, 2.0], [0.5, 1.5], numerics=num, log=lambda m: None)
+    two = sweep([1.0, 2.0], [0.5, 1.5], numerics=num, log=lines.append, jobs=2)
+    assert [(r["gamma"], r["Wo"]) for r in two] == [pytest.approx(x, rel=1e-12) for x in
+                                                    [(0.5, 1.0), (0.5, 2.0), (1.5, 1.0), (1.5, 2.0)]]
+    for a, b in zip(serial, two):
+        assert {k: a[k] for k in COLUMNS if k != "wall_s"} == {k: b[k] for k in COLUMNS if k != "wall_s"}
+        assert np.array_equal(a["P1_profile"], b["P1_profile"])
+    assert len(lines) == 4 and lines[-1].startswith("[sweep] 4/4 (100%)")
+    assert serial[0]["rmse_P1"] != serial[2]["rmse_P1"]          # the two gamma values differ

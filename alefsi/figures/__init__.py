@@ -81,9 +81,10 @@ class RunCache:
     """Simulation results keyed by a hash of (case metadata, numerics); computed on demand."""
 
     def __init__(self, root, preset: str = "fast", progress=True, label: str = "reproduce",
-                 solid: str = None):
+                 solid: str = None, jobs: int = 1):
         from ..case import preset as _preset
         self.root = Path(root)
+        self.jobs = jobs                  # processes for the simulations and the perturbation grids
         self.preset = preset
         self.solid = solid or _preset(preset).solid    # the solid law of the runs (default: the preset's)
         self.progress = progress
@@ -185,7 +186,7 @@ def perturbation_grid(runs, Wos, gammas, beta: float = 0.0034, eps=None, profile
                       **overrides) -> list:
     """Rows of alefsi.sweep (perturbation FEM, the cache's preset and solid law, Numerics fields
     replaced by `overrides`) for the grid, cached as a CSV in the run cache (keyed by the grid and
-    the numerics); computed when missing.  profiles=True: each row also carries its streaming
+    the numerics); computed when missing (runs.jobs processes).  profiles=True: each row also carries its streaming
     pressure profile (Z_profile, P1_profile) from the cached sweep_profiles.npz."""
     import csv
     import hashlib
@@ -201,7 +202,7 @@ def perturbation_grid(runs, Wos, gammas, beta: float = 0.0034, eps=None, profile
     if not path.exists() or (profiles and not prof.exists()):   # caches older than the profiles
         runs._say(f"perturbation FEM on {len(Wos) * len(gammas)} cases -> {folder}")
         write(sweep(Wos, gammas, method="perturbation", numerics=num, beta=beta, eps=eps,
-                    log=runs._say), folder)
+                    log=runs._say, jobs=runs.jobs), folder)
     with open(path) as fh:
         rows = [{k: float(v) for k, v in r.items() if k in COLUMNS} for r in csv.DictReader(fh)]
     if profiles:
