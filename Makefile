@@ -8,7 +8,8 @@ OUT ?= out
 setup:
 	bash scripts/setup.sh
 
-test: setup
+test:
+	bash scripts/setup.sh --test
 	$(PY) -m pytest -q -ra
 
 demo: setup

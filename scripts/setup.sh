@@ -5,6 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 DEBS="python3-dolfin python3-mshr python3-scipy python3-matplotlib python3-venv python3-pip openmpi-bin"
+# --test (make test): also a headless browser for the report test (tests/test_report.py)
+if [ "${1:-}" = "--test" ]; then DEBS="$DEBS chromium"; fi
 missing=""
 for p in $DEBS; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done
 if [ -n "$missing" ]; then

@@ -6,11 +6,15 @@
   PNG with the paper's caption; the RMSE table and the run's metadata are in it;
 - the table names the restriction we use and says "paper's restriction unknown" for every quantity;
   `--check` exits 1 exactly when a quantity is outside the bound justified for the preset.
-(A headless-browser screenshot is not part of the suite: Chromium is ~300 MB of packages.)"""
+- in a real browser (headless Chromium, installed by `make test`'s set-up; skipped where it is
+  absent, e.g. inside the image): every embedded figure decodes at the PNG's own size, and a
+  screenshot of the page shows the table's text and the figures' colours."""
 import base64
 import html
 import json
 import re
+import shutil
+import struct
 import subprocess
 import sys
 from html.parser import HTMLParser
@@ -164,3 +168,52 @@ def test_check_fails_exactly_when_a_justified_bound_is_exceeded(tmp_path):
     assert _reproduce(tmp_path, "--check").returncode == 0
     r = _reproduce(tmp_path, "--check", "--preset", "coarse")           # no measured bounds: refused
     assert r.returncode == 2 and "no justified bounds for preset coarse" in r.stderr
+
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+needs_browser = pytest.mark.skipif(CHROMIUM is None, reason="no chromium on this machine "
+                                   "(scripts/setup.sh installs it for make test)")
+
+
+def _chromium(*args, timeout=120):
+    r = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
+                        *args], capture_output=True, text=True, timeout=timeout)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return r.stdout
+
+
+@needs_browser
+def test_a_browser_decodes_every_figure_at_its_size(quick, tmp_path):
+    out, _ = quick
+    text = (out / "report.html").read_text()
+    # a copy that, once loaded, writes each image's decoded size into the title (the report itself
+    # has no script); a broken data URI would decode to 0 x 0
+    probe = ('<script>window.addEventListener("load", () => { document.title = "IMAGES " + '
+             'JSON.stringify(Array.from(document.images, i => [i.naturalWidth, i.naturalHeight])); '
+             '});</script>')
+    page = tmp_path / "probe.html"
+    page.write_text(text.replace("</body>", probe + "</body>"))
+    dom = _chromium("--dump-dom", page.as_uri())
+    m = re.search(r"<title>IMAGES (\[.*?\])</title>", dom)
+    assert m, dom[:500]
+    seen = json.loads(m.group(1))
+    want = []
+    for f in sorted(out.glob("fig*.png")):
+        head = f.read_bytes()[:24]                              # PNG: IHDR width, height at 16..24
+        want.append(list(struct.unpack(">II", head[16:24])))
+    assert len(want) == 3 and seen == want
+
+
+@needs_browser
+def test_a_screenshot_of_the_report_shows_text_and_figures(quick, tmp_path):
+    import matplotlib.image as mpimg
+    out, _ = quick
+    shot = tmp_path / "shot.png"
+    _chromium("--window-size=1200,6000", f"--screenshot={shot}", (out / "report.html").as_uri())
+    img = mpimg.imread(shot)[..., :3]
+    assert img.shape[:2] == (6000, 1200)
+    ink = img.min(axis=2) < 0.5                                  # dark pixels: text, lines
+    colour = (img.max(axis=2) - img.min(axis=2)) > 0.35          # saturated: the figures' curves
+    assert 0.005 < ink.mean() < 0.5
+    assert ink[:300].mean() > 0.005                             # the title at the top
+    assert colour.sum() > 2000                                   # the figures are painted
