@@ -8,7 +8,9 @@ DEBS="python3-dolfin python3-mshr python3-scipy python3-matplotlib python3-venv 
 # --test (make test): also a headless browser for the report test (tests/test_report.py)
 if [ "${1:-}" = "--test" ]; then DEBS="$DEBS chromium"; fi
 missing=""
-for p in $DEBS; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done
+for p in $DEBS; do   # installed, not only known (a removed package keeps its config: dpkg -s says 0)
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
+done
 if [ -n "$missing" ]; then
   if [ "$(id -u)" != 0 ]; then
     echo "setup: missing Debian packages:$missing -- run as root (or: sudo apt-get install$missing)" >&2

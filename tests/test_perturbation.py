@@ -187,7 +187,8 @@ def test_a_sweep_on_one_mesh_does_not_grow_in_memory():
 
 def test_a_sweep_on_two_processes_is_the_serial_sweep():
     """--jobs 2 shares the gamma values (meshes) between two spawned processes: the rows, their
-    order and the profiles are the serial sweep's, bit for bit (the same operations per mesh)."""
+    order and the profiles are the serial sweep's (the same operations per mesh; to round-off, not
+    bit for bit: a CI run differed in the 15th digit, the theory's numbers as much as the FEM's)."""
     from alefsi.sweep import COLUMNS, sweep
     num = preset("tiny")
     lines = []
@@ -196,7 +197,9 @@ def test_a_sweep_on_two_processes_is_the_serial_sweep():
     assert [(r["gamma"], r["Wo"]) for r in two] == [pytest.approx(x, rel=1e-12) for x in
                                                     [(0.5, 1.0), (0.5, 2.0), (1.5, 1.0), (1.5, 2.0)]]
     for a, b in zip(serial, two):
-        assert {k: a[k] for k in COLUMNS if k != "wall_s"} == {k: b[k] for k in COLUMNS if k != "wall_s"}
-        assert np.array_equal(a["P1_profile"], b["P1_profile"])
+        assert {k: pytest.approx(a[k], rel=1e-12) for k in COLUMNS if k != "wall_s"} == \
+            {k: b[k] for k in COLUMNS if k != "wall_s"}
+        assert np.allclose(a["P1_profile"], b["P1_profile"], rtol=0,
+                           atol=1e-12 * np.abs(a["P1_profile"]).max())
     assert len(lines) == 4 and lines[-1].startswith("[sweep] 4/4 (100%)")
     assert serial[0]["rmse_P1"] != serial[2]["rmse_P1"]          # the two gamma values differ
