@@ -261,8 +261,8 @@ CASES = [
 # --------------------------------------------------------------------------- fixtures
 def _finished(d: Path) -> None:
     import theory
-    from alefsi.case import Case, preset
-    from alefsi.checkpoint import write_run_input
+    from alefsi.config.case import Case, preset
+    from alefsi.timedomain.checkpoint import write_run_input
     from theory.params import paper_physical
     d.mkdir(parents=True)
     pc = paper_physical(2.0, 1.0)
@@ -278,8 +278,8 @@ def _finished(d: Path) -> None:
 
 
 def _killed(d: Path, damaged: bool = False, with_checkpoint: bool = True) -> None:
-    from alefsi.case import Case, preset
-    from alefsi.checkpoint import STATE_FIELDS, run_key, save_checkpoint, write_run_input
+    from alefsi.config.case import Case, preset
+    from alefsi.timedomain.checkpoint import STATE_FIELDS, run_key, save_checkpoint, write_run_input
     d.mkdir(parents=True)
     case, num = Case.paper(2.0, 1.0), preset("tiny")
     write_run_input(d, case, num)
@@ -307,7 +307,7 @@ def _published(d: Path, n=41, n_st=51, spc=40, first=159) -> None:
 
 def make_fixtures(root: Path) -> dict:
     """Every {placeholder} of CASES as a path under root."""
-    from alefsi.archive import write_bundle
+    from alefsi.data.archive import write_bundle
     root = Path(root)
     fx = {"root": root, "file": root / "a_file.txt", "dir": root / "a_dir",
           "missing_dir": root / "no" / "such" / "folder"}

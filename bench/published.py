@@ -36,7 +36,7 @@ FILES = ("pmean", "dispdata", "qin", "vDataIn", "vDataMid", "vDataOut")
 
 
 def _numerics(resolution, sets):
-    from alefsi.case import preset
+    from alefsi.config.case import preset
     kw = {"resolution": resolution}
     for s in sets:
         k, v = s.split("=", 1)
@@ -55,8 +55,8 @@ def _label(resolution, steps, sets):
 def run_ours(case, num, steps, out_dir, timed=False):
     """Our solver for `steps` steps, writing the published files of every step into out_dir."""
     import dolfin
-    from alefsi.published import PublishedLayout
-    from alefsi.solver import FSISolver
+    from alefsi.timedomain.published import PublishedLayout
+    from alefsi.timedomain.solver import FSISolver
     dolfin.set_log_level(dolfin.LogLevel.WARNING)
     t0 = time.perf_counter()
     solver = FSISolver(case, num)
@@ -85,7 +85,7 @@ def _read(d: Path, name: str, c: int):
 
 def compare(ours: Path, published: Path, steps: int, case) -> dict:
     """RMS differences per file kind over steps 1..steps, relative to the natural amplitudes."""
-    from alefsi.published import folder_name
+    from alefsi.timedomain.published import folder_name
     ours = ours / folder_name(case)
     u = case.si_units
     pc = case.physical
@@ -110,7 +110,7 @@ def compare(ours: Path, published: Path, steps: int, case) -> dict:
 
 
 def cmd_equivalence(args):
-    from alefsi.case import Case
+    from alefsi.config.case import Case
     case = Case.paper(2.0, 1.0)
     num = _numerics(args.resolution, args.set)
     label = _label(args.resolution, args.steps, args.set)
@@ -128,7 +128,7 @@ def cmd_equivalence(args):
 
 
 def cmd_timing(args):
-    from alefsi.case import Case
+    from alefsi.config.case import Case
     import dolfin
     case = Case.paper(2.0, 1.0)
     num = _numerics(args.resolution, args.set)

@@ -94,13 +94,13 @@ FAST_V1 = dict(mesh="structured", nz=256, ny_fluid=8, ny_solid=8, steps_per_cycl
 
 
 def _numerics(preset_name, **overrides):
-    from alefsi.case import Numerics, preset
+    from alefsi.config.case import Numerics, preset
     if preset_name == "fast v1":
         return Numerics(**{**FAST_V1, **overrides})
     return preset(preset_name, **overrides)
 
 
-# Axial grading toward inlet/outlet (alefsi.mesh.grade, end cells 1/3 of the middle ones): the
+# Axial grading toward inlet/outlet (alefsi.fem.mesh.grade, end cells 1/3 of the middle ones): the
 # graded 2x reference agrees with the uniform 4x `finer` run to 3 % (P1) / 5 % (P0) at (1, 2),
 # so it is the better reference; GRADED = configurations compared against it.
 REFERENCE_GRADED = ("fast", {"nz": 512, "ny_fluid": 24, "ny_solid": 16, "steps_per_cycle": 100,
@@ -116,7 +116,7 @@ def _name(cfg, g, w):
 
 def _run(cfg, g, w, preset_name, overrides, timed_steps=None):
     import alefsi
-    from alefsi.case import Case
+    from alefsi.config.case import Case
     case = Case.paper(w, g)
     num = _numerics(preset_name, **overrides)
     full_steps = num.n_steps
@@ -132,7 +132,7 @@ def _run(cfg, g, w, preset_name, overrides, timed_steps=None):
                "P0_im": list(s["P0_sim_im"]), "cycle_change_P": s["cycle_change_P"],
                "stopped_early": s["stopped_early"]}
     else:
-        from alefsi.solver import FSISolver
+        from alefsi.timedomain.solver import FSISolver
         solver = FSISolver(case, num)
         t_setup = time.time() - t
         t1 = time.time()
@@ -162,8 +162,8 @@ def _run(cfg, g, w, preset_name, overrides, timed_steps=None):
 
 def warm(preset_name, overrides):
     """Compile the forms of a configuration (2 steps of the tiny case's mesh are enough)."""
-    from alefsi.case import Case
-    from alefsi.solver import FSISolver
+    from alefsi.config.case import Case
+    from alefsi.timedomain.solver import FSISolver
     num = _numerics(preset_name, **overrides).with_(nz=32, ny_fluid=4, ny_solid=3)
     s = FSISolver(Case.paper(2.0, 1.0), num)
     s.step(1, num.dt); s.step(2, 2 * num.dt)

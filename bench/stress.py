@@ -59,8 +59,8 @@ def name(cfg, b, w, g):
 def run_one(item):
     cfg, kw, b, w, g = item
     import alefsi
-    from alefsi.case import Case, preset
-    from alefsi.solver import SolverError
+    from alefsi.config.case import Case, preset
+    from alefsi.timedomain.solver import SolverError
     case = Case.from_dimensionless(w, g, beta=b, label=f"stress {cfg}")
     num = preset("fast", **kw)
     rec = {"config": cfg, "overrides": kw, "beta": b, "Wo": w, "gamma": g}

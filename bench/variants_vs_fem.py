@@ -57,7 +57,7 @@ class _TimeDomainRun:
 
 
 def time_domain(cache: Path):
-    from alefsi.case import Case
+    from alefsi.config.case import Case
     rows = []
     for g, w in CASES:
         found = sorted(cache.glob(f"Wo{w:g}_gamma{g:g}_fast_*/summary.json"))
@@ -80,8 +80,8 @@ def main():
 
 
 def perturbation_runs():
-    from alefsi.case import Case, preset
-    from alefsi.perturbation import PerturbationSolver, simulate_perturbation
+    from alefsi.config.case import Case, preset
+    from alefsi.perturbation.solver import PerturbationSolver, simulate_perturbation
     rows = []
     for law in ("neohookean", "svk"):
         num = preset("fast", solid=law)

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from alefsi.schemes import SCHEMES, TimeScheme, scheme
+from alefsi.timedomain.schemes import SCHEMES, TimeScheme, scheme
 
 
 def test_scheme_orders_on_an_ode():
@@ -35,7 +35,7 @@ def test_scheme_validation():
 def test_reused_lu_newton_matches_full_newton():
     dolfin = pytest.importorskip("dolfin")
     import ufl
-    from alefsi.newton import NewtonError, ReusedLUNewton
+    from alefsi.timedomain.newton import NewtonError, ReusedLUNewton
     dolfin.set_log_level(dolfin.LogLevel.WARNING)
     mesh = dolfin.UnitSquareMesh(24, 24)
     V = dolfin.FunctionSpace(mesh, "CG", 1)
@@ -66,7 +66,7 @@ def test_both_newtons_share_one_interface_and_one_answer():
     it below the tolerance, probe() never raises, failures are NewtonError with the reason."""
     dolfin = pytest.importorskip("dolfin")
     import ufl
-    from alefsi.newton import DolfinNewton, Newton, NewtonError, ReusedLUNewton
+    from alefsi.timedomain.newton import DolfinNewton, Newton, NewtonError, ReusedLUNewton
     dolfin.set_log_level(dolfin.LogLevel.ERROR)
     mesh = dolfin.UnitSquareMesh(16, 16)
     V = dolfin.FunctionSpace(mesh, "CG", 1)

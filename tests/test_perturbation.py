@@ -17,8 +17,8 @@ dolfin = pytest.importorskip("dolfin")
 
 import alefsi  # noqa: E402
 import theory  # noqa: E402
-from alefsi.case import Case, Numerics, preset  # noqa: E402
-from alefsi.perturbation import simulate_perturbation  # noqa: E402
+from alefsi.config.case import Case, Numerics, preset  # noqa: E402
+from alefsi.perturbation.solver import simulate_perturbation  # noqa: E402
 
 pytestmark = pytest.mark.dolfin
 ALEFSI = str(Path(sys.executable).parent / "alefsi")
@@ -102,7 +102,7 @@ def test_cli_perturbation_run_and_sweep(tmp_path):
     assert "--cycles does nothing with --method perturbation" in r.stderr
     s = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert s["method"] == "perturbation" and len(s["P1_sim"]) == len(s["Z"]) and "rmse_P1" in s["rmse"]
-    from alefsi import archive
+    from alefsi.data import archive
     red = archive.reduce_run_dir(tmp_path / "run")           # archives and figures read it as a run
     assert np.allclose(red.P1, s["P1_sim"])
     r = subprocess.run([ALEFSI, "sweep", "--Wo", "1,2", "--gamma", "1", "--preset", "tiny",
@@ -169,7 +169,7 @@ def test_a_sweep_on_one_mesh_does_not_grow_in_memory():
     the 2nd case and after the 8th may differ by allocator noise only."""
     import ctypes
     import gc
-    from alefsi.sweep import sweep
+    from alefsi.pipeline.sweep import sweep
     libc = ctypes.CDLL("libc.so.6")
 
     def rss_mb():
@@ -189,7 +189,7 @@ def test_a_sweep_on_two_processes_is_the_serial_sweep():
     """--jobs 2 shares the gamma values (meshes) between two spawned processes: the rows, their
     order and the profiles are the serial sweep's (the same operations per mesh; to round-off, not
     bit for bit: a CI run differed in the 15th digit, the theory's numbers as much as the FEM's)."""
-    from alefsi.sweep import COLUMNS, sweep
+    from alefsi.pipeline.sweep import COLUMNS, sweep
     num = preset("tiny")
     lines = []
     serial = sweep([1.0, 2.0], [0.5, 1.5], numerics=num, log=lambda m: None)

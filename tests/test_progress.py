@@ -9,8 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from alefsi.case import preset
-from alefsi.progress import SECONDS_PER_STEP, SETUP_SECONDS, Bar, estimate_seconds, eta_text, fmt_duration
+from alefsi.config.case import preset
+from alefsi.output.progress import SECONDS_PER_STEP, SETUP_SECONDS, Bar, estimate_seconds, eta_text, fmt_duration
 
 
 def test_durations_and_eta_text():
@@ -53,7 +53,7 @@ def test_estimates_are_the_documented_cost_per_step_times_the_steps():
 
 
 def _alefsi(*args):
-    code = ("import sys; from alefsi.cli import main; rc = main(sys.argv[1:]); "
+    code = ("import sys; from alefsi.cli.main import main; rc = main(sys.argv[1:]); "
             "assert 'dolfin' not in sys.modules, 'dolfin imported'; sys.exit(rc)")
     return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True)
 

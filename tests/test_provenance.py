@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from alefsi.case import Case, preset
-from alefsi.checkpoint import read_run_input, write_run_input
+from alefsi.config.case import Case, preset
+from alefsi.timedomain.checkpoint import read_run_input, write_run_input
 
 ROOT = Path(__file__).resolve().parents[1]
 ALEFSI = str(Path(sys.executable).parent / "alefsi")
@@ -62,27 +62,27 @@ def test_run_json_records_provenance_and_keeps_its_key(tmp_path):
 
 
 def test_git_commit_outside_a_checkout_is_none(tmp_path):
-    from alefsi.provenance import git_commit
+    from alefsi.output.provenance import git_commit
     assert git_commit(tmp_path) is None
 
 
 @pytest.mark.parametrize("mod", ["dolfin", "petsc4py.PETSc", "mpi4py.MPI"])
 def test_version_line_does_not_import_fenics(mod):
     """Nor initialise PETSc or MPI: under mpirun only rank 0 writes run.json."""
-    code = ("import sys; from alefsi.provenance import version_line, provenance; version_line(); "
+    code = ("import sys; from alefsi.output.provenance import version_line, provenance; version_line(); "
             f"provenance(); assert {mod!r} not in sys.modules")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
 
 
 def test_version_line_format_is_parseable():
-    from alefsi.provenance import version_line
+    from alefsi.output.provenance import version_line
     assert re.match(r"^alefsi \d+\.\d+\.\d+", version_line())
 
 
 def test_the_commit_is_read_from_packed_refs_and_git_is_not_run_under_mpirun(tmp_path, monkeypatch):
     """Under mpirun a fork of `git` hung the job: the commit is read from files, "dirty" is None."""
-    from alefsi.provenance import git_commit
+    from alefsi.output.provenance import git_commit
     git = lambda *a: subprocess.run(["git", "-C", str(tmp_path), *a], capture_output=True,  # noqa: E731
                                     text=True, check=True)
     git("init", "-q")

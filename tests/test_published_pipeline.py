@@ -15,7 +15,7 @@ import pytest
 dolfin = pytest.importorskip("dolfin")
 
 import alefsi  # noqa: E402
-from alefsi.case import Case, preset  # noqa: E402
+from alefsi.config.case import Case, preset  # noqa: E402
 
 pytestmark = pytest.mark.dolfin
 CASE = Case.paper(2.0, 1.0)
@@ -39,7 +39,7 @@ def test_paper_preset_has_the_published_settings():
 
 
 def test_mshr_in_metres_reproduces_the_published_mesh():
-    from alefsi.mesh import build_mesh
+    from alefsi.fem.mesh import build_mesh
     cm = build_mesh(CASE, preset("paper", resolution=200))
     assert (cm.mesh.num_cells(), cm.mesh.num_vertices()) == (15140, 7872)
     scaled = build_mesh(CASE, preset("paper", resolution=200, mshr_units="scaled"))
@@ -89,8 +89,8 @@ def test_projection_of_the_solid_target_changes_nothing():
 
 
 def test_slip_mesh_conditions_and_the_published_coupling_norm():
-    from alefsi.mesh import Ids
-    from alefsi.solver import FSISolver
+    from alefsi.fem.mesh import Ids
+    from alefsi.timedomain.solver import FSISolver
     num = preset("paper", **TINY)
     s = FSISolver(CASE, num)
     s.apply_initial_conditions()
@@ -124,8 +124,8 @@ def test_our_published_layout_reads_back_as_our_run(tiny_run):
     (the first spc of the spc + 1 files, as the published plotting script: steps N - spc .. N - 1)
     reduced from the files agrees with the same steps of our own series (500 stations and plain
     means over 500 heights vs 201 stations and exact height averages)."""
-    from alefsi import archive
-    from alefsi.sampling import first_harmonic
+    from alefsi.data import archive
+    from alefsi.fem.sampling import first_harmonic
     out, res = tiny_run
     spc = TINY["steps_per_cycle"]
     red = archive.reduce_published(out / "FSIGm1pt0Wo2", CASE.physical, steps_per_cycle=spc)

@@ -21,9 +21,9 @@ import pytest
 dolfin = pytest.importorskip("dolfin")
 
 import alefsi  # noqa: E402
-from alefsi.case import Case, preset  # noqa: E402
-from alefsi.checkpoint import CheckpointError, load_checkpoint, read_run_input  # noqa: E402
-from alefsi.solver import FSISolver, SolverError  # noqa: E402
+from alefsi.config.case import Case, preset  # noqa: E402
+from alefsi.timedomain.checkpoint import CheckpointError, load_checkpoint, read_run_input  # noqa: E402
+from alefsi.timedomain.solver import FSISolver, SolverError  # noqa: E402
 
 pytestmark = pytest.mark.dolfin
 CASE = Case.paper(2.0, 1.0)
@@ -117,7 +117,7 @@ def test_unrecoverable_step_fails_with_history_and_leaves_last_good_state(monkey
     case, num2 = read_run_input(run)
     assert num2 == num
     solver = FSISolver(case, num2)
-    from alefsi.checkpoint import run_key
+    from alefsi.timedomain.checkpoint import run_key
     step, state, arrays, info = load_checkpoint(run, run_key(case, num2), solver.state_sizes())
     assert step == 4 and arrays["P"].shape == (4, num.n_stations) and info["failed_step"] == 5
     assert np.load(run / "series.npz")["failed_step"] == 5
@@ -158,7 +158,7 @@ def test_resume_refuses_other_inputs(tmp_path):
         alefsi.simulate(CASE, preset("tiny", cycles=1, checkpoint_every=4), out=run, quiet=True,
                         resume=True)
     # a checkpoint of other inputs, and a damaged one, are refused
-    from alefsi.checkpoint import STATE_FIELDS, run_key, save_checkpoint
+    from alefsi.timedomain.checkpoint import STATE_FIELDS, run_key, save_checkpoint
     num = preset("tiny", cycles=1, checkpoint_every=4)
     sizes = FSISolver(CASE, num).state_sizes()
     state = {f: np.zeros(sizes[f]) for f in STATE_FIELDS}

@@ -11,7 +11,7 @@ import pytest
 
 dolfin = pytest.importorskip("dolfin")
 
-from alefsi.cli import main  # noqa: E402
+from alefsi.cli.main import main  # noqa: E402
 from theory.params import paper_physical  # noqa: E402
 
 pytestmark = pytest.mark.dolfin
@@ -110,7 +110,7 @@ def test_a_device_with_a_thicker_layer(tmp_path):
 
 
 def test_a_failure_in_setup_is_one_line_and_written_to_run_log(tmp_path, monkeypatch, capsys):
-    from alefsi.solver import FSISolver
+    from alefsi.timedomain.solver import FSISolver
 
     def boom(self):
         raise RuntimeError("boom in the probe")
@@ -138,7 +138,7 @@ def test_a_beta_beyond_the_solver_fails_instead_of_converging_at_once(tmp_path, 
 
 
 def test_a_failed_simulation_of_reproduce_is_exit_1_and_one_line(tmp_path, monkeypatch, capsys):
-    from alefsi.solver import FSISolver
+    from alefsi.timedomain.solver import FSISolver
 
     def boom(self):
         raise RuntimeError("boom in the probe")

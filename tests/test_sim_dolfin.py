@@ -11,7 +11,7 @@ import pytest
 dolfin = pytest.importorskip("dolfin")
 
 import alefsi  # noqa: E402
-from alefsi.case import Case, Numerics, preset  # noqa: E402
+from alefsi.config.case import Case, Numerics, preset  # noqa: E402
 
 pytestmark = pytest.mark.dolfin
 
@@ -31,7 +31,7 @@ def _eval_tensor(expr):
 
 @pytest.mark.parametrize("law", ["neohookean", "svk"])
 def test_material_law_reduces_to_linear_elasticity(law):
-    from alefsi.forms import neo_hookean_S, svk_S
+    from alefsi.fem.forms import neo_hookean_S, svk_S
     mu, nu = 1.3, 0.45
     lam = 2 * mu * nu / (1 - 2 * nu)
     K = lam + 2 * mu / 3
@@ -56,8 +56,8 @@ def test_material_law_reduces_to_linear_elasticity(law):
 
 # --------------------------------------------------------------------------- sampling operator
 def test_sampling_operators_exact_for_linear_fields():
-    from alefsi.mesh import build_mesh
-    from alefsi.sampling import Sampler
+    from alefsi.fem.mesh import build_mesh
+    from alefsi.fem.sampling import Sampler
     case = Case.from_dimensionless(1.0, 1.0, eps_f=0.1)
     num = Numerics(mesh="structured", nz=20, ny_fluid=3, ny_solid=2, n_stations=11)
     cm = build_mesh(case, num)
@@ -81,7 +81,7 @@ def test_sampling_operators_exact_for_linear_fields():
 
 
 def test_mesh_ids_and_conformity():
-    from alefsi.mesh import Ids, build_mesh
+    from alefsi.fem.mesh import Ids, build_mesh
     case = Case.from_dimensionless(1.0, 1.0, eps_f=0.1)
     cm = build_mesh(case, Numerics(mesh="structured", nz=10, ny_fluid=3, ny_solid=2))
     ds = dolfin.Measure("ds", domain=cm.mesh, subdomain_data=cm.facets)
@@ -97,7 +97,7 @@ def test_mesh_ids_and_conformity():
 
 
 def test_mshr_mesh_conforms():
-    from alefsi.mesh import Ids, build_mesh
+    from alefsi.fem.mesh import Ids, build_mesh
     case = Case.from_dimensionless(1.0, 1.0, eps_f=0.2)
     cm = build_mesh(case, Numerics(mesh="mshr", resolution=20))
     dS = dolfin.Measure("dS", domain=cm.mesh, subdomain_data=cm.facets)
@@ -110,7 +110,7 @@ def test_rigid_wall_limit_is_womersley_flow_first_order_in_time():
 
     Backward Euler is first order: the complex relative error |Q0a/f0 - 1| measured 0.024 (40
     steps/cycle) and 0.011 (80), spatial floor ~0.001 at ny_fluid = 8."""
-    from alefsi.sampling import first_harmonic
+    from alefsi.fem.sampling import first_harmonic
     Wo = 2.0
     case = Case.from_dimensionless(Wo, 1e-4, beta=1e-6, eps_f=0.1)      # p0 = 1 mu omega
     f0 = f0_womersley(Wo)
@@ -151,7 +151,7 @@ def test_quasi_static_inflation():
 
 # --------------------------------------------------------------------------- failure handling
 def test_coupling_failure_raises_solver_error(tmp_path):
-    from alefsi.solver import SolverError
+    from alefsi.timedomain.solver import SolverError
     case = Case.paper(2.0, 1.0)
     num = preset("tiny", coupling_max_iter=1, coupling_rtol=1e-14, coupling_atol=1e-14)
     with pytest.raises(SolverError) as exc:
@@ -164,7 +164,7 @@ def test_coupling_failure_raises_solver_error(tmp_path):
 # --------------------------------------------------------------------------- CLI and outputs
 def test_cli_simulate_writes_run_directory(tmp_path, capsys):
     import json
-    from alefsi.cli import main
+    from alefsi.cli.main import main
     out = tmp_path / "run"
     rc = main(["simulate", "--Wo", "2", "--gamma", "1", "--preset", "tiny", "--cycles", "1",
                "--xdmf-phases", "0,3.1416", "--out", str(out), "--quiet", "--no-compare"])
@@ -206,7 +206,7 @@ def test_stop_criterion_ends_run_after_two_cycles():
 def test_graded_structured_mesh():
     """grade_z / grade_y: same topology, ends refined by (1 - a)/(1 + a) against the middle, exact
     domain, interface rows kept at y = h0, all boundary ids present."""
-    from alefsi.mesh import build_mesh, grade
+    from alefsi.fem.mesh import build_mesh, grade
     case = Case.from_dimensionless(1.0, 1.0, eps_f=0.1)
     a = 0.5
     num = Numerics(mesh="structured", nz=40, ny_fluid=6, ny_solid=2, grade_z=a, grade_y=a)

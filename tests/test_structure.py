@@ -79,7 +79,7 @@ def _cycles(graph):
 def test_no_import_cycles():
     graph = _graph()
     assert len(graph) > 20                          # the scan found the modules
-    assert "alefsi.solver" in graph["alefsi.timeloop"]
+    assert "alefsi.timedomain.solver" in graph["alefsi.timedomain.loop"]
     assert _cycles(graph) == []
 
 

@@ -1,8 +1,8 @@
 """Resolution warnings are issued before any mesh is built, with the numbers that triggered them."""
 import pytest
 
-from alefsi.case import Case, preset
-from alefsi.validate import ResolutionWarning, resolution_warnings, warn_resolution
+from alefsi.config.case import Case, preset
+from alefsi.config.validate import ResolutionWarning, resolution_warnings, warn_resolution
 
 
 def test_presets_on_paper_cases_are_quiet():

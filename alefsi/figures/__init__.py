@@ -54,8 +54,8 @@ def module(n: int):
 
 def _compute(case, num, run_dir, quiet: bool) -> None:
     """Run into run_dir; a run killed earlier (checkpoint.npz of the same inputs) is resumed."""
-    from ..checkpoint import CHECKPOINT, CheckpointError
-    from ..timeloop import simulate              # dolfin only now
+    from alefsi.timedomain.checkpoint import CHECKPOINT, CheckpointError
+    from alefsi.timedomain.loop import simulate              # dolfin only now
     if (Path(run_dir) / CHECKPOINT).exists():
         try:
             simulate(case, num, out=run_dir, quiet=quiet, resume=True)
@@ -72,7 +72,7 @@ def _compute(case, num, run_dir, quiet: bool) -> None:
 def _simulate_one(Wo: float, gamma: float, preset_name: str, solid: str, run_dir: str,
                   quiet: bool) -> str:
     """One cached run (a top-level function so that a process pool can call it)."""
-    from ..case import Case, preset
+    from alefsi.config.case import Case, preset
     _compute(Case.paper(Wo, gamma), preset(preset_name, solid=solid), run_dir, quiet)
     return run_dir
 
@@ -82,7 +82,7 @@ class RunCache:
 
     def __init__(self, root, preset: str = "fast", progress=True, label: str = "reproduce",
                  solid: str = None, jobs: int = 1):
-        from ..case import preset as _preset
+        from alefsi.config.case import preset as _preset
         self.root = Path(root)
         self.jobs = jobs                  # processes for the simulations and the perturbation grids
         self.preset = preset
@@ -93,14 +93,14 @@ class RunCache:
         self.computed, self.reused = [], []
 
     def key(self, Wo: float, gamma: float):
-        from ..case import Case, preset
+        from alefsi.config.case import Case, preset
         case = Case.paper(Wo, gamma)
         num = self.numerics()
-        from ..checkpoint import run_key          # the same key a run directory's run.json holds
+        from alefsi.timedomain.checkpoint import run_key          # the same key a run directory's run.json holds
         return case, num, run_key(case, num)[:16]
 
     def numerics(self):
-        from ..case import preset
+        from alefsi.config.case import preset
         num = preset(self.preset)
         return num if num.solid == self.solid else num.with_(solid=self.solid)
 
@@ -128,7 +128,7 @@ class RunCache:
         """Compute every missing run of `cases`, `jobs` at a time in separate processes, with a line
         per finished simulation (percentage, elapsed, ETA)."""
         import time
-        from ..progress import eta_text
+        from alefsi.output.progress import eta_text
         todo, cached = self.plan(cases)
         for c in cached:
             self._note(self.run_dir(*c), False)
@@ -184,7 +184,7 @@ class RunCache:
 
 def perturbation_grid(runs, Wos, gammas, beta: float = 0.0034, eps=None, profiles: bool = False,
                       **overrides) -> list:
-    """Rows of alefsi.sweep (perturbation FEM, the cache's preset and solid law, Numerics fields
+    """Rows of alefsi.pipeline.sweep (perturbation FEM, the cache's preset and solid law, Numerics fields
     replaced by `overrides`) for the grid, cached as a CSV in the run cache (keyed by the grid and
     the numerics); computed when missing (runs.jobs processes).  profiles=True: each row also carries its streaming
     pressure profile (Z_profile, P1_profile) from the cached sweep_profiles.npz."""
@@ -192,7 +192,7 @@ def perturbation_grid(runs, Wos, gammas, beta: float = 0.0034, eps=None, profile
     import hashlib
     import json as _json
     import numpy as np
-    from ..sweep import COLUMNS, sweep, write
+    from alefsi.pipeline.sweep import COLUMNS, sweep, write
     num = runs.numerics().with_(**overrides)
     key = hashlib.sha256(_json.dumps({"Wo": list(map(float, Wos)), "gamma": list(map(float, gammas)),
                                       "beta": beta, "eps": eps, "numerics": num.as_dict()},
@@ -221,7 +221,7 @@ def perturbation_grid(runs, Wos, gammas, beta: float = 0.0034, eps=None, profile
 def load_run(d) -> dict:
     """summary.json (with its arrays as numpy) merged with series.npz of one run directory."""
     import numpy as np
-    from ..io import read_json
+    from alefsi.output.rundir import read_json
     d = Path(d)
     try:
         s = read_json(d / "summary.json", "a finished run of the figure cache")

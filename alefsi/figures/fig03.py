@@ -35,7 +35,7 @@ def render(spec: dict, runs, out_dir) -> list:
     pert, rows = spec.get("perturbation"), []
     if runs is not None and pert:
         from theory.params import paper_eps
-        from . import perturbation_grid
+        from alefsi.figures import perturbation_grid
         rows = perturbation_grid(runs, pert["Wos"], G, eps=float(paper_eps(g)), profiles=True)
     for c, W in zip(COLORS, t["profile_Wo"]):
         r = theory.streaming(W, g, th, vth, nz=201, variant=variant(spec))

@@ -43,7 +43,7 @@ def _panel(a, rows, key, title, log, name, norm):
 
 
 def render(spec: dict, runs, out_dir) -> list:
-    from . import perturbation_grid
+    from alefsi.figures import perturbation_grid
     m = spec["map"]
     fig, ax = subplots(1, 3, width=3.0, height=2.6)
     log = SeriesLog()

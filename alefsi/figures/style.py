@@ -1,7 +1,7 @@
 """One look for every figure, and one way to save it (PNG + PDF + CSV of every plotted series).
 
 Legends go outside the axes (`legend_outside`), so they never cover data; every file is written to
-a temp file and renamed (alefsi.io), so a failed save leaves nothing half-written.
+a temp file and renamed (alefsi.output.rundir), so a failed save leaves nothing half-written.
 """
 from __future__ import annotations
 
@@ -42,7 +42,7 @@ class SeriesLog:
             self.rows.append((panel, label, kind, float(a), float(b)))
 
     def write(self, path: Path):
-        from ..io import write_bytes_atomic
+        from alefsi.output.rundir import write_bytes_atomic
         buf = io.StringIO(newline="")
         w = csv.writer(buf)
         w.writerow(["panel", "series", "kind", "x", "y"])
@@ -60,7 +60,7 @@ def legend_outside(ax, **kw):
 
 def save_figure(fig, path) -> Path:
     """fig as one file (format from the suffix), atomically."""
-    from ..io import write_bytes_atomic
+    from alefsi.output.rundir import write_bytes_atomic
     path = Path(path)
     buf = io.BytesIO()
     with plt.rc_context(RC):
@@ -71,7 +71,7 @@ def save_figure(fig, path) -> Path:
 
 
 def save(fig, out_dir, name: str, log: SeriesLog) -> list:
-    from ..io import write_bytes_atomic
+    from alefsi.output.rundir import write_bytes_atomic
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = []

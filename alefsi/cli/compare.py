@@ -1,0 +1,121 @@
+"""`alefsi compare` and `alefsi archive`: the command handlers (parsers in alefsi.cli).
+
+compare: an archive (published-layout folder, our run folder or a bundle) against the theory and,
+optionally, another run; the case of a published-layout folder comes from `--case WO GAMMA` (the
+paper's dimensional case) or from the dimensional flags (any device).  Every path is checked
+before any work.  archive: a checksummed bundle of a finished run; an existing bundle is replaced
+only with --overwrite.  No dolfin import.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from alefsi.errors import CLIError
+
+__all__ = ["cmd_compare", "cmd_archive"]
+
+
+def _physical(args):
+    """The PhysicalCase of --case or of the dimensional flags (None if neither)."""
+    from . import inputs
+    from .dimensional import given_dimensional, physical_case
+    dims = given_dimensional(args) + (["--nu"] if getattr(args, "nu", None) is not None else [])
+    if args.case is not None:
+        if dims:
+            raise CLIError(f"--case takes the paper's dimensional case: drop {' '.join(dims)}")
+        inputs.finite_positive("--case WO", args.case[0])
+        inputs.finite_positive("--case GAMMA", args.case[1])
+        from theory.params import paper_physical
+        return paper_physical(*args.case)
+    if dims and not given_dimensional(args):
+        raise CLIError("--nu alone is not a device: give the dimensional flags (--h0 --b0 --l ...) "
+                       "or --case WO GAMMA")
+    return physical_case(args)
+
+
+def _groups(red, pc):
+    from theory.params import Dimensionless
+    if pc is not None:
+        return pc.dimensionless()
+    meta = (red.meta.get("case") or {}).get("dimensionless")
+    if not meta:
+        raise CLIError("this archive carries no case: give --case WO GAMMA or the dimensional flags")
+    return Dimensionless(**{k: meta[k] for k in ("Wo", "gamma", "beta", "nu", "eps_f", "eps_s",
+                                                 "control")})
+
+
+def _label(path) -> str:
+    """A short name for a table column or a legend: the folder or file name, not the whole path."""
+    p = Path(path)
+    return p.name or str(p)
+
+
+def _table(src, red, d, others) -> None:
+    from alefsi.data import compare
+    print(f"archive {src} ({red.meta.get('layout')}): {red.Z.size} stations; "
+          f"Wo={d.Wo:.4g} gamma={d.gamma:.4g} beta={d.beta:.4g}")
+    cols = [name for name, _ in others]
+    diffs = [compare.differences(red, o) for _, o in others]
+    print("| RMS difference | " + " | ".join(f"vs {c}" for c in cols) + " |")
+    print("|---|" + "---|" * len(cols))
+    for key in diffs[0]:
+        vals = [dd[key] for dd in diffs]
+        if all(v is None for v in vals):
+            continue                                  # a quantity neither side has
+        print(f"| {key} | " + " | ".join("-" if v is None else f"{v:.4g}" for v in vals) + " |")
+
+
+def cmd_compare(args) -> int:
+    from alefsi.data import archive
+    from alefsi.data import compare
+    from . import inputs
+    src = inputs.input_path(args.archive, "archive")
+    if args.against is not None:
+        inputs.input_path(args.against, "--against")
+    if args.plot is not None:
+        if Path(args.plot).suffix.lower() not in (".png", ".pdf", ".svg"):
+            raise CLIError(f"--plot {args.plot}: give a .png, .pdf or .svg file")
+        inputs.output_file(args.plot, "--plot")
+    pc = _physical(args)
+    published = src.is_dir() and not (src / "summary.json").exists() and not (src / "run.json").exists()
+    if args.steps_per_cycle is not None and not published:
+        raise CLIError("--steps-per-cycle is for a published-layout folder only (a run folder or a "
+                       "bundle knows its own)")
+    red = archive.load_any(src, pc=pc, steps_per_cycle=args.steps_per_cycle)
+    d = _groups(red, pc)
+    others = [("theory", compare.theory_reduced(d, red.Z, Y=red.Y))]
+    if args.against:
+        others.append((_label(args.against), archive.load_any(args.against)))
+    _table(src, red, d, others)
+    if args.plot:
+        _plot(args.plot, red, _label(src), others)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _plot(path, red, name, others) -> None:
+    from alefsi.figures.style import legend_outside, save_figure, subplots
+    fig, ax = subplots(1, 3, width=3.0)
+    panels = [("P1", r"$\langle P\rangle/\beta$"), ("UY1", r"$\langle U_Y\rangle/\beta$"),
+              ("UZ1", r"$\langle U_Z\rangle/\beta$")]
+    for a, (key, lab) in zip(ax[0], panels):
+        a.plot(red.Z, getattr(red, key), "k.", ms=2, label=name)
+        for other, o in others:
+            a.plot(o.Z, getattr(o, key), label=other)
+        a.set_xlabel("$Z$")
+        a.set_ylabel(lab)
+    legend_outside(ax[0, -1])
+    save_figure(fig, path)
+
+
+def cmd_archive(args) -> int:
+    from alefsi.data import archive
+    from . import inputs
+    d = inputs.input_path(args.run_dir, "run folder", kind="dir")
+    if not (d / "summary.json").exists():
+        how = " (it has a checkpoint: finish it with `alefsi simulate --resume`)" \
+            if (d / "checkpoint.npz").exists() else ""
+        raise CLIError(f"{d} is not a finished run folder (no summary.json){how}")
+    out = inputs.output_file(args.out or d / "bundle.zip", "--out", overwrite=args.overwrite)
+    print(archive.write_bundle(d, out))
+    return 0

@@ -1,0 +1,62 @@
+"""How the `alefsi` command reports a failure: one line on stderr and an exit code, never a traceback
+for a user's mistake.
+
+    exit 2   bad input: a usage error (argparse, CLIError), a validated value out of range
+             (ValueError: the dataclasses name the parameter), a file or folder that cannot be read
+             or written (OSError: the file is named), a run folder that would be overwritten
+    exit 1   a run that failed (reported by the command itself, details in its run.log), or an
+             unexpected internal error (a bug: one line, the traceback with ALEFSI_TRACEBACK=1)
+    exit 130 interrupted (Ctrl-C)
+`OneLineParser` makes argparse's own errors one line too (the usage is one `--help` away).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from alefsi.errors import CLIError, RunExistsError
+
+__all__ = ["OneLineParser", "report", "TRACEBACK_ENV"]
+
+TRACEBACK_ENV = "ALEFSI_TRACEBACK"
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse with a one-line error: 'alefsi simulate: error: ... (see alefsi simulate --help)'."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _os_message(exc: OSError) -> str:
+    name = exc.filename if exc.filename is not None else ""
+    other = f" -> {exc.filename2}" if getattr(exc, "filename2", None) else ""
+    why = exc.strerror or str(exc)
+    return f"{name}{other}: {why}" if name else why
+
+
+def report(exc: BaseException) -> int:
+    """Print one line for `exc` and return the exit code (re-raises SystemExit)."""
+    if isinstance(exc, SystemExit):
+        raise exc
+    if os.environ.get(TRACEBACK_ENV) and not isinstance(exc, (CLIError, KeyboardInterrupt)):
+        raise exc
+    if isinstance(exc, BrokenPipeError):           # e.g. `alefsi ... | head`
+        try:
+            sys.stderr.close()
+        except OSError:
+            pass
+        return 0
+    if isinstance(exc, KeyboardInterrupt):
+        print("alefsi: interrupted", file=sys.stderr)
+        return 130
+    if isinstance(exc, (CLIError, ValueError, RunExistsError)):
+        print(f"alefsi: error: {exc}", file=sys.stderr)
+        return 2
+    if isinstance(exc, OSError):
+        print(f"alefsi: error: {_os_message(exc)}", file=sys.stderr)
+        return 2
+    print(f"alefsi: internal error (a bug, please report it with the output of `alefsi --version`): "
+          f"{type(exc).__name__}: {exc}; set {TRACEBACK_ENV}=1 for the traceback", file=sys.stderr)
+    return 1

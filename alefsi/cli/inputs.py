@@ -1,0 +1,201 @@
+"""Checks of a user's inputs before any work is done, in the CLI's flag names.
+
+Every failure is a CLIError (the CLI prints one line and exits with 2) that names the flag or the
+file and says what is wrong:
+
+  files and folders   output_dir / output_file (create missing parents, refuse a file where a folder
+                      is meant and the reverse, try a real write: permissions, read-only file
+                      systems), input_path;
+  physics ranges      finite_positive, open_unit (eps, beta in (0, 1)), poisson;
+  processes           jobs_count (--jobs >= 1; a warning beyond the usable cores);
+  flags an option ignores   ignored_flags (a table: which flag needs which option value);
+  messages            flag_message: a validated dataclass's message with its field names replaced
+                      by the flags that set them.
+No dolfin import; nothing here writes except the probe files it removes at once.
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from alefsi.errors import CLIError
+
+__all__ = ["output_dir", "output_file", "input_path", "finite_positive", "open_unit", "poisson",
+           "nonnegative", "jobs_count", "ignored_flags", "IGNORED_UNLESS", "flag_message", "fmt", "parse_range"]
+
+
+def fmt(v) -> str:
+    """A value as the user typed it (numbers with %g, arrays by their first offending entry)."""
+    if isinstance(v, (float, np.floating)):
+        return f"{float(v):g}"
+    return repr(v) if isinstance(v, str) else str(v)
+
+
+# --------------------------------------------------------------------------- files and folders
+def _probe_write(folder: Path, what: str) -> None:
+    """Create and remove a file in `folder`: the only test that sees permissions, read-only file
+    systems and root's special cases alike."""
+    try:
+        fd, name = tempfile.mkstemp(prefix=".alefsi-probe-", dir=str(folder))
+    except OSError as exc:
+        raise CLIError(f"{what}: cannot write in {folder} ({exc.strerror or exc})") from None
+    os.close(fd)
+    os.unlink(name)
+
+
+def output_dir(path, flag: str) -> Path:
+    """A folder to write into: created (with parents) when missing; must not be a file."""
+    p = Path(path)
+    what = f"{flag} {p}"
+    if p.exists() and not p.is_dir():
+        raise CLIError(f"{what} is a file, not a folder")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CLIError(f"{what}: cannot create the folder ({exc.strerror or exc})") from None
+    _probe_write(p, what)
+    return p
+
+
+def output_file(path, flag: str, *, overwrite: bool | None = None) -> Path:
+    """A file to write: its folder is created when missing; a folder at `path` is refused.
+
+    overwrite=False refuses an existing file (the message names the flag that allows it)."""
+    p = Path(path)
+    what = f"{flag} {p}"
+    if p.is_dir():
+        raise CLIError(f"{what} is a folder: give a file name (for example {p / 'out'}.<ext>)")
+    if overwrite is False and p.exists():
+        raise CLIError(f"{what} exists: give --overwrite to replace it")
+    parent = p.parent
+    if parent.exists() and not parent.is_dir():
+        raise CLIError(f"{what}: {parent} is a file, not a folder")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CLIError(f"{what}: cannot create the folder {parent} ({exc.strerror or exc})") from None
+    _probe_write(parent, what)
+    return p
+
+
+def input_path(path, what: str, *, kind: str = "any") -> Path:
+    """An existing path; kind 'file' or 'dir' also checks which."""
+    p = Path(path)
+    if not p.exists():
+        raise CLIError(f"{what} {p} does not exist")
+    if kind == "file" and not p.is_file():
+        raise CLIError(f"{what} {p} is a folder, not a file")
+    if kind == "dir" and not p.is_dir():
+        raise CLIError(f"{what} {p} is a file, not a folder")
+    if not os.access(p, os.R_OK):
+        raise CLIError(f"{what} {p} is not readable (permission denied)")
+    return p
+
+
+# --------------------------------------------------------------------------- physics ranges
+def _first_bad(values, bad):
+    arr = np.atleast_1d(np.asarray(values, dtype=float))
+    hit = np.flatnonzero(bad(arr))
+    return None if hit.size == 0 else float(arr[hit[0]])
+
+
+def finite_positive(flag: str, values) -> None:
+    v = _first_bad(values, lambda a: ~np.isfinite(a) | (a <= 0))
+    if v is not None:
+        raise CLIError(f"{flag} must be finite and > 0 (got {fmt(v)})")
+
+
+def nonnegative(flag: str, values) -> None:
+    v = _first_bad(values, lambda a: ~np.isfinite(a) | (a < 0))
+    if v is not None:
+        raise CLIError(f"{flag} must be finite and >= 0 (got {fmt(v)})")
+
+
+def open_unit(flag: str, value, meaning: str = "") -> None:
+    """value in the open interval (0, 1)."""
+    v = float(value)
+    if not (math.isfinite(v) and 0.0 < v < 1.0):
+        raise CLIError(f"{flag} must lie in (0, 1){' (' + meaning + ')' if meaning else ''} "
+                       f"(got {fmt(v)})")
+
+
+def jobs_count(jobs: int, flag: str = "--jobs") -> None:
+    """A process count: >= 1; more than the usable cores is allowed but said (each process then
+    runs slower, and the work is not done sooner)."""
+    import sys
+    if jobs < 1:
+        raise CLIError(f"{flag} must be >= 1 (got {jobs})")
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    if cores and jobs > cores:
+        print(f"alefsi: warning: {flag} {jobs} is more than the {cores} usable cores of this machine",
+              file=sys.stderr)
+
+
+def poisson(flag: str, value) -> None:
+    v = float(value)
+    if not (math.isfinite(v) and 0.0 <= v < 0.5):
+        raise CLIError(f"{flag} (Poisson ratio) must lie in [0, 0.5) (got {fmt(v)})")
+
+
+# --------------------------------------------------------------------------- ignored flags
+# Numerics field -> (the field it depends on, the values under which it is used, what to use instead)
+IGNORED_UNLESS = {
+    "resolution": ("mesh", ("mshr",), "the structured mesh is set by --nz, --ny-fluid, --ny-solid"),
+    "nz": ("mesh", ("structured",), "the mshr mesh is set by --resolution"),
+    "ny_fluid": ("mesh", ("structured",), "the mshr mesh is set by --resolution"),
+    "ny_solid": ("mesh", ("structured",), "the mshr mesh is set by --resolution"),
+    "grade_z": ("mesh", ("structured",), "mshr meshes are not graded"),
+    "grade_y": ("mesh", ("structured",), "mshr meshes are not graded"),
+    "lu_method": ("newton", ("reuse-lu",), "the faithful Newton uses dolfin's default LU"),
+}
+
+
+def ignored_flags(given: dict, numerics, flag_of: dict, implied: dict | None = None) -> None:
+    """Refuse a flag the user gave that the chosen options ignore.
+
+    given: Numerics field -> value the user passed; numerics: the resulting Numerics; flag_of:
+    field -> CLI flag; implied: field -> the flag that implied its value (--resolution: mshr)."""
+    implied = implied or {}
+    for name, (dep, values, instead) in IGNORED_UNLESS.items():
+        if name in given and getattr(numerics, dep) not in values:
+            how = ("given" if dep in given else f"implied by {implied[dep]}" if dep in implied
+                   else "of the preset")
+            raise CLIError(f"{flag_of[name]} is ignored with {flag_of.get(dep, dep)} "
+                           f"{getattr(numerics, dep)} ({how}): {instead}; drop {flag_of[name]} "
+                           f"or choose {flag_of.get(dep, dep)} {' or '.join(values)}")
+
+
+# --------------------------------------------------------------------------- messages
+def flag_message(message: str, flag_of: dict) -> str:
+    """A validated dataclass's message with the field name that starts it replaced by the CLI flag
+    that sets it, e.g. 'n_stations must be an integer >= 2' -> '--stations must be ...'."""
+    m = re.match(r"[A-Za-z_][A-Za-z0-9_]*", message)
+    if m and m.group(0) in flag_of:
+        return flag_of[m.group(0)] + message[m.end():]
+    return message
+
+
+def parse_range(text: str, flag: str = ""):
+    """'x' -> [x];  'a:b:n' -> n points from a to b (inclusive);  'a,b,c' -> list.  `flag`: the
+    option's name for the message."""
+    import numpy as np
+    try:
+        if ":" in text:
+            parts = text.split(":")
+            if len(parts) != 3:
+                raise ValueError
+            a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
+            if n < 1:
+                raise ValueError
+            return np.linspace(a, b, n)
+        if "," in text:
+            return np.array([float(t) for t in text.split(",")])
+        return np.array([float(text)])
+    except ValueError:
+        raise CLIError(f"{flag + ': ' if flag else ''}cannot read {text!r}: use a number, a list "
+                       f"'a,b,c' or a range 'start:stop:count'") from None

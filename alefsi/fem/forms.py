@@ -1,0 +1,223 @@
+"""Weak forms of the ALE-FSI model (paper Sec. "Computational model and simulation approach").
+
+Kinematic frames (Kamensky's notation): y is the static reference mesh, x = y + uhat the spatial
+(deformed) mesh, X the material frame of the solid (= y, since the mesh follows the solid).
+    grad_x(f) = grad_y(f) . inv(grad_y x),   det_dxdy = det(grad_y x).
+Every residual is posed on the reference domain; each piece has a name and R_fs is their sum.
+
+The pieces are functions of UFL expressions.  The time derivatives -- the fluid acceleration
+dv/dt|_y, the mesh velocity vhat = duhat/dt|_y -- and the solid displacement u_s are arguments,
+not built here, so one set of forms serves every time scheme (alefsi.timedomain.schemes: the coefficient set
+of the time-domain runs) and the frequency-domain solves (where d/dt is a multiplication by i).
+The time step enters only the stabilisation parameter tau_M (`dt_stab`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import ufl
+from ufl import Identity, Jacobian, det, dot, grad, inner, inv, sqrt, sym, tr
+
+from .mesh import Ids
+
+__all__ = ["neo_hookean_S", "svk_S", "mesh_motion_S", "solid_S", "Kinematics", "Material",
+           "Measures", "fluid_residual", "fluid_sum", "solid_residual", "mesh_residual", "FSIForms",
+           "time_domain_forms"]
+
+
+# --------------------------------------------------------------------------- material laws
+def _I1_plane_strain(C):
+    """First invariant of the 3x3 right Cauchy-Green tensor with unit out-of-plane stretch."""
+    return tr(C) + 1.0
+
+
+def neo_hookean_S(F, mu, K):
+    """eq:2nd piola stress: S = mu J^{-2/3} (I - I1/3 C^{-1}) + K J (J-1) C^{-1}, plane strain."""
+    d = F.ufl_shape[0]
+    J = det(F)
+    C = F.T * F
+    Cinv = inv(C)
+    return mu * J ** (-2.0 / 3.0) * (Identity(d) - _I1_plane_strain(C) / 3.0 * Cinv) \
+        + K * J * (J - 1.0) * Cinv
+
+
+def svk_S(F, mu, lam):
+    """St Venant-Kirchhoff: S = lambda tr(E) I + 2 mu E, E = (C - I)/2."""
+    d = F.ufl_shape[0]
+    E = 0.5 * (F.T * F - Identity(d))
+    return lam * tr(E) * Identity(d) + 2.0 * mu * E
+
+
+def mesh_motion_S(F_hat):
+    """Fictitious mesh elasticity: S_hat = K tr(E) I + 2 mu (E - tr(E)/3 I), K = mu = det(F_hat)^-3."""
+    d = F_hat.ufl_shape[0]
+    E = 0.5 * (F_hat.T * F_hat - Identity(d))
+    K = mu = det(F_hat) ** (-3)
+    return K * tr(E) * Identity(d) + 2.0 * mu * (E - tr(E) / 3.0 * Identity(d))
+
+
+def solid_S(law: str, F, mu, lam, K):
+    if law == "neohookean":
+        return neo_hookean_S(F, mu, K)
+    if law == "svk":
+        return svk_S(F, mu, lam)
+    raise ValueError(f"solid law must be 'neohookean' or 'svk' (got {law!r})")
+
+
+# --------------------------------------------------------------------------- ingredients
+class Kinematics:
+    """The ALE map y -> x = y + uhat and the operators of the spatial frame."""
+
+    def __init__(self, uhat):
+        d = uhat.ufl_shape[0]
+        self.I = Identity(d)
+        self.dxdy = self.I + grad(uhat)          # grad_y x = F_hat
+        self.det_dxdy = det(self.dxdy)
+        self.dydx = inv(self.dxdy)
+
+    def grad_x(self, f):
+        return dot(grad(f), self.dydx)
+
+    def div_x(self, f):
+        return tr(self.grad_x(f))
+
+    def nanson(self, n_y):
+        """n_x dGamma_x / dGamma_y = det(F_hat) F_hat^{-T} n_y (Nanson's formula)."""
+        return self.det_dxdy * dot(self.dydx.T, n_y)
+
+
+@dataclass(frozen=True)
+class Material:
+    """Material constants of the case (dolfin Constants, scaled units) and the solid law."""
+    rho_f: object
+    mu_f: object
+    rho_s: object
+    mu_s: object
+    lam_s: object
+    K_s: object
+    C_I: object          # inverse-estimate constant of the stabilisation
+    law: str
+
+    @classmethod
+    def of(cls, case, numerics) -> "Material":
+        import dolfin
+        c = dolfin.Constant
+        return cls(rho_f=c(case.rho_f), mu_f=c(case.mu_f), rho_s=c(case.rho_s), mu_s=c(case.mu_s),
+                   lam_s=c(case.lambda_s), K_s=c(case.K_s), C_I=c(numerics.C_I), law=numerics.solid)
+
+
+@dataclass(frozen=True)
+class Measures:
+    """Integration measures of the reference domain (alefsi.fem.mesh.Ids) and its outward normal."""
+    dx_f: object
+    dx_s: object
+    ds_in: object
+    ds_out: object
+    n_y: object
+    domain: object       # the UFL domain (for the reference-cell Jacobian of the metric)
+
+    @classmethod
+    def of(cls, cm) -> "Measures":
+        import dolfin
+        dx = dolfin.Measure("dx", domain=cm.mesh, subdomain_data=cm.cells)
+        ds = dolfin.Measure("ds", domain=cm.mesh, subdomain_data=cm.facets)
+        return cls(dx_f=dx(Ids.FLUID), dx_s=dx(Ids.SOLID), ds_in=ds(Ids.INLET),
+                   ds_out=ds(Ids.OUTLET), n_y=dolfin.FacetNormal(cm.mesh),
+                   domain=cm.mesh.ufl_domain())
+
+
+# --------------------------------------------------------------------------- residual pieces
+def fluid_residual(kin: Kinematics, mat: Material, dm: Measures, v, p, dvdt, vhat, w, q, p_in,
+                   dt_stab) -> dict:
+    """Named pieces of the fluid residual on the reference domain (eq:weak fluid + stabilisation).
+
+    v, p: velocity and pressure; dvdt = dv/dt|_y, vhat = duhat/dt|_y (the mesh velocity); w, q the
+    test functions; p_in the inlet pressure; dt_stab the time step inside tau_M."""
+    rho_f, mu_f = mat.rho_f, mat.mu_f
+    grad_x, div_x, I, det_dxdy = kin.grad_x, kin.div_x, kin.I, kin.det_dxdy
+    v_adv = v - vhat                            # convective velocity relative to the mesh
+    DvDt = dvdt + dot(grad_x(v), v_adv)         # material acceleration in the ALE frame
+    sigma_f = 2.0 * mu_f * sym(grad_x(v)) - p * I
+
+    galerkin = (rho_f * dot(DvDt, w) + inner(sigma_f, grad_x(w)) + q * div_x(v)) * det_dxdy * dm.dx_f
+
+    # stabilisation (Bazilevs-Takizawa-Tezduyar), deformed-mesh metric G = dxi/dx^T dxi/dx
+    dxi_dx = inv(Jacobian(dm.domain)) * kin.dydx
+    G = dxi_dx.T * dxi_dx
+    nu_f = mu_f / rho_f
+    tau_M = 1.0 / sqrt(4.0 / dt_stab ** 2 + dot(v_adv, G * v_adv) + mat.C_I * nu_f ** 2 * inner(G, G))
+    tau_C = 1.0 / (tau_M * tr(G))
+    # strong momentum residual; div_x(viscous stress) vanishes for P1 on piecewise-affine x
+    r_M = rho_f * DvDt + grad_x(p)
+    supg_pspg = inner(tau_M * r_M, dot(grad_x(w), v_adv) + grad_x(q) / rho_f) * det_dxdy * dm.dx_f
+    lsic = tau_C * rho_f * div_x(v) * div_x(w) * det_dxdy * dm.dx_f
+
+    # boundary terms with Nanson's formula: backflow at the outlet, inlet traction p_in n_x
+    nanson = kin.nanson(dm.n_y)
+    a_n = dot(v_adv, nanson)
+    a_n_minus = 0.5 * (a_n - abs(a_n))
+    backflow = -rho_f * a_n_minus * dot(v, w) * dm.ds_out
+    inlet_traction = p_in * dot(nanson, w) * dm.ds_in
+    return {"galerkin": galerkin, "supg_pspg": supg_pspg, "lsic": lsic, "backflow": backflow,
+            "inlet_traction": inlet_traction}
+
+
+def solid_residual(mat: Material, dm: Measures, u_s, dvdt, w):
+    """eq:weak solid: rho_s dv/dt|_X . w + F S : grad_X w on the solid (X = y there)."""
+    grad_X, dX = grad, dm.dx_s
+    F = Identity(u_s.ufl_shape[0]) + grad_X(u_s)
+    S = solid_S(mat.law, F, mat.mu_s, mat.lam_s, mat.K_s)
+    return (mat.rho_s * dot(dvdt, w) + inner(F * S, grad_X(w))) * dX
+
+
+def mesh_residual(dm: Measures, uhat, w_m):
+    """Jacobian-stiffened fictitious elasticity of the mesh on the fluid region (test function w_m)."""
+    F_hat = Identity(uhat.ufl_shape[0]) + grad(uhat)
+    return inner(F_hat * mesh_motion_S(F_hat), grad(w_m)) * dm.dx_f
+
+
+def fluid_sum(pieces: dict, backflow: bool = True):
+    """The fluid residual: the sum of its named pieces (the outlet backflow term unless backflow is
+    False)."""
+    R = pieces["galerkin"] + pieces["supg_pspg"] + pieces["lsic"]
+    if backflow:
+        R = R + pieces["backflow"]
+    return R + pieces["inlet_traction"]
+
+
+# --------------------------------------------------------------------------- the time-domain forms
+@dataclass
+class FSIForms:
+    R_fs: object          # fluid-structure residual (unknown vp)
+    J_fs: object
+    R_mesh: object        # mesh-motion residual (unknown uhat)
+    J_mesh: object
+    inlet_load: object    # the inlet-traction piece alone (the scale of the residuals)
+
+
+def time_domain_forms(cm, case, numerics, W, Vm, levels: dict, a, dt, p_in) -> FSIForms:
+    """R_fs = Galerkin + SUPG/PSPG + LSIC + backflow + inlet traction + solid (eq:fluid-solid residual);
+    R_mesh = fictitious elasticity on the fluid region (solid region set by Dirichlet values).
+
+    levels: the Functions "vp", "vp_old", "vp_old2", "uhat", "uhat_old", "uhat_old2" (t_{n+1}, t_n,
+    t_{n-1}); a = (a0, a1, a2) the scheme's coefficients (dolfin Constants, set per step):
+    d/dt|_y f ~ (a0 f^{n+1} + a1 f^n + a2 f^{n-1}) / dt, and the solid's u_s from the same
+    coefficients (alefsi.timedomain.schemes)."""
+    import dolfin
+    from alefsi.timedomain.schemes import solid_displacement, time_derivative
+    mat, dm = Material.of(case, numerics), Measures.of(cm)
+    v, p = ufl.split(levels["vp"])
+    v_n, _ = ufl.split(levels["vp_old"])
+    v_nm1, _ = ufl.split(levels["vp_old2"])
+    uhat, uhat_n, uhat_nm1 = levels["uhat"], levels["uhat_old"], levels["uhat_old2"]
+    w, q = dolfin.TestFunctions(W)
+
+    dvdt = time_derivative(a, dt, v, v_n, v_nm1)            # fluid acceleration dv/dt|_y
+    vhat = time_derivative(a, dt, uhat, uhat_n, uhat_nm1)   # mesh velocity dx/dt|_y
+    u_s = solid_displacement(a, dt, v, uhat_n, uhat_nm1)     # v = du_s/dt|_X, same scheme
+
+    fluid = fluid_residual(Kinematics(uhat), mat, dm, v, p, dvdt, vhat, w, q, p_in, dt)
+    R_fs = fluid_sum(fluid, numerics.backflow) + solid_residual(mat, dm, u_s, dvdt, w)
+    R_mesh = mesh_residual(dm, uhat, dolfin.TestFunction(Vm))
+    return FSIForms(R_fs=R_fs, J_fs=dolfin.derivative(R_fs, levels["vp"]), R_mesh=R_mesh,
+                    J_mesh=dolfin.derivative(R_mesh, uhat), inlet_load=fluid["inlet_traction"])

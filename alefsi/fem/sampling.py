@@ -1,0 +1,173 @@
+"""Precomputed sampling operators (scipy.sparse) and cycle reductions.
+
+A sampling operator is a sparse matrix M with `M @ values` giving values at stations, where `values`
+are the local dof values (`Sampler.values(f)`; serial: `f.vector().get_local()`).  They are built once
+from the dof coordinates of the space (P1: barycentric weights inside the cell that contains the
+point), so a step costs a few sparse mat-vecs, not Python point evaluations.  Under MPI each point
+belongs to the lowest rank whose cells contain it; the partial results are summed over ranks.
+
+Height-averaged pressure at station Z: (1/h0) int_0^h0 p(Z, y) dy along the vertical line of the
+REFERENCE domain (exact for P1: 2-point Gauss between edge crossings).  The mesh moves by O(beta h0), and dp/dy = O(eps^2),
+so the difference from the average over the deformed height is O(beta eps^2), far below the RMSEs.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+__all__ = ["point_operator", "line_average_operator", "Sampler", "cycle_mean", "first_harmonic"]
+
+
+def _locate(mesh, pts):
+    """Local cell containing each point, -1 where this rank has none (or another rank owns it)."""
+    import dolfin
+    from .parallel import Par
+    par = Par(mesh.mpi_comm())
+    tree = mesh.bounding_box_tree()
+    cells = np.full(len(pts), -1, dtype=np.int64)
+    for i, (z, y) in enumerate(pts):
+        c = tree.compute_first_entity_collision(dolfin.Point(float(z), float(y)))
+        if c < mesh.num_cells():
+            cells[i] = c
+    owner = par.min_array(np.where(cells >= 0, par.rank, par.size).astype(np.int64))
+    if np.any(owner == par.size):
+        z, y = pts[int(np.argmax(owner == par.size))]
+        raise RuntimeError(f"sampling point ({z:.6g}, {y:.6g}) lies outside the mesh")
+    cells[owner != par.rank] = -1
+    return cells
+
+
+def point_operator(space, ncols, pts, cells=None):
+    """Sparse (npts x local dofs) matrix evaluating the P1 (sub)space `space` at points `pts`
+    (rows of points owned by another rank are zero)."""
+    mesh = space.mesh()
+    if cells is None:
+        cells = _locate(mesh, pts)
+    dm = space.dofmap()
+    xy, cv = mesh.coordinates(), mesh.cells()
+    pts = np.asarray(pts, dtype=float).reshape(-1, 2)
+    rows = np.nonzero(np.asarray(cells) >= 0)[0]
+    c = np.asarray(cells)[rows]
+    uc, inv = np.unique(c, return_inverse=True)
+    cd = np.array([dm.cell_dofs(int(k)) for k in uc], dtype=np.int64).reshape(len(uc), 3 if
+                                                                                 len(uc) == 0 else -1)
+    if cd.shape[1] != 3:
+        raise ValueError("point_operator expects a scalar P1 (sub)space on triangles")
+    dofs = cd[inv]                                  # P1: local dof j sits at the cell's vertex j
+    X = xy[cv[c]]                                   # (n, 3, 2) vertices of each point's cell
+    x, y = pts[rows, 0], pts[rows, 1]
+    (x1, y1), (x2, y2), (x3, y3) = X[:, 0].T, X[:, 1].T, X[:, 2].T
+    det = (y2 - y3) * (x1 - x3) + (x3 - x2) * (y1 - y3)
+    l1 = ((y2 - y3) * (x - x3) + (x3 - x2) * (y - y3)) / det
+    l2 = ((y3 - y1) * (x - x3) + (x1 - x3) * (y - y3)) / det
+    lam = np.column_stack([l1, l2, 1.0 - l1 - l2])  # barycentric coordinates
+    return sp.csr_matrix((lam.ravel(), (np.repeat(rows, 3), dofs.ravel())), shape=(len(pts), ncols))
+
+
+def _edges(mesh):
+    """(za, zb, ya, yb) of every local edge (built once per call of line_average_operator)."""
+    xy = mesh.coordinates()
+    mesh.init(1, 0)
+    ev = np.array(mesh.topology()(1, 0)(), dtype=np.int64).reshape(-1, 2)
+    return xy[ev[:, 0], 0], xy[ev[:, 1], 0], xy[ev[:, 0], 1], xy[ev[:, 1], 1]
+
+
+def _crossings(mesh, z, y0, y1, edges=None):
+    """Sorted y of the points where the vertical line x[0] = z crosses mesh edges, in [y0, y1]."""
+    za, zb, ya, yb = _edges(mesh) if edges is None else edges
+    lo, hi = np.minimum(za, zb), np.maximum(za, zb)
+    hit = (lo <= z) & (z <= hi)
+    ys = [y0, y1]
+    flat = hit & (hi - lo <= 1e-14 * max(1.0, abs(z)))           # vertical edges on the line
+    ys += list(ya[flat]) + list(yb[flat])
+    sl = hit & ~flat
+    s_ = (z - za[sl]) / (zb[sl] - za[sl])
+    ys += list(ya[sl] + s_ * (yb[sl] - ya[sl]))
+    from .parallel import Par
+    ys = Par(mesh.mpi_comm()).allgather_concat(np.array(ys, dtype=float))   # crossings on every rank
+    ys = np.unique(np.clip(ys, y0, y1))
+    keep = np.concatenate([[True], np.diff(ys) > 1e-12 * (y1 - y0)])
+    return ys[keep]
+
+
+def line_average_operator(space, ncols, Zs, y0, y1):
+    """Sparse (nZ x ndofs): (1/(y1-y0)) int_y0^y1 f(Z, y) dy, exact for P1 (2-point Gauss on each
+    piece between the crossings of the line with mesh edges)."""
+    mesh = space.mesh()
+    g = np.array([-1.0, 1.0]) / np.sqrt(3.0)
+    rows, pts, wts = [], [], []
+    mesh_edges = _edges(mesh)
+    for k, z in enumerate(Zs):
+        edges = _crossings(mesh, z, y0, y1, mesh_edges)
+        mid, half = 0.5 * (edges[1:] + edges[:-1]), 0.5 * (edges[1:] - edges[:-1])
+        ys = (mid[:, None] + half[:, None] * g[None, :]).ravel()
+        pts += [(z, y) for y in ys]
+        wts += list(np.repeat(half, 2) / (y1 - y0))
+        rows += [k] * len(ys)
+    P = point_operator(space, ncols, np.array(pts))
+    R = sp.csr_matrix((wts, (rows, np.arange(len(pts)))), shape=(len(Zs), len(pts)))
+    return (R @ P).tocsr()
+
+
+class Sampler:
+    """Station operators for the reduced time series (built once)."""
+
+    def __init__(self, cm, W, Vm, n_stations: int):
+        """Time-domain spaces: (v, p) in W, the mesh displacement in Vm."""
+        wc = len(W.dofmap().tabulate_local_to_global_dofs())
+        mc = len(Vm.dofmap().tabulate_local_to_global_dofs())
+        self._build(cm, n_stations, W.sub(1), W.sub(0).sub(0), (Vm.sub(0), Vm.sub(1)), wc, mc)
+
+    @classmethod
+    def monolithic(cls, cm, M, n_stations: int) -> "Sampler":
+        """One space M = (v, p, uhat) (alefsi.perturbation.solver): every operator acts on its vector."""
+        self = cls.__new__(cls)
+        mc = len(M.dofmap().tabulate_local_to_global_dofs())
+        self._build(cm, n_stations, M.sub(1), M.sub(0).sub(0), (M.sub(2).sub(0), M.sub(2).sub(1)),
+                    mc, mc)
+        return self
+
+    def _build(self, cm, n_stations, p_space, vz_space, u_spaces, vp_cols, u_cols) -> None:
+        l, h0 = cm.length, cm.h0
+        tol = 1e-9 * l
+        self.Z = np.linspace(0.0, 1.0, n_stations)
+        zs = np.clip(self.Z * l, tol, l - tol)
+        from .parallel import Par
+        self.par = Par(cm.mesh.mpi_comm())
+        # columns: every local dof, owned and ghost (serial: all dofs)
+        self.P_avg = line_average_operator(p_space, vp_cols, zs, 0.0, h0)
+        self.Q_ends = h0 * line_average_operator(vz_space, vp_cols, np.array([tol, l - tol]), 0.0, h0)
+        ipts = np.column_stack([zs, np.full_like(zs, h0)])
+        self.Uz = point_operator(u_spaces[0], u_cols, ipts)
+        self.Uy = point_operator(u_spaces[1], u_cols, ipts)
+
+    def values(self, function):
+        """Local dof values (owned and ghost) of a Function: the argument of the methods below."""
+        return self.par.local_values(function)
+
+    def pressure(self, vp_values):
+        return self.par.sum(self.P_avg @ vp_values)
+
+    def flow_rates(self, vp_values):
+        return self.par.sum(self.Q_ends @ vp_values)
+
+    def interface(self, uhat_values):
+        return self.par.sum(self.Uy @ uhat_values), self.par.sum(self.Uz @ uhat_values)
+
+
+# --------------------------------------------------------------------------- reductions
+def cycle_mean(series: np.ndarray, steps_per_cycle: int, cycle: int = -1) -> np.ndarray:
+    """Mean over one cycle of samples taken at t_n = n dt, n = 1..N (rectangle rule on the period)."""
+    n = series.shape[0] // steps_per_cycle
+    c = n + cycle if cycle < 0 else cycle
+    if not 0 <= c < n:
+        raise ValueError(f"cycle {cycle} not available ({n} complete cycles)")
+    return series[c * steps_per_cycle:(c + 1) * steps_per_cycle].mean(axis=0)
+
+
+def first_harmonic(series: np.ndarray, times: np.ndarray, steps_per_cycle: int) -> np.ndarray:
+    """Complex amplitude A over the last cycle with series ~ Re[A e^{iT}]: A = (1/pi) int f e^{-iT} dT."""
+    s = series[-steps_per_cycle:]
+    T = times[-steps_per_cycle:]
+    e = np.exp(-1j * T)
+    return 2.0 * np.tensordot(e, s, axes=(0, 0)) / steps_per_cycle

@@ -1,0 +1,104 @@
+"""The reduced results of a run and the format of summary.json (one place).
+
+Scalings: P = p/p0 (height-averaged over the reference line), U = u/(beta h0) at y = h0,
+Q = q l mu_f/(p0 h0^3); P1_sim = <P>/beta over the last cycle, P0_sim the complex first harmonic
+of P (P ~ Re[P0 e^{iT}]), UY1_sim = <U_Y>/beta = <u_y>/(beta^2 h0).  No dolfin import here.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from alefsi.fem.sampling import cycle_mean, first_harmonic
+
+__all__ = ["RunResult", "reduce_series", "build_summary", "reduced_arrays", "SCALINGS"]
+
+SCALINGS = {"P": "p/p0 (height-averaged over the reference line)",
+            "U": "u/(beta h0) at y = h0", "Q": "q l mu_f/(p0 h0^3)",
+            "P1_sim": "<P>/(beta p0), last cycle", "UY1_sim": "<u_y>/(beta^2 h0)",
+            "Q1_in_sim": "<q>/(beta p0 h0^3/(l mu_f)) at the inlet, last cycle (theory: <Q1>)",
+            "si": "the same arrays in Pa, m, m^2/s per unit width; <q> also in uL/min per mm of "
+                  "width (cases given in physical units)"}
+
+
+@dataclass
+class RunResult:
+    """Reduced results of one run (scalings: SCALINGS)."""
+    run_dir: Optional[Path]
+    summary: dict
+    Z: np.ndarray
+    times: np.ndarray            # t_n = n dt (scaled time = phase T)
+    P: np.ndarray                # (n_steps, n_stations) height-averaged pressure / p0
+    UY: np.ndarray               # (n_steps, n_stations) interface u_y / (beta h0)
+    UZ: np.ndarray
+    Q_in: np.ndarray             # (n_steps,)
+    Q_out: np.ndarray
+    P1_sim: np.ndarray = field(default=None)     # <P>/(beta p0) over the last cycle
+    P0_sim: np.ndarray = field(default=None)     # complex first harmonic of P/p0 (P ~ Re[P0 e^{iT}])
+    UY1_sim: np.ndarray = field(default=None)    # <u_y>/(beta^2 h0) = <U_Y>/beta
+    UZ1_sim: np.ndarray = field(default=None)
+    UY_T0: np.ndarray = field(default=None)      # U_Y at T = 0 (end of the last cycle)
+    UZ_T0: np.ndarray = field(default=None)
+    steps_per_cycle: int = 0
+
+
+def reduce_series(series: dict, times, Z, steps_per_cycle: int, beta: float, run_dir=None) -> RunResult:
+    """Cycle means and first harmonics of the last cycle of the sampled series."""
+    spc = steps_per_cycle
+    r = RunResult(run_dir=run_dir, summary={}, Z=Z, times=times, P=series["P"], UY=series["UY"],
+                  UZ=series["UZ"], Q_in=series["Q_in"], Q_out=series["Q_out"], steps_per_cycle=spc)
+    r.P1_sim = cycle_mean(r.P, spc) / beta
+    r.P0_sim = first_harmonic(r.P, times, spc)
+    r.UY1_sim = cycle_mean(r.UY, spc) / beta
+    r.UZ1_sim = cycle_mean(r.UZ, spc) / beta
+    r.UY_T0, r.UZ_T0 = r.UY[-1].copy(), r.UZ[-1].copy()
+    return r
+
+
+def _harmonic_pair(x, times, spc) -> list:
+    return list(np.array([first_harmonic(x, times, spc)]).view(float))
+
+
+def build_summary(result: RunResult, *, case, numerics, key: str, mesh: dict, run: dict,
+                  series: dict, solver: dict) -> dict:
+    """summary.json of a time-domain run.
+
+    run: bookkeeping (steps, warnings, cycles_completed, stopped_early, cycle_change_P, timings,
+    resumed_from_step, checkpoints_written, recoveries, min_det_F); series: the sampled iteration
+    counts; solver: factorizations, residual_scale, residual_roundoff_floor."""
+    from .provenance import provenance
+    its = series["coupling_its"]
+    N = run["steps"]
+    return {
+        "method": "time", "case": case.metadata(), "numerics": numerics.as_dict(), "key": key,
+        "mesh": mesh, "provenance": provenance(), **run,
+        "wall_per_step_s": run["loop_time_s"] / N,
+        "iterations": {"coupling_total": int(its.sum()), "coupling_max": int(its.max()),
+                       "coupling_mean": float(its.mean()),
+                       "newton_fs_total": int(series["newton_fs"].sum()),
+                       "newton_mesh_total": int(series["newton_mesh"].sum())},
+        "scheme": numerics.scheme, "newton": numerics.newton, **solver,
+        **reduced_arrays(result, case),
+    }
+
+
+def reduced_arrays(result: RunResult, case) -> dict:
+    """The reduced arrays of summary.json, the same for every method (figures, compare, archive)."""
+    from alefsi.cli.dimensional import si_summary
+    spc, times = result.steps_per_cycle, result.times
+    q_in_h, q_out_h = (_harmonic_pair(q, times, spc) for q in (result.Q_in, result.Q_out))
+    # the rectified flux <Q>/beta (compare the theory's <Q1>) through the clamped, fixed inlet and
+    # outlet cross-sections (the mesh does not move there: reference = spatial section)
+    q1_in, q1_out = (float(cycle_mean(q, spc)) / case.beta for q in (result.Q_in, result.Q_out))
+    return {
+        "scalings": SCALINGS,
+        "Z": result.Z, "P1_sim": result.P1_sim, "P0_sim_re": result.P0_sim.real,
+        "P0_sim_im": result.P0_sim.imag, "UY1_sim": result.UY1_sim, "UZ1_sim": result.UZ1_sim,
+        "UY_T0_sim": result.UY_T0, "UZ_T0_sim": result.UZ_T0,
+        "Q_in_harmonic": q_in_h, "Q_out_harmonic": q_out_h, "Q1_in_sim": q1_in, "Q1_out_sim": q1_out,
+        # the same in SI units (a case given in physical units only; else None)
+        "si": si_summary(case, result, q_in_h, q_out_h, q1_in, q1_out),
+    }

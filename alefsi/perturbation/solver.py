@@ -1,0 +1,391 @@
+"""The O(beta) perturbation FEM: the periodic primary state and the streaming mean from the same
+ALE-FSI forms as the time-domain runs, without time stepping (issue 12).
+
+Unknowns w = (v, p, uhat) on the whole reference mesh, one mixed P1 space M.  Rows:
+  v rows      fluid momentum (alefsi.fem.forms.fluid_residual: ALE Navier-Stokes, SUPG/PSPG, LSIC, outlet
+              backflow, inlet traction) on the fluid + solid momentum (forms.solid_residual with
+              u_s = uhat) on the solid;
+  p rows      continuity (+ PSPG) on the fluid; p = 0 at solid vertices off the interface;
+  uhat rows   mesh motion (forms.mesh_residual) at fluid vertices; at every solid vertex (interface
+              included) the kinematic relation v = duhat/dt, node by node: what the time-domain runs
+              impose as the Dirichlet data u_s of their mesh problem;
+  Dirichlet   v = 0 on the walls, uhat = 0 on bottom/inlet/outlet (or only the normal component,
+              mesh_bc="slip") and on the clamped solid sides; p = p_in on the inlet for "dirichlet-p".
+The residual R(w, wdot; p_in) is the time-domain residual with d/dt as an argument (the time step
+enters only tau_M: numerics.dt, equal to the time-domain run compared with).  With p_in = p0 cos T:
+  order beta    (A + i B) w1hat = -b,  A = dR/dw, B = dR/dwdot at rest, b the inlet load at p0;
+                w1(T) = Re[w1hat e^{iT}], wdot1(T) = Re[i w1hat e^{iT}];
+  order beta^2  A <w2> = -<R2>, <R2> the cycle mean of the quadratic part of R at w1(T), evaluated for
+                every term, the outlet backflow Min(a.n, 0) v included, as
+                    <R2> = (1/M) sum_j R(s w1(T_j), s wdot1(T_j); s p0 cos T_j) / s^2,
+                T_j = 2 pi j/M, M = 8: the linear part averages to zero exactly, so does the cubic
+                part (frequencies 1 and 3), homogeneous quadratic pieces are exact, and the quartic
+                part leaves O(s^2) (s = 1e-2: ~1e-9 relative; the nonlinearity at the true amplitude is
+                O(beta)).
+No time-discretisation and no transient error: the difference from the theory is the lubrication
+approximation (and the discretisation in space); the difference from a time-domain run is its O(beta^2)
+content and its time-stepping and transient error.  The mean is the mean at fixed REFERENCE points
+(what the time-domain sampling and the published scripts report); at fixed spatial points it differs
+by <uhat . grad p> (summary: P1_spatial_sim).  Serial only.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from alefsi.config.case import Case, Numerics, preset
+
+__all__ = ["PerturbationSolver", "Perturbation", "simulate_perturbation", "N_PHASES", "AMPLITUDE"]
+
+N_PHASES = 8          # phases of the cycle mean of the quadratic part
+AMPLITUDE = 1e-2      # s: the state at which the quadratic part is sampled, relative to w1
+
+
+@dataclass
+class Perturbation:
+    """The two solutions as dof vectors of M (scaled units) and the sampled reductions."""
+    w1: np.ndarray          # complex: w1(T) = Re[w1 e^{iT}]
+    w2: np.ndarray          # real: the cycle mean <w2> at reference points
+    p_in: tuple             # (complex amplitude, mean) of the inlet pressure (scaled units)
+    timings: dict
+
+
+def _csr(A) -> sp.csr_matrix:
+    import dolfin
+    m = dolfin.as_backend_type(A).mat()
+    indptr, indices, data = m.getValuesCSR()
+    return sp.csr_matrix((data, indices, indptr), shape=m.getSize())
+
+
+def _vec(b) -> np.ndarray:
+    return b.get_local().copy()
+
+
+def _solve_real(M: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
+    """A real sparse system by scipy's SuperLU, as the complex one.  (PETSc's SuperLU through
+    petsc4py was 10 % faster but kept 20-30 MB per factorisation after every object was destroyed:
+    a 192-case sweep grew to 24 GB and was killed.)"""
+    return _solve_complex(M.tocsc(), rhs)
+
+
+def _solve_complex(M: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
+    """The complex first-order system by scipy's SuperLU (the real 2x2 block form through PETSc
+    was 2-3x slower)."""
+    return spla.splu(M, options={"SymmetricMode": True, "DiagPivotThresh": 0.01}).solve(rhs)
+
+
+class PerturbationSolver:
+    """Mesh, space, forms, conditions and the two linear solves of one mesh; `set_case` changes the
+    material constants and the load without recompiling (a sweep over Wo at fixed gamma and eps)."""
+
+    def __init__(self, case: Case, numerics: Numerics):
+        import dolfin
+        from alefsi.fem.mesh import build_mesh
+        from alefsi.fem.parallel import Par
+        if dolfin.MPI.size(dolfin.MPI.comm_world) > 1:
+            raise ValueError("the perturbation method is serial: run it without mpirun")
+        dolfin.set_log_level(dolfin.LogLevel.WARNING)
+        self.num = numerics
+        self.fcp = {"quadrature_degree": numerics.quadrature_degree, "optimize": True}
+        self.cm = build_mesh(case, numerics)
+        self.par = Par(self.cm.mesh.mpi_comm())
+        cell = self.cm.mesh.ufl_cell()
+        V_el = dolfin.VectorElement("CG", cell, 1)
+        Q_el = dolfin.FiniteElement("CG", cell, 1)
+        self.M = dolfin.FunctionSpace(self.cm.mesh, dolfin.MixedElement([V_el, Q_el, V_el]))
+        self.w, self.wdot = dolfin.Function(self.M), dolfin.Function(self.M)
+        self.p_in = dolfin.Constant(0.0)
+        self._forms(case)
+        self._rows(case)
+        self.set_case(case)
+
+    # ------------------------------------------------------------------ set-up
+    def _forms(self, case) -> None:
+        import dolfin
+        import ufl
+        from alefsi.fem.forms import (Kinematics, Material, Measures, fluid_residual, fluid_sum, mesh_residual,
+                            solid_residual)
+        self.mat, dm = Material.of(case, self.num), Measures.of(self.cm)
+        v, p, uhat = ufl.split(self.w)
+        dvdt, _, vhat = ufl.split(self.wdot)
+        w, q, w_m = dolfin.TestFunctions(self.M)
+        dt_stab = dolfin.Constant(self.num.dt)
+        fl = fluid_residual(Kinematics(uhat), self.mat, dm, v, p, dvdt, vhat, w, q, self.p_in, dt_stab)
+        fluid = fluid_sum(fl, self.num.backflow)
+        solid, mesh = solid_residual(self.mat, dm, uhat, dvdt, w), mesh_residual(dm, uhat, w_m)
+        R = fluid + solid + mesh
+        self.R = dolfin.Form(R, form_compiler_parameters=self.fcp)
+        # the inflow rate int_inlet v.(-n) as a linear functional of w (flow control)
+        self._inflow_form = dolfin.derivative(dolfin.dot(v, -dm.n_y) * dm.ds_in, self.w)
+        # the three blocks of R, for the decomposition of the mean forcing (mean_parts)
+        self.R_parts = {name: dolfin.Form(f, form_compiler_parameters=self.fcp)
+                        for name, f in (("fluid", fluid), ("solid", solid), ("mesh", mesh))}
+        self.A_form = dolfin.Form(dolfin.derivative(R, self.w), form_compiler_parameters=self.fcp)
+        self.B_form = dolfin.Form(dolfin.derivative(R, self.wdot), form_compiler_parameters=self.fcp)
+
+    def _rows(self, case) -> None:
+        """Dirichlet rows (and their values per unit p_in) and the kinematic rows of the solid."""
+        import dolfin
+        from alefsi.fem.mesh import Ids
+        M, cm = self.M, self.cm
+        h0, tol = case.h0, 1e-8 * (case.h0 + case.b0)
+        zero, zero2 = dolfin.Constant(0.0), dolfin.Constant((0.0, 0.0))
+        V, Q, U = M.sub(0), M.sub(1), M.sub(2)
+        bcs = [dolfin.DirichletBC(V, zero2, cm.facets, i)
+               for i in (Ids.BOTTOM, Ids.SOLID_LEFT, Ids.SOLID_RIGHT, Ids.SOLID_TOP)]
+        bcs.append(dolfin.DirichletBC(Q, zero, dolfin.CompiledSubDomain("x[1] > h0 + tol", h0=h0, tol=tol),
+                                      "pointwise"))
+        bcs += [dolfin.DirichletBC(U, zero2, cm.facets, i)
+                for i in (Ids.SOLID_LEFT, Ids.SOLID_RIGHT, Ids.SOLID_TOP)]
+        if self.num.mesh_bc == "slip":
+            bcs += [dolfin.DirichletBC(U.sub(1), zero, cm.facets, Ids.BOTTOM)]
+            bcs += [dolfin.DirichletBC(U.sub(0), zero, cm.facets, i) for i in (Ids.INLET, Ids.OUTLET)]
+        else:
+            bcs += [dolfin.DirichletBC(U, zero2, cm.facets, i) for i in (Ids.BOTTOM, Ids.INLET, Ids.OUTLET)]
+        rows = set()
+        for bc in bcs:
+            rows.update(bc.get_boundary_values())
+        self.inlet_rows = np.zeros(0, dtype=np.int64)       # p = p_in rows (per unit p_in: value 1)
+        if self.num.inlet == "dirichlet-p":
+            inlet = dolfin.DirichletBC(Q, dolfin.Constant(1.0), cm.facets, Ids.INLET)
+            self.inlet_rows = np.array(sorted(inlet.get_boundary_values()), dtype=np.int64)
+            rows.update(self.inlet_rows.tolist())
+        X = M.tabulate_dof_coordinates().reshape(-1, 2)
+        kin_u, kin_v = [], []                      # uhat row i <-> the velocity dof at its vertex
+        for c in (0, 1):
+            u_dofs = np.asarray(U.sub(c).dofmap().dofs())
+            v_dofs = np.asarray(V.sub(c).dofmap().dofs())
+            solid = u_dofs[X[u_dofs, 1] > h0 - tol]
+            solid = solid[~np.isin(solid, list(rows))]          # clamped sides: Dirichlet instead
+            by_xy = {tuple(X[d]): d for d in v_dofs}
+            kin_u += list(solid)
+            kin_v += [by_xy[tuple(X[d])] for d in solid]
+        self.kin_u, self.kin_v = np.array(kin_u, dtype=np.int64), np.array(kin_v, dtype=np.int64)
+        self.bc_rows = np.array(sorted(rows), dtype=np.int64)
+        n = M.dim()
+        keep = np.ones(n)
+        keep[self.bc_rows] = 0.0
+        keep[self.kin_u] = 0.0
+        self._keep = sp.diags(keep)
+        self._K_A = sp.csr_matrix((np.ones(len(self.kin_u)), (self.kin_u, self.kin_v)), shape=(n, n))
+        self._K_B = sp.csr_matrix((-np.ones(len(self.kin_u)), (self.kin_u, self.kin_u)), shape=(n, n))
+        self._I_bc = sp.csr_matrix((np.ones(len(self.bc_rows)), (self.bc_rows, self.bc_rows)), shape=(n, n))
+
+    def set_case(self, case: Case) -> None:
+        """Material constants and load of `case` (same mesh: same l, h0, b0)."""
+        for name, c in (("length", self.cm.length), ("b0", self.cm.b0)):
+            if abs(getattr(case, name) - c) > 1e-12 * max(c, 1.0):
+                raise ValueError(f"set_case: {name} {getattr(case, name)!r} differs from the mesh's {c!r}")
+        self.case = case
+        m = self.mat
+        for const, value in ((m.rho_f, case.rho_f), (m.mu_f, case.mu_f), (m.rho_s, case.rho_s),
+                             (m.mu_s, case.mu_s), (m.lam_s, case.lambda_s), (m.K_s, case.K_s)):
+            const.assign(value)
+
+    # ------------------------------------------------------------------ the two problems
+    def _residual(self, w, wdot, p_in: float, form=None) -> np.ndarray:
+        import dolfin
+        self.w.vector().set_local(w)
+        self.w.vector().apply("insert")
+        self.wdot.vector().set_local(wdot)
+        self.wdot.vector().apply("insert")
+        self.p_in.assign(p_in)
+        return _vec(dolfin.assemble(self.R if form is None else form))
+
+    def mean_forcing(self, w1, form=None, p_hat=None) -> np.ndarray:
+        """<R2> of the whole residual (or of one of its blocks, `form`) at the primary state w1 with
+        the inlet pressure Re[p_hat e^{iT}] (default p0)."""
+        s, n = AMPLITUDE, self.M.dim()
+        p_hat = complex(self.case.p0) if p_hat is None else p_hat
+        R2 = np.zeros(n)
+        for j in range(N_PHASES):
+            T = 2 * math.pi * j / N_PHASES
+            e = np.exp(1j * T)
+            R2 += self._residual(s * np.real(w1 * e), s * np.real(1j * w1 * e),
+                                 s * float(np.real(p_hat * e)), form)
+        return R2 / (N_PHASES * s ** 2)
+
+    def mean_parts(self, w1) -> dict:
+        """The cycle mean <w2> split by the block of the residual whose quadratic part drives it
+        (fluid: advection, ALE geometry, stabilisation, backflow, inlet; solid: the material law's
+        second order; mesh: the mesh-motion law's): the mean problem is linear in its forcing, so
+        the parts add up to <w2> (pressure control)."""
+        if self.case.control != "pressure":
+            raise ValueError("mean_parts: pressure control only")
+        A, _, _ = self.operators()
+        L2 = self._keep @ A + self._K_A + self._I_bc
+        return {name: _solve_real(L2, -(self._keep @ self.mean_forcing(w1, form)))
+                for name, form in self.R_parts.items()}
+
+    def operators(self):
+        """(A, B, b): the Jacobians at rest (no load) and the inlet load vector at p_in = p0."""
+        import dolfin
+        n = self.M.dim()
+        self.inflow = _vec(dolfin.assemble(self._inflow_form))
+        self.w.vector().zero()
+        self.wdot.vector().zero()
+        self.p_in.assign(0.0)
+        if not hasattr(self, "_tensors"):
+            # assembled into the same two matrices every time: a matrix read by getValuesCSR is
+            # never freed (petsc4py 3.18), so fresh ones grew a sweep by ~11 MB each
+            self._tensors = (dolfin.PETScMatrix(), dolfin.PETScMatrix())
+        A = _csr(dolfin.assemble(self.A_form, tensor=self._tensors[0]))
+        B = _csr(dolfin.assemble(self.B_form, tensor=self._tensors[1]))
+        b = self._residual(np.zeros(n), np.zeros(n), self.case.p0)
+        return A, B, b
+
+    def solve(self) -> Perturbation:
+        """Both orders.  Pressure control: p_in = p0 cos T.  Flow control (Appendix B): the inlet
+        pressure is the unknown that makes the inlet flow rate q0 cos T (first order) and zero on
+        average (the mean): a scalar Lagrange multiplier, one extra back-solve per order."""
+        t0 = time.perf_counter()
+        A, B, b = self.operators()
+        t1 = time.perf_counter()
+        keep, flow = self._keep, self.case.control == "flow"
+        unit = -(keep @ b) / self.case.p0                    # the load per unit inlet pressure
+        unit[self.inlet_rows] = 1.0                          # p = p_in on the inlet rows
+        # order beta: rows of A + iB replaced by the Dirichlet and kinematic rows
+        L1 = (keep @ (A + 1j * B) + self._K_A + 1j * self._K_B + self._I_bc).tocsc()
+        x1 = _solve_complex(L1, unit.astype(complex))        # the response to p_in = e^{iT}
+        p_hat = self.case.q0 / (self.inflow @ x1) if flow else complex(self.case.p0)
+        w1 = p_hat * x1
+        t2 = time.perf_counter()
+        # order beta^2: the cycle mean of the quadratic part, at a small amplitude s
+        R2 = self.mean_forcing(w1, p_hat=p_hat)
+        t3 = time.perf_counter()
+        L2 = keep @ A + self._K_A + self._I_bc
+        if flow:                                             # <p_in2> so that the mean flux is zero
+            y, x2 = (_solve_real(L2, r) for r in (-(keep @ R2), unit))
+            p_mean = -(self.inflow @ y) / (self.inflow @ x2)
+            w2 = y + p_mean * x2
+        else:
+            p_mean, w2 = 0.0, _solve_real(L2, -(keep @ R2))
+        t4 = time.perf_counter()
+        return Perturbation(w1=w1, w2=w2, p_in=(p_hat, float(p_mean)),
+                            timings={"assemble_s": t1 - t0, "first_order_s": t2 - t1,
+                                     "mean_forcing_s": t3 - t2, "mean_s": t4 - t3})
+
+    # ------------------------------------------------------------------ reductions
+    def spatial_correction(self, w1) -> np.ndarray:
+        """<uhat . grad p> at the vertices (the mean at fixed spatial points is <p2> minus it), as a
+        DG1 field sampled like p: returned as values of the pressure sub-space's line average."""
+        import dolfin
+        if not hasattr(self, "_DG"):
+            # the L2 projection onto DG1 is cell-local: one LocalSolver, built once per mesh
+            # (dolfin.project assembled and factorised a global system every call, and its PETSc
+            # LU kept ~20 MB each time)
+            self._DG = DG = dolfin.FunctionSpace(self.cm.mesh, "DG", 1)
+            self._w1r, self._w1i = dolfin.Function(self.M), dolfin.Function(self.M)
+            _, p_r, u_r = dolfin.split(self._w1r)
+            _, p_i, u_i = dolfin.split(self._w1i)
+            # <Re[u e^{iT}] . Re[grad p e^{iT}]> = (u_r . grad p_r + u_i . grad p_i) / 2
+            expr = 0.5 * (dolfin.dot(u_r, dolfin.grad(p_r)) + dolfin.dot(u_i, dolfin.grad(p_i)))
+            q, r = dolfin.TrialFunction(DG), dolfin.TestFunction(DG)
+            self._dg_solver = dolfin.LocalSolver(q * r * dolfin.dx, expr * r * dolfin.dx)
+            self._dg_solver.factorize()
+        for f, x in ((self._w1r, w1.real), (self._w1i, w1.imag)):
+            f.vector().set_local(x)
+            f.vector().apply("insert")
+        out = dolfin.Function(self._DG)
+        self._dg_solver.solve_local_rhs(out)
+        return out, self._DG
+
+
+def simulate_perturbation(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,
+                          compare: bool = True, solver: PerturbationSolver = None,
+                          theory: str = "paper"):
+    """One case by the perturbation method -> alefsi.output.results.RunResult with the reduced arrays of a
+    time-domain run (first harmonic + mean, reconstructed on the cycle's steps_per_cycle phases);
+    summary.json, series.npz and snapshot_T0.npz in `out` as a time-domain run writes them.
+    `solver`: a PerturbationSolver of the same mesh to reuse (sweeps)."""
+    from alefsi.timedomain.checkpoint import run_key
+    from alefsi.output.rundir import RunDir
+    from alefsi.output.results import reduce_series, reduced_arrays
+    from alefsi.fem.sampling import Sampler, line_average_operator
+    num = preset("fast") if numerics is None else numerics
+    t0 = time.perf_counter()
+    if solver is None:
+        solver = PerturbationSolver(case, num)
+    else:
+        solver.set_case(case)
+    t_setup = time.perf_counter() - t0
+    pert = solver.solve()
+    if not hasattr(solver, "sampler"):
+        solver.sampler = Sampler.monolithic(solver.cm, solver.M, num.n_stations)
+    smp = solver.sampler
+    spc = num.steps_per_cycle
+    times = num.dt * np.arange(1, spc + 1)
+    u_scale, q_scale = case.beta * case.h0, case.p0 * case.h0 ** 3 / (case.length * case.mu_f)
+
+    def sample(x):
+        uy, uz = smp.interface(x)
+        q_in, q_out = smp.flow_rates(x)
+        return {"P": smp.pressure(x) / case.p0, "UY": uy / u_scale, "UZ": uz / u_scale,
+                "Q_in": q_in / q_scale, "Q_out": q_out / q_scale}
+    s1r, s1i, s2 = sample(pert.w1.real), sample(pert.w1.imag), sample(pert.w2)
+    ph = np.exp(1j * times)
+    series = {}
+    for k in s2:
+        first = np.outer(ph, s1r[k] + 1j * s1i[k]) if np.ndim(s2[k]) else ph * (s1r[k] + 1j * s1i[k])
+        series[k] = np.real(first) + s2[k]
+    result = reduce_series(series, times, smp.Z, spc, case.beta)
+    corr, DG = solver.spatial_correction(pert.w1)
+    if not hasattr(solver, "dg_average"):
+        tol = 1e-9 * case.length
+        zs = np.clip(smp.Z * case.length, tol, case.length - tol)
+        solver.dg_average = line_average_operator(DG, DG.dim(), zs, 0.0, case.h0)
+    P1_spatial = result.P1_sim - (solver.dg_average @ corr.vector().get_local()) / (case.p0 * case.beta)
+    wall = time.perf_counter() - t0
+    summary = {"method": "perturbation", "case": case.metadata(), "numerics": num.as_dict(),
+               "key": run_key(case, num) + "-perturbation",
+               "mesh": {"cells": solver.cm.mesh.num_cells(), "dofs": solver.M.dim(),
+                        "vertices": solver.cm.mesh.num_vertices()},
+               "steps": 0, "warnings": [], "wall_time_s": wall, "setup_time_s": t_setup,
+               "timings": pert.timings, "phases_of_the_mean": N_PHASES, "amplitude_s": AMPLITUDE,
+               "tau_M_dt": num.dt, "control": case.control,
+               "inlet_pressure": {"amplitude_over_p_c": [pert.p_in[0].real / case.p0,
+                                                         pert.p_in[0].imag / case.p0],
+                                  "mean_over_beta_p_c": pert.p_in[1] / (case.p0 * case.beta)},
+               **reduced_arrays(result, case),
+               "P1_spatial_sim": P1_spatial,
+               "note": ("order-beta solution: first harmonic and cycle mean (no second harmonic); the "
+                        "series and the T = 0 values are their sum on the cycle's phases")}
+    if compare:
+        from alefsi.data.compare import compare_with_theory
+        summary["rmse"] = compare_with_theory(case, result, theory)
+    result.summary = summary
+    if out is not None:
+        rd = RunDir(out, quiet=quiet)
+        try:
+            rd.write_series(Z=smp.Z, times=times, **series)
+            rd.write_snapshot(**_snapshot(solver, pert, times[-1]))
+            rd.write_summary(summary)
+            result.run_dir = rd.path
+            rd.log(f"[alefsi] perturbation: {summary['mesh']['cells']} cells, {wall:.2f} s")
+        finally:
+            rd.close()
+    elif not quiet:
+        print(f"[alefsi] perturbation: {summary['mesh']['cells']} cells, {wall:.2f} s", flush=True)
+    return result
+
+
+def _snapshot(solver, pert, t) -> dict:
+    """Vertex fields at T = 0 (first order + mean), as the time-domain snapshot_T0.npz."""
+    import dolfin
+    f = dolfin.Function(solver.M)
+    f.vector().set_local(pert.w1.real + pert.w2)
+    f.vector().apply("insert")
+    v, p, u = f.split(deepcopy=True)
+    mesh = solver.cm.mesh
+    nv = mesh.num_vertices()
+    vv = v.compute_vertex_values(mesh).reshape(2, nv)
+    uu = u.compute_vertex_values(mesh).reshape(2, nv)
+    return {"coordinates": mesh.coordinates().copy(), "triangles": mesh.cells().astype(np.int64),
+            "cell_domain": solver.cm.cells.array().astype(np.int64),
+            "p": p.compute_vertex_values(mesh), "vz": vv[0], "vy": vv[1], "uz": uu[0], "uy": uu[1],
+            "t": np.array(t)}
