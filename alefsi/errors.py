@@ -1,14 +1,16 @@
 """The package's exceptions, in one leaf module (imports nothing of alefsi).
 
-    CLIError         a usage error: the CLI prints it as one line and exits with 2
+    InputError       a user's input that is invalid (raised only by validators; the message names
+                     the parameter and its allowed range): the CLI prints one line, exit 2
+    CLIError         a usage error of a flag (an InputError)
     NewtonError      a Newton solve that failed (non-finite residual, no convergence), with its history
     SolverError      a failed time step: reason, step, time and the coupling residual history
-    CheckpointError  run.json / checkpoint.npz that cannot be used to resume
+    CheckpointError  run.json / checkpoint.npz that cannot be used to resume (an InputError)
     RunExistsError   a run folder that holds a finished run or a resumable checkpoint (no overwrite)
 """
 from __future__ import annotations
 
-__all__ = ["CLIError", "NewtonError", "SolverError", "CheckpointError", "RunExistsError",
+__all__ = ["InputError", "CLIError", "NewtonError", "SolverError", "CheckpointError", "RunExistsError",
            "format_history"]
 
 
@@ -16,8 +18,15 @@ def format_history(history) -> str:
     return ", ".join(f"{r:.3e}" for r in history)
 
 
-class CLIError(Exception):
-    """A usage error: printed as one line, exit code 2."""
+class InputError(ValueError):
+    """A user's input outside what the model accepts (the message names it and the allowed range).
+
+    Only validators raise it; any other exception of a run is a failure or a bug (exit 1), never
+    reported as the user's mistake."""
+
+
+class CLIError(InputError):
+    """A usage error of the command line: printed as one line, exit code 2."""
 
 
 class NewtonError(RuntimeError):
@@ -44,7 +53,7 @@ class SolverError(RuntimeError):
                          f"[{format_history(self.history)}])")
 
 
-class CheckpointError(ValueError):
+class CheckpointError(InputError):
     """A checkpoint or run.json that cannot be used to resume (missing, other inputs, corrupt)."""
 
 

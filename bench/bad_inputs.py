@@ -261,8 +261,8 @@ CASES = [
 # --------------------------------------------------------------------------- fixtures
 def _finished(d: Path) -> None:
     import theory
-    from alefsi.config.case import Case, preset
-    from alefsi.timedomain.checkpoint import write_run_input
+    from alefsi.case import Case, preset
+    from alefsi.output.rundir import write_run_input
     from theory.params import paper_physical
     d.mkdir(parents=True)
     pc = paper_physical(2.0, 1.0)
@@ -278,8 +278,9 @@ def _finished(d: Path) -> None:
 
 
 def _killed(d: Path, damaged: bool = False, with_checkpoint: bool = True) -> None:
-    from alefsi.config.case import Case, preset
-    from alefsi.timedomain.checkpoint import STATE_FIELDS, run_key, save_checkpoint, write_run_input
+    from alefsi.case import Case, preset
+    from alefsi.output.rundir import run_key, write_run_input
+    from alefsi.timedomain.checkpoint import STATE_FIELDS, save_checkpoint
     d.mkdir(parents=True)
     case, num = Case.paper(2.0, 1.0), preset("tiny")
     write_run_input(d, case, num)
@@ -381,7 +382,7 @@ def _published_fixtures(root: Path, fx: dict) -> None:
 
 def _bad_cache(root: Path, fx: dict) -> None:
     """An output folder whose cached quick run has a truncated summary.json."""
-    from alefsi.figures import RunCache
+    from alefsi.pipeline.runcache import RunCache
     fx["badcache"] = root / "badcache"
     d = RunCache(fx["badcache"] / "runs", preset="fast").run_dir(2.0, 1.0)
     d.mkdir(parents=True)

@@ -39,15 +39,15 @@ def rms(a):
 
 
 def _td_numerics(spc):
-    from alefsi.config.case import preset
+    from alefsi.case import preset
     return preset("fast", steps_per_cycle=spc, cycles=8, stop_tol=1e-7, coupling_rtol=1e-7,
                   inner_rtol=1e-3)
 
 
 def cmd_verify():
     import alefsi
-    from alefsi.config.case import Case
-    from alefsi.perturbation.solver import simulate_perturbation
+    from alefsi.case import Case
+    from alefsi.perturbation.run import simulate_perturbation
     OUT.mkdir(parents=True, exist_ok=True)
     for g, w in BENCH_CASES:
         for beta, spcs in ((None, (50, 100, 200)), (0.001, (200,))):

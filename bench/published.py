@@ -36,7 +36,7 @@ FILES = ("pmean", "dispdata", "qin", "vDataIn", "vDataMid", "vDataOut")
 
 
 def _numerics(resolution, sets):
-    from alefsi.config.case import preset
+    from alefsi.case import preset
     kw = {"resolution": resolution}
     for s in sets:
         k, v = s.split("=", 1)
@@ -55,6 +55,7 @@ def _label(resolution, steps, sets):
 def run_ours(case, num, steps, out_dir, timed=False):
     """Our solver for `steps` steps, writing the published files of every step into out_dir."""
     import dolfin
+
     from alefsi.timedomain.published import PublishedLayout
     from alefsi.timedomain.solver import FSISolver
     dolfin.set_log_level(dolfin.LogLevel.WARNING)
@@ -110,7 +111,7 @@ def compare(ours: Path, published: Path, steps: int, case) -> dict:
 
 
 def cmd_equivalence(args):
-    from alefsi.config.case import Case
+    from alefsi.case import Case
     case = Case.paper(2.0, 1.0)
     num = _numerics(args.resolution, args.set)
     label = _label(args.resolution, args.steps, args.set)
@@ -128,8 +129,9 @@ def cmd_equivalence(args):
 
 
 def cmd_timing(args):
-    from alefsi.config.case import Case
     import dolfin
+
+    from alefsi.case import Case
     case = Case.paper(2.0, 1.0)
     num = _numerics(args.resolution, args.set)
     label = "timing_" + _label(args.resolution, args.steps, args.set)

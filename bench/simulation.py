@@ -94,7 +94,7 @@ FAST_V1 = dict(mesh="structured", nz=256, ny_fluid=8, ny_solid=8, steps_per_cycl
 
 
 def _numerics(preset_name, **overrides):
-    from alefsi.config.case import Numerics, preset
+    from alefsi.case import Numerics, preset
     if preset_name == "fast v1":
         return Numerics(**{**FAST_V1, **overrides})
     return preset(preset_name, **overrides)
@@ -116,7 +116,7 @@ def _name(cfg, g, w):
 
 def _run(cfg, g, w, preset_name, overrides, timed_steps=None):
     import alefsi
-    from alefsi.config.case import Case
+    from alefsi.case import Case
     case = Case.paper(w, g)
     num = _numerics(preset_name, **overrides)
     full_steps = num.n_steps
@@ -162,7 +162,7 @@ def _run(cfg, g, w, preset_name, overrides, timed_steps=None):
 
 def warm(preset_name, overrides):
     """Compile the forms of a configuration (2 steps of the tiny case's mesh are enough)."""
-    from alefsi.config.case import Case
+    from alefsi.case import Case
     from alefsi.timedomain.solver import FSISolver
     num = _numerics(preset_name, **overrides).with_(nz=32, ny_fluid=4, ny_solid=3)
     s = FSISolver(Case.paper(2.0, 1.0), num)

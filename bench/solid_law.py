@@ -23,9 +23,9 @@ INTERIOR = (0.15, 0.85)
 
 
 def parts(case, law):
-    from alefsi.config.case import preset
-    from alefsi.perturbation.solver import PerturbationSolver
+    from alefsi.case import preset
     from alefsi.fem.sampling import Sampler
+    from alefsi.perturbation.solver import PerturbationSolver
     num = preset("fast", solid=law)
     s = PerturbationSolver(case, num)
     pert = s.solve()
@@ -46,7 +46,7 @@ def rms(a, mask=None):
 
 def main():
     import theory
-    from alefsi.config.case import Case
+    from alefsi.case import Case
     lines = ["# Streaming displacements and the solid law (perturbation FEM, `fast` mesh)", "",
              "(gamma, Wo) = (1, 2).  <U>/beta at the interface.  The mean problem is linear in its "
              "forcing, so <w2> = fluid part + solid part + mesh part, each driven by the quadratic part "

@@ -59,7 +59,7 @@ def name(cfg, b, w, g):
 def run_one(item):
     cfg, kw, b, w, g = item
     import alefsi
-    from alefsi.config.case import Case, preset
+    from alefsi.case import Case, preset
     from alefsi.timedomain.solver import SolverError
     case = Case.from_dimensionless(w, g, beta=b, label=f"stress {cfg}")
     num = preset("fast", **kw)

@@ -49,7 +49,7 @@ class _TimeDomainRun:
     """The arrays errors() reads, from a finished time-domain run folder (no dolfin)."""
 
     def __init__(self, d):
-        from alefsi.figures import load_run
+        from alefsi.output.rundir import load_run
         s = load_run(d)
         self.Z, self.P1_sim, self.UY1_sim, self.UZ1_sim = s["Z"], s["P1_sim"], s["UY1_sim"], s["UZ1_sim"]
         self.P0_sim = s["P0_sim_re"] + 1j * s["P0_sim_im"]
@@ -57,7 +57,7 @@ class _TimeDomainRun:
 
 
 def time_domain(cache: Path):
-    from alefsi.config.case import Case
+    from alefsi.case import Case
     rows = []
     for g, w in CASES:
         found = sorted(cache.glob(f"Wo{w:g}_gamma{g:g}_fast_*/summary.json"))
@@ -80,8 +80,9 @@ def main():
 
 
 def perturbation_runs():
-    from alefsi.config.case import Case, preset
-    from alefsi.perturbation.solver import PerturbationSolver, simulate_perturbation
+    from alefsi.case import Case, preset
+    from alefsi.perturbation.run import simulate_perturbation
+    from alefsi.perturbation.solver import PerturbationSolver
     rows = []
     for law in ("neohookean", "svk"):
         num = preset("fast", solid=law)

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import theory
-from alefsi.data import archive
 from alefsi.cli.main import main
+from alefsi.data import archive
 from theory.params import paper_physical
 
 WO, GAMMA = 2.0, 1.0

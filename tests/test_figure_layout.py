@@ -32,7 +32,11 @@ def _snapshot(l, nz=24, ny=8):
 
 
 class FakeRuns:
-    """What RunCache.get returns, built from the theory of the paper's case (Wo, gamma)."""
+    """What RunCache.get and RunCache.perturbation_grid return, built from the theory of the paper's
+    case (Wo, gamma)."""
+
+    def perturbation_grid(self, Wos, gammas, **kw):
+        return fake_perturbation_grid(self, Wos, gammas, **kw)
 
     def get(self, Wo, g):
         pc = paper_physical(Wo, g)
@@ -53,7 +57,7 @@ class FakeRuns:
 
 
 def fake_perturbation_grid(runs, Wos, gammas, beta=0.0034, eps=None, profiles=False, **overrides):
-    """What figures.perturbation_grid returns (sweep rows), the flux and profile from the theory and
+    """What RunCache.perturbation_grid returns (sweep rows), the flux and profile from the theory and
     RMSEs that grow with Wo^2/gamma as the FEM's do."""
     rows = []
     Z = np.linspace(0, 1, 101)
@@ -72,9 +76,8 @@ def fake_perturbation_grid(runs, Wos, gammas, beta=0.0034, eps=None, profiles=Fa
 def rendered(tmp_path_factory):
     """Every figure rendered once; {n: figure} captured before save() closes it."""
     out = tmp_path_factory.mktemp("figs")
-    kept, close, grid = [], style.plt.close, figures.perturbation_grid
+    kept, close = [], style.plt.close
     style.plt.close = kept.append
-    figures.perturbation_grid = fake_perturbation_grid
     try:
         figs = {}
         for n in sorted(figures.FIGURES):
@@ -83,7 +86,6 @@ def rendered(tmp_path_factory):
             figs[n] = kept[-1]
     finally:
         style.plt.close = close
-        figures.perturbation_grid = grid
     yield figs
     for f in figs.values():
         close(f)

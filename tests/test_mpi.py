@@ -19,7 +19,7 @@ import pytest
 dolfin = pytest.importorskip("dolfin")
 
 import alefsi  # noqa: E402
-from alefsi.config.case import Case, preset  # noqa: E402
+from alefsi.case import Case, preset  # noqa: E402
 
 pytestmark = [pytest.mark.dolfin,
               pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not installed")]

@@ -4,7 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from alefsi.timedomain.schemes import SCHEMES, TimeScheme, scheme
+from alefsi.config.numerics import choices
+from alefsi.fem.forms import SOLID_LAWS
+from alefsi.timedomain.schemes import SCHEMES, TimeScheme
 
 
 def test_scheme_orders_on_an_ode():
@@ -26,15 +28,21 @@ def test_scheme_orders_on_an_ode():
 def test_scheme_validation():
     with pytest.raises(ValueError, match="sum to 0"):
         TimeScheme("bad", (1.0, -0.9, 0.0), 1)
-    with pytest.raises(ValueError, match="time scheme"):
-        scheme("rk4")
-    assert scheme("bdf2").coefficients(1) == SCHEMES["be"].a
-    assert scheme("bdf2").coefficients(2) == (1.5, -2.0, 0.5)
+    assert SCHEMES["bdf2"].coefficients(1) == SCHEMES["be"].a
+    assert SCHEMES["bdf2"].coefficients(2) == (1.5, -2.0, 0.5)
+
+
+def test_every_choice_of_numerics_has_its_implementation():
+    """Numerics declares the choices once; the schemes and solid laws implement exactly those (no
+    second check anywhere: a choice without an implementation fails here)."""
+    assert set(SCHEMES) == set(choices("scheme"))
+    assert set(SOLID_LAWS) == set(choices("solid"))
 
 
 def test_reused_lu_newton_matches_full_newton():
     dolfin = pytest.importorskip("dolfin")
     import ufl
+
     from alefsi.timedomain.newton import NewtonError, ReusedLUNewton
     dolfin.set_log_level(dolfin.LogLevel.WARNING)
     mesh = dolfin.UnitSquareMesh(24, 24)
@@ -66,6 +74,7 @@ def test_both_newtons_share_one_interface_and_one_answer():
     it below the tolerance, probe() never raises, failures are NewtonError with the reason."""
     dolfin = pytest.importorskip("dolfin")
     import ufl
+
     from alefsi.timedomain.newton import DolfinNewton, Newton, NewtonError, ReusedLUNewton
     dolfin.set_log_level(dolfin.LogLevel.ERROR)
     mesh = dolfin.UnitSquareMesh(16, 16)

@@ -17,8 +17,8 @@ dolfin = pytest.importorskip("dolfin")
 
 import alefsi  # noqa: E402
 import theory  # noqa: E402
-from alefsi.config.case import Case, Numerics, preset  # noqa: E402
-from alefsi.perturbation.solver import simulate_perturbation  # noqa: E402
+from alefsi.case import Case, Numerics, preset  # noqa: E402
+from alefsi.perturbation.run import simulate_perturbation  # noqa: E402
 
 pytestmark = pytest.mark.dolfin
 ALEFSI = str(Path(sys.executable).parent / "alefsi")
@@ -169,6 +169,7 @@ def test_a_sweep_on_one_mesh_does_not_grow_in_memory():
     the 2nd case and after the 8th may differ by allocator noise only."""
     import ctypes
     import gc
+
     from alefsi.pipeline.sweep import sweep
     libc = ctypes.CDLL("libc.so.6")
 

@@ -9,8 +9,9 @@ import sys
 import numpy as np
 import pytest
 
-from alefsi.config.case import preset
-from alefsi.output.progress import SECONDS_PER_STEP, SETUP_SECONDS, Bar, estimate_seconds, eta_text, fmt_duration
+from alefsi.case import preset
+from alefsi.output.progress import Bar, eta_text, fmt_duration
+from alefsi.pipeline.plan import SECONDS_PER_STEP, SETUP_SECONDS, estimate_seconds
 
 
 def test_durations_and_eta_text():
@@ -77,7 +78,7 @@ def test_figure_dry_run_lists_the_simulations_and_the_estimate(tmp_path):
 
 
 def test_figure_plan_sees_cached_runs(tmp_path):
-    from alefsi.figures import RunCache
+    from alefsi.pipeline.runcache import RunCache
     cache = RunCache(tmp_path / "out" / "runs", preset="fast")
     d = cache.run_dir(2.0, 1.0)
     d.mkdir(parents=True)

@@ -7,14 +7,14 @@ import platform
 import re
 import subprocess
 import sys
-import tomllib
 from importlib import metadata
 from pathlib import Path
 
 import pytest
+import tomllib
 
-from alefsi.config.case import Case, preset
-from alefsi.timedomain.checkpoint import read_run_input, write_run_input
+from alefsi.case import Case, preset
+from alefsi.output.rundir import read_run_input, write_run_input
 
 ROOT = Path(__file__).resolve().parents[1]
 ALEFSI = str(Path(sys.executable).parent / "alefsi")
@@ -57,7 +57,7 @@ def test_run_json_records_provenance_and_keeps_its_key(tmp_path):
     if _head():
         assert p["git"]["commit"] == _head() and isinstance(p["git"]["dirty"], bool)
     # provenance is not an input: the run still reads back, with the same key
-    case2, num2 = read_run_input(tmp_path)
+    case2, num2, _ = read_run_input(tmp_path)
     assert num2 == num and case2.scaled == case.scaled
 
 

@@ -15,7 +15,7 @@ import pytest
 dolfin = pytest.importorskip("dolfin")
 
 import alefsi  # noqa: E402
-from alefsi.config.case import Case, preset  # noqa: E402
+from alefsi.case import Case, preset  # noqa: E402
 
 pytestmark = pytest.mark.dolfin
 CASE = Case.paper(2.0, 1.0)
@@ -125,7 +125,7 @@ def test_our_published_layout_reads_back_as_our_run(tiny_run):
     reduced from the files agrees with the same steps of our own series (500 stations and plain
     means over 500 heights vs 201 stations and exact height averages)."""
     from alefsi.data import archive
-    from alefsi.fem.sampling import first_harmonic
+    from alefsi.output.results import first_harmonic
     out, res = tiny_run
     spc = TINY["steps_per_cycle"]
     red = archive.reduce_published(out / "FSIGm1pt0Wo2", CASE.physical, steps_per_cycle=spc)

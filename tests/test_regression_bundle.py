@@ -15,8 +15,8 @@ import pytest
 dolfin = pytest.importorskip("dolfin")
 
 import alefsi  # noqa: E402
+from alefsi.case import Case, preset  # noqa: E402
 from alefsi.data import archive  # noqa: E402
-from alefsi.config.case import Case, preset  # noqa: E402
 
 pytestmark = [pytest.mark.dolfin]
 BUNDLE = Path(__file__).parent / "data" / "tiny_paper_Wo2_gamma1.zip"

@@ -22,7 +22,7 @@ from html.parser import HTMLParser
 import numpy as np
 import pytest
 
-from alefsi.figures import RunCache
+from alefsi.pipeline.runcache import RunCache
 
 VOID = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link", "meta", "source", "track",
         "wbr"}

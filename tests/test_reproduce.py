@@ -3,7 +3,8 @@ import pytest
 
 dolfin = pytest.importorskip("dolfin")
 
-from alefsi.figures import RunCache, fig05, fig11  # noqa: E402
+from alefsi.figures import fig05, fig11  # noqa: E402
+from alefsi.pipeline.runcache import RunCache  # noqa: E402
 
 pytestmark = [pytest.mark.dolfin]
 

@@ -21,8 +21,10 @@ import pytest
 dolfin = pytest.importorskip("dolfin")
 
 import alefsi  # noqa: E402
-from alefsi.config.case import Case, preset  # noqa: E402
-from alefsi.timedomain.checkpoint import CheckpointError, load_checkpoint, read_run_input  # noqa: E402
+from alefsi.case import Case, preset  # noqa: E402
+from alefsi.errors import CheckpointError  # noqa: E402
+from alefsi.output.rundir import read_run_input  # noqa: E402
+from alefsi.timedomain.checkpoint import load_checkpoint  # noqa: E402
 from alefsi.timedomain.solver import FSISolver, SolverError  # noqa: E402
 
 pytestmark = pytest.mark.dolfin
@@ -114,11 +116,11 @@ def test_unrecoverable_step_fails_with_history_and_leaves_last_good_state(monkey
     assert f"(step 5, t = {5 * num.dt}" in msg and "[1.000e+00, 2.000e+00]" in msg
     assert str(run / "checkpoint.npz") in msg
     assert not (run / "summary.json").exists()
-    case, num2 = read_run_input(run)
+    case, num2, _ = read_run_input(run)
     assert num2 == num
     solver = FSISolver(case, num2)
-    from alefsi.timedomain.checkpoint import run_key
-    step, state, arrays, info = load_checkpoint(run, run_key(case, num2), solver.state_sizes())
+    from alefsi.output.rundir import run_key
+    step, state, arrays, info = load_checkpoint(run, run_key(case, num2), solver.levels.sizes())
     assert step == 4 and arrays["P"].shape == (4, num.n_stations) and info["failed_step"] == 5
     assert np.load(run / "series.npz")["failed_step"] == 5
     # the saved state is usable: a resume with more retries (here: no injected failure) completes
@@ -158,7 +160,8 @@ def test_resume_refuses_other_inputs(tmp_path):
         alefsi.simulate(CASE, preset("tiny", cycles=1, checkpoint_every=4), out=run, quiet=True,
                         resume=True)
     # a checkpoint of other inputs, and a damaged one, are refused
-    from alefsi.timedomain.checkpoint import STATE_FIELDS, run_key, save_checkpoint
+    from alefsi.output.rundir import run_key
+    from alefsi.timedomain.checkpoint import STATE_FIELDS, save_checkpoint
     num = preset("tiny", cycles=1, checkpoint_every=4)
     sizes = FSISolver(CASE, num).state_sizes()
     state = {f: np.zeros(sizes[f]) for f in STATE_FIELDS}

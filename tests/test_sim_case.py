@@ -5,8 +5,9 @@ import sys
 import numpy as np
 import pytest
 
-from alefsi.config.case import PAPER_RHO_S_SCALED, Case, Numerics, preset
-from alefsi.fem.sampling import cycle_mean, first_harmonic
+from alefsi.case import Case, Numerics, preset
+from alefsi.config.case import PAPER_RHO_S_SCALED
+from alefsi.output.results import cycle_mean, first_harmonic
 from theory.params import paper_physical
 
 

@@ -11,7 +11,7 @@ import pytest
 dolfin = pytest.importorskip("dolfin")
 
 import alefsi  # noqa: E402
-from alefsi.config.case import Case, Numerics, preset  # noqa: E402
+from alefsi.case import Case, Numerics, preset  # noqa: E402
 
 pytestmark = pytest.mark.dolfin
 
@@ -110,7 +110,7 @@ def test_rigid_wall_limit_is_womersley_flow_first_order_in_time():
 
     Backward Euler is first order: the complex relative error |Q0a/f0 - 1| measured 0.024 (40
     steps/cycle) and 0.011 (80), spatial floor ~0.001 at ny_fluid = 8."""
-    from alefsi.fem.sampling import first_harmonic
+    from alefsi.output.results import first_harmonic
     Wo = 2.0
     case = Case.from_dimensionless(Wo, 1e-4, beta=1e-6, eps_f=0.1)      # p0 = 1 mu omega
     f0 = f0_womersley(Wo)
@@ -164,6 +164,7 @@ def test_coupling_failure_raises_solver_error(tmp_path):
 # --------------------------------------------------------------------------- CLI and outputs
 def test_cli_simulate_writes_run_directory(tmp_path, capsys):
     import json
+
     from alefsi.cli.main import main
     out = tmp_path / "run"
     rc = main(["simulate", "--Wo", "2", "--gamma", "1", "--preset", "tiny", "--cycles", "1",

@@ -9,7 +9,7 @@ import pytest
 dolfin = pytest.importorskip("dolfin")
 
 import alefsi  # noqa: E402
-from alefsi.config.case import Case, Numerics, preset  # noqa: E402
+from alefsi.case import Case, Numerics, preset  # noqa: E402
 
 pytestmark = pytest.mark.dolfin
 
@@ -18,7 +18,7 @@ def test_bdf2_is_second_order_in_time_on_womersley_flow():
     """Rigid-wall limit (as in test_sim_dolfin): self-convergence of the flow-rate harmonic under
     dt -> dt/2 -> dt/4 (removes the spatial error): observed order log2(|Q20-Q40|/|Q40-Q80|),
     measured 2.05."""
-    from alefsi.fem.sampling import first_harmonic
+    from alefsi.output.results import first_harmonic
     case = Case.from_dimensionless(2.0, 1e-4, beta=1e-6, eps_f=0.1)
     Q = {}
     for spc in (20, 40, 80):
@@ -99,6 +99,7 @@ def test_numerics_validates_the_levers():
 
 def test_cli_simulate_defaults_to_the_fast_preset():
     import argparse
+
     from alefsi.cli.simulate import _numerics, add_simulate_parser
     ap = argparse.ArgumentParser()
     add_simulate_parser(ap.add_subparsers())

@@ -16,7 +16,7 @@ dolfin = pytest.importorskip("dolfin")
 theory = pytest.importorskip("theory.streaming")
 
 import alefsi  # noqa: E402
-from alefsi.config.case import Case, preset  # noqa: E402
+from alefsi.case import Case, preset  # noqa: E402
 
 pytestmark = [pytest.mark.dolfin, pytest.mark.slow]
 

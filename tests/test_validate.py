@@ -1,7 +1,7 @@
 """Resolution warnings are issued before any mesh is built, with the numbers that triggered them."""
 import pytest
 
-from alefsi.config.case import Case, preset
+from alefsi.case import Case, preset
 from alefsi.config.validate import ResolutionWarning, resolution_warnings, warn_resolution
 
 

@@ -19,34 +19,38 @@ import numpy as np
 __all__ = [
     "compliances", "foundation_hats", "Dimensionless", "PhysicalCase", "paper_physical",
     "paper_length", "paper_eps", "check_positive", "check_poisson", "PAPER", "flux_uL_per_min_per_mm",
-    "UL_PER_MIN_PER_MM",
+    "UL_PER_MIN_PER_MM", "ParameterError",
 ]
+
+
+class ParameterError(ValueError):
+    """A parameter outside its physical range (the message names it): a user's input, not a bug."""
 
 
 # --------------------------------------------------------------------------- validation
 def check_positive(name: str, value) -> None:
-    """Raise ValueError naming `name` unless every entry of `value` is finite and > 0."""
+    """Raise ParameterError naming `name` unless every entry of `value` is finite and > 0."""
     arr = np.asarray(value, dtype=float)
     if arr.size == 0 or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise ValueError(f"{name} must be finite and > 0 (got {value!r})")
+        raise ParameterError(f"{name} must be finite and > 0 (got {value!r})")
 
 
 def check_poisson(nu) -> None:
     arr = np.asarray(nu, dtype=float)
     if not np.all(np.isfinite(arr)) or np.any(arr < 0) or np.any(arr >= 0.5):
-        raise ValueError(f"nu (Poisson ratio) must lie in [0, 0.5) (got {nu!r})")
+        raise ParameterError(f"nu (Poisson ratio) must lie in [0, 0.5) (got {nu!r})")
 
 
 def check_aspect(name: str, value) -> None:
     arr = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(arr)) or np.any(arr <= 0) or np.any(arr >= 1):
-        raise ValueError(f"{name} (aspect ratio) must lie in (0, 1) (got {value!r})")
+        raise ParameterError(f"{name} (aspect ratio) must lie in (0, 1) (got {value!r})")
 
 
 def check_nonnegative(name: str, value) -> None:
     arr = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise ValueError(f"{name} must be finite and >= 0 (got {value!r})")
+        raise ParameterError(f"{name} must be finite and >= 0 (got {value!r})")
 
 
 # --------------------------------------------------------------------------- material laws
@@ -102,7 +106,7 @@ class Dimensionless:
         check_aspect("eps_f", self.eps_f)
         check_aspect("eps_s", self.eps_s)
         if self.control not in ("pressure", "flow"):
-            raise ValueError(f"control must be 'pressure' or 'flow' (got {self.control!r})")
+            raise ParameterError(f"control must be 'pressure' or 'flow' (got {self.control!r})")
         th, vth = foundation_hats(self.nu)
         # C_W G / b0 = (1-2nu)/(2(1-nu))  =>  h0/(C_W G) = (h0/b0) 2(1-nu)/(1-2nu)
         h0_b0 = self.eps_f / self.eps_s
@@ -148,9 +152,9 @@ class PhysicalCase:
             check_positive(name, getattr(self, name))
         check_poisson(self.nu)
         if (self.E is None) == (self.G is None):
-            raise ValueError("give exactly one of E (Young's modulus) and G (shear modulus)")
+            raise ParameterError("give exactly one of E (Young's modulus) and G (shear modulus)")
         if (self.p0 is None) == (self.q0 is None):
-            raise ValueError("give exactly one of p0 (pressure amplitude) and q0 (flow-rate amplitude)")
+            raise ParameterError("give exactly one of p0 (pressure amplitude) and q0 (flow-rate amplitude)")
         for name in ("E", "G", "p0", "q0"):
             v = getattr(self, name)
             if v is not None:

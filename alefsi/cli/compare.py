@@ -10,22 +10,23 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from alefsi.cli import inputs
+from alefsi.cli.dimensional import add_dimensional_flags, given_dimensional, physical_case
+from alefsi.data import archive, compare
 from alefsi.errors import CLIError
+from theory.params import Dimensionless, paper_physical
 
-__all__ = ["cmd_compare", "cmd_archive"]
+__all__ = ["add_archive_parsers", "cmd_compare", "cmd_archive"]
 
 
 def _physical(args):
     """The PhysicalCase of --case or of the dimensional flags (None if neither)."""
-    from . import inputs
-    from .dimensional import given_dimensional, physical_case
     dims = given_dimensional(args) + (["--nu"] if getattr(args, "nu", None) is not None else [])
     if args.case is not None:
         if dims:
             raise CLIError(f"--case takes the paper's dimensional case: drop {' '.join(dims)}")
         inputs.finite_positive("--case WO", args.case[0])
         inputs.finite_positive("--case GAMMA", args.case[1])
-        from theory.params import paper_physical
         return paper_physical(*args.case)
     if dims and not given_dimensional(args):
         raise CLIError("--nu alone is not a device: give the dimensional flags (--h0 --b0 --l ...) "
@@ -34,7 +35,6 @@ def _physical(args):
 
 
 def _groups(red, pc):
-    from theory.params import Dimensionless
     if pc is not None:
         return pc.dimensionless()
     meta = (red.meta.get("case") or {}).get("dimensionless")
@@ -51,7 +51,6 @@ def _label(path) -> str:
 
 
 def _table(src, red, d, others) -> None:
-    from alefsi.data import compare
     print(f"archive {src} ({red.meta.get('layout')}): {red.Z.size} stations; "
           f"Wo={d.Wo:.4g} gamma={d.gamma:.4g} beta={d.beta:.4g}")
     cols = [name for name, _ in others]
@@ -66,9 +65,6 @@ def _table(src, red, d, others) -> None:
 
 
 def cmd_compare(args) -> int:
-    from alefsi.data import archive
-    from alefsi.data import compare
-    from . import inputs
     src = inputs.input_path(args.archive, "archive")
     if args.against is not None:
         inputs.input_path(args.against, "--against")
@@ -109,8 +105,6 @@ def _plot(path, red, name, others) -> None:
 
 
 def cmd_archive(args) -> int:
-    from alefsi.data import archive
-    from . import inputs
     d = inputs.input_path(args.run_dir, "run folder", kind="dir")
     if not (d / "summary.json").exists():
         how = " (it has a checkpoint: finish it with `alefsi simulate --resume`)" \
@@ -119,3 +113,23 @@ def cmd_archive(args) -> int:
     out = inputs.output_file(args.out or d / "bundle.zip", "--out", overwrite=args.overwrite)
     print(archive.write_bundle(d, out))
     return 0
+
+
+def add_archive_parsers(sub):
+    c = sub.add_parser("compare", help="compare an archive (published layout, our run folder or bundle) "
+                                       "with the theory and, optionally, another run")
+    c.add_argument("archive", help="published-layout folder, our run folder, or a bundle .zip")
+    c.add_argument("--case", nargs=2, type=float, metavar=("WO", "GAMMA"), default=None,
+                   help="the paper's case of a published-layout folder (sets p0, beta, h0, l); or "
+                        "give the device with the dimensional flags below")
+    c.add_argument("--steps-per-cycle", type=int, default=None,
+                   help="published layout: steps per cycle (default 350, the published Dt = T/350)")
+    c.add_argument("--against", default=None, help="another run folder or bundle to compare with")
+    c.add_argument("--plot", default=None, help="write a PNG comparing the reductions")
+    add_dimensional_flags(c, title="the device of a published-layout folder (SI; instead of --case)")
+    c.set_defaults(func=cmd_compare)
+    a = sub.add_parser("archive", help="write a compact checksummed bundle of a run folder")
+    a.add_argument("run_dir")
+    a.add_argument("--out", default=None, help="bundle file (default RUN_DIR/bundle.zip)")
+    a.add_argument("--overwrite", action="store_true", help="replace an existing bundle file")
+    a.set_defaults(func=cmd_archive)

@@ -4,21 +4,18 @@
                                    --rho-s (SI), shared by `theory params`, `simulate`, `compare`
     physical_case(args)            the theory.params.PhysicalCase they give (None when none given),
                                    validated with the flags' names
-    si_summary(case, ...)          summary.json's "si" block: the reduced arrays in Pa, m, m^2/s per
-                                   unit width and the rectified flux in uL/min per mm of width
 
 Every conversion factor comes from theory.params (PhysicalCase.pressure_scale, displacement_scale,
 flux_scale and flux_uL_per_min_per_mm): the one place of each.  No dolfin import.
 """
 from __future__ import annotations
 
-import numpy as np
-
 from alefsi.errors import CLIError
+from theory.params import PhysicalCase
+
 from .inputs import finite_positive, fmt, poisson
 
-__all__ = ["DIMENSIONAL_FLAGS", "add_dimensional_flags", "physical_case", "given_dimensional",
-           "si_summary"]
+__all__ = ["DIMENSIONAL_FLAGS", "add_dimensional_flags", "physical_case", "given_dimensional"]
 
 # flag (without --) -> (PhysicalCase field, help)
 DIMENSIONAL_FLAGS = {
@@ -68,7 +65,6 @@ def physical_case(args, *, flow: bool = False):
     device).  Missing or bad values are a CLIError naming the flags."""
     if not given_dimensional(args):
         return None
-    from theory.params import PhysicalCase
     val = {flag: getattr(args, _dest(flag), None) for flag in DIMENSIONAL_FLAGS}
     missing = [f"--{f}" for f in _REQUIRED if val[f] is None]
     if (val["E"] is None) == (val["G"] is None):
@@ -91,35 +87,3 @@ def physical_case(args, *, flow: bool = False):
         return PhysicalCase(**kw)
     except ValueError as exc:                    # not expected after the checks above
         raise CLIError(f"dimensional flags: {exc}") from None
-
-
-# --------------------------------------------------------------------------- SI outputs
-def si_summary(case, result, Q_in_harmonic, Q_out_harmonic, Q1_in: float, Q1_out: float):
-    """summary.json's "si" block (None for a case given by its groups only: no physical units).
-
-    result: alefsi.output.results.RunResult (scaled arrays); Q_*_harmonic: [re, im] of Q; Q1_*: <Q>/beta."""
-    pc = case.physical
-    if pc is None:
-        return None
-    from theory.params import flux_uL_per_min_per_mm
-    beta = case.beta
-    p, u, q = pc.pressure_scale, pc.displacement_scale, pc.flux_scale
-    q_in, q_out = Q1_in * beta * q, Q1_out * beta * q
-    arr = lambda x: np.asarray(x, dtype=float)
-    return {
-        "units": {"Z_m": "m", "P_mean_Pa": "Pa", "P_harmonic_Pa": "Pa", "U_mean_m": "m",
-                  "U_T0_m": "m", "Q_harmonic_m2_s": "m^2/s per unit width",
-                  "Q_mean_m2_s": "m^2/s per unit width", "Q_mean_uL_min_per_mm": "uL/min per mm"},
-        "scales": {"pressure_Pa": p, "displacement_m": u, "flux_m2_s": q, "length_m": pc.l,
-                   "period_s": 2 * np.pi / pc.omega},
-        "Z_m": arr(result.Z) * pc.l,
-        "P_mean_Pa": arr(result.P1_sim) * beta * p,
-        "P_harmonic_Pa_re": result.P0_sim.real * p, "P_harmonic_Pa_im": result.P0_sim.imag * p,
-        "UY_mean_m": arr(result.UY1_sim) * beta * u, "UZ_mean_m": arr(result.UZ1_sim) * beta * u,
-        "UY_T0_m": arr(result.UY_T0) * u, "UZ_T0_m": arr(result.UZ_T0) * u,
-        "Q_in_harmonic_m2_s": list(arr(Q_in_harmonic) * q),
-        "Q_out_harmonic_m2_s": list(arr(Q_out_harmonic) * q),
-        "Q_in_mean_m2_s": q_in, "Q_out_mean_m2_s": q_out,
-        "Q_in_mean_uL_min_per_mm": flux_uL_per_min_per_mm(q_in),
-        "Q_out_mean_uL_min_per_mm": flux_uL_per_min_per_mm(q_out),
-    }

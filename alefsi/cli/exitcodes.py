@@ -2,10 +2,12 @@
 for a user's mistake.
 
     exit 2   bad input: a usage error (argparse, CLIError), a validated value out of range
-             (ValueError: the dataclasses name the parameter), a file or folder that cannot be read
-             or written (OSError: the file is named), a run folder that would be overwritten
-    exit 1   a run that failed (reported by the command itself, details in its run.log), or an
-             unexpected internal error (a bug: one line, the traceback with ALEFSI_TRACEBACK=1)
+             (InputError, raised only by validators, and the theory's ParameterError: both name the
+             parameter), a file or folder that cannot be read or written (OSError: the file is
+             named), a run folder that would be overwritten (RunExistsError)
+    exit 1   a run that failed (reported by the command itself, details in its run.log), or any
+             other exception: an internal error (a bug: one line saying so, the traceback in the
+             run's run.log or with ALEFSI_TRACEBACK=1) -- never reported as the user's mistake
     exit 130 interrupted (Ctrl-C)
 `OneLineParser` makes argparse's own errors one line too (the usage is one `--help` away).
 """
@@ -15,11 +17,13 @@ import argparse
 import os
 import sys
 
-from alefsi.errors import CLIError, RunExistsError
+from alefsi.errors import CLIError, InputError, RunExistsError
+from theory.params import ParameterError
 
-__all__ = ["OneLineParser", "report", "TRACEBACK_ENV"]
+__all__ = ["OneLineParser", "report", "TRACEBACK_ENV", "USER_ERRORS"]
 
 TRACEBACK_ENV = "ALEFSI_TRACEBACK"
+USER_ERRORS = (InputError, ParameterError, RunExistsError)      # exit 2: the user's input
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -51,7 +55,7 @@ def report(exc: BaseException) -> int:
     if isinstance(exc, KeyboardInterrupt):
         print("alefsi: interrupted", file=sys.stderr)
         return 130
-    if isinstance(exc, (CLIError, ValueError, RunExistsError)):
+    if isinstance(exc, USER_ERRORS):
         print(f"alefsi: error: {exc}", file=sys.stderr)
         return 2
     if isinstance(exc, OSError):

@@ -8,7 +8,7 @@ file and says what is wrong:
                       systems), input_path;
   physics ranges      finite_positive, open_unit (eps, beta in (0, 1)), poisson;
   processes           jobs_count (--jobs >= 1; a warning beyond the usable cores);
-  flags an option ignores   ignored_flags (a table: which flag needs which option value);
+  flags an option ignores   ignored_flags (from each Numerics field's Opt.needs);
   messages            flag_message: a validated dataclass's message with its field names replaced
                       by the flags that set them.
 No dolfin import; nothing here writes except the probe files it removes at once.
@@ -18,15 +18,17 @@ from __future__ import annotations
 import math
 import os
 import re
+import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from alefsi.config.numerics import options
 from alefsi.errors import CLIError
 
 __all__ = ["output_dir", "output_file", "input_path", "finite_positive", "open_unit", "poisson",
-           "nonnegative", "jobs_count", "ignored_flags", "IGNORED_UNLESS", "flag_message", "fmt", "parse_range"]
+           "nonnegative", "jobs_count", "ignored_flags", "flag_message", "fmt", "parse_range"]
 
 
 def fmt(v) -> str:
@@ -127,7 +129,6 @@ def open_unit(flag: str, value, meaning: str = "") -> None:
 def jobs_count(jobs: int, flag: str = "--jobs") -> None:
     """A process count: >= 1; more than the usable cores is allowed but said (each process then
     runs slower, and the work is not done sooner)."""
-    import sys
     if jobs < 1:
         raise CLIError(f"{flag} must be >= 1 (got {jobs})")
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
@@ -143,25 +144,16 @@ def poisson(flag: str, value) -> None:
 
 
 # --------------------------------------------------------------------------- ignored flags
-# Numerics field -> (the field it depends on, the values under which it is used, what to use instead)
-IGNORED_UNLESS = {
-    "resolution": ("mesh", ("mshr",), "the structured mesh is set by --nz, --ny-fluid, --ny-solid"),
-    "nz": ("mesh", ("structured",), "the mshr mesh is set by --resolution"),
-    "ny_fluid": ("mesh", ("structured",), "the mshr mesh is set by --resolution"),
-    "ny_solid": ("mesh", ("structured",), "the mshr mesh is set by --resolution"),
-    "grade_z": ("mesh", ("structured",), "mshr meshes are not graded"),
-    "grade_y": ("mesh", ("structured",), "mshr meshes are not graded"),
-    "lu_method": ("newton", ("reuse-lu",), "the faithful Newton uses dolfin's default LU"),
-}
-
-
 def ignored_flags(given: dict, numerics, flag_of: dict, implied: dict | None = None) -> None:
     """Refuse a flag the user gave that the chosen options ignore.
 
     given: Numerics field -> value the user passed; numerics: the resulting Numerics; flag_of:
     field -> CLI flag; implied: field -> the flag that implied its value (--resolution: mshr)."""
     implied = implied or {}
-    for name, (dep, values, instead) in IGNORED_UNLESS.items():
+    for name, opt in options().items():
+        if opt.needs is None:
+            continue
+        dep, values, instead = opt.needs
         if name in given and getattr(numerics, dep) not in values:
             how = ("given" if dep in given else f"implied by {implied[dep]}" if dep in implied
                    else "of the preset")
@@ -183,7 +175,6 @@ def flag_message(message: str, flag_of: dict) -> str:
 def parse_range(text: str, flag: str = ""):
     """'x' -> [x];  'a:b:n' -> n points from a to b (inclusive);  'a,b,c' -> list.  `flag`: the
     option's name for the message."""
-    import numpy as np
     try:
         if ":" in text:
             parts = text.split(":")

@@ -1,47 +1,61 @@
-"""`alefsi simulate` argument parsing. dolfin is imported only inside the command handler.
+"""`alefsi simulate`: one case by any method.  dolfin is imported only by the run itself.
 
-The numerics flags are built from the fields of alefsi.config.case.Numerics that carry CLI metadata (one
-table: the dataclass), so a new Numerics field is a new flag without touching this module.
+The numerics flags are built from the fields of alefsi.config.numerics.Numerics whose Opt has a help
+text (one table: the dataclass), so a new Numerics field is a new flag without touching this module;
+which flags a method ignores, which an option ignores and which may change on --resume come from the
+same table.
 """
 from __future__ import annotations
 
-import dataclasses
+import argparse
+import json
+import sys
 import typing
+from dataclasses import fields
+from pathlib import Path
 
-from alefsi.errors import CLIError
+from alefsi.config.case import Case
+from alefsi.config.numerics import Numerics, options
+from alefsi.config.presets import PRESETS, preset
+from alefsi.config.validate import resolution_warnings
+from alefsi.errors import CLIError, InputError, RunExistsError, SolverError
+from alefsi.output.rundir import SUMMARY, non_arithmetic, read_run_input, refuse_to_overwrite
+from alefsi.pipeline.methods import METHODS, entry
+
+from . import inputs
+from .dimensional import add_dimensional_flags, given_dimensional, physical_case
+
+__all__ = ["add_simulate_parser", "numerics_flags", "flag_of", "method_flags"]
 
 
 def numerics_flags():
-    """(argparse dest, Numerics field, its CLI metadata) for every numerics flag."""
-    from alefsi.config.case import Numerics
+    """(argparse dest, Numerics field, its Opt) for every numerics flag."""
     out = []
-    for f in dataclasses.fields(Numerics):
-        meta = f.metadata.get("cli")
-        if meta is None:
+    for f in fields(Numerics):
+        opt = f.metadata["opt"]
+        if not opt.is_flag:
             continue
-        flag = meta["flag"] or "--" + f.name.replace("_", "-")
-        out.append((flag[2:].replace("-", "_"), f, meta))
+        flag = opt.flag or "--" + f.name.replace("_", "-")
+        out.append((flag[2:].replace("-", "_"), f, opt))
     return out
 
 
 def flag_of() -> dict:
     """Numerics field -> its `alefsi simulate` flag (for messages)."""
-    return {f.name: meta["flag"] or "--" + f.name.replace("_", "-") for _, f, meta in numerics_flags()}
+    return {f.name: opt.flag or "--" + f.name.replace("_", "-") for _, f, opt in numerics_flags()}
 
 
-def _arg_type(f, meta):
-    if meta["parse"] is not None:
-        parse = meta["parse"]
+def _arg_type(f, opt):
+    if opt.parse is not None:
+        parse = opt.parse
 
         def typed(text):                     # argparse shows an ArgumentTypeError's own message
             try:
                 return parse(text)
             except ValueError as exc:
-                import argparse
                 raise argparse.ArgumentTypeError(str(exc)) from None
         typed.__name__ = f.name
         return typed
-    from alefsi.config.case import Numerics
     t = typing.get_type_hints(Numerics)[f.name]
     args = [a for a in typing.get_args(t) if a is not type(None)]
     return args[0] if args else t
@@ -60,9 +74,8 @@ def add_simulate_parser(sub):
     p.add_argument("--nu", type=float, default=None, help="Poisson ratio (default 0.45)")
     p.add_argument("--eps", type=float, default=None,
                    help="aspect ratio eps_f = eps_s (default: the paper's h0/l at this gamma)")
-    p.add_argument("--method", choices=["time", "perturbation"], default="time",
-                   help="time (default: time stepping) or perturbation (the O(beta) FEM: the periodic "
-                        "primary state and the streaming mean from two linear solves, no time steps)")
+    p.add_argument("--method", choices=list(METHODS), default="time",
+                   help="; ".join(f"{k}: {v}" for k, v in METHODS.items()) + " (default time)")
     p.add_argument("--control", choices=["pressure", "flow"], default="pressure",
                    help="inlet condition: pressure amplitude p0 (the paper's) or flow-rate amplitude "
                         "q0 (Appendix B; --method perturbation only; --beta is then C_W mu_f q0/(eps "
@@ -73,19 +86,19 @@ def add_simulate_parser(sub):
     p.add_argument("--preset", default="fast",
                    help="numerics preset: fast (default: BDF2, kept LU factors, ~1e4 cells, stops on "
                         "cycle convergence), paper (the published, faithful setting), coarse, quick, tiny")
-    import argparse
-    for dest, f, meta in numerics_flags():
-        flag = "--" + dest.replace("_", "-") if meta["flag"] is None else meta["flag"]
-        if _arg_type(f, meta) is bool:           # --name / --no-name
+    for dest, f, opt in numerics_flags():
+        flag = "--" + dest.replace("_", "-") if opt.flag is None else opt.flag
+        if _arg_type(f, opt) is bool:           # --name / --no-name
             p.add_argument(flag, dest=dest, action=argparse.BooleanOptionalAction, default=None,
-                           help=meta["help"])
+                           help=opt.help)
             continue
-        p.add_argument(flag, dest=dest, type=_arg_type(f, meta), choices=meta["choices"],
-                       default=None, help=meta["help"])
+        p.add_argument(flag, dest=dest, type=_arg_type(f, opt), choices=opt.choices or None,
+                       default=None, help=opt.help)
     p.add_argument("--out", default=None, help="run directory (required unless --resume)")
     p.add_argument("--resume", metavar="DIR", default=None,
                    help="continue the killed (or failed) run in DIR from its checkpoint, with the "
-                        "inputs of its run.json; only --max-retries and --progress-every may change")
+                        "inputs of its run.json; only " + ", ".join(
+                            flag_of()[k] for k in non_arithmetic()) + " may change")
     p.add_argument("--overwrite", action="store_true",
                    help="replace a finished run or a resumable checkpoint in --out (never done "
                         "without this flag)")
@@ -93,7 +106,6 @@ def add_simulate_parser(sub):
     p.add_argument("--quiet", action="store_true",
                    help="no progress on the terminal (the warnings known before the run, and errors, "
                         "still go to stderr)")
-    from .dimensional import add_dimensional_flags
     add_dimensional_flags(p, skip=("nu",), title="a device in physical units (SI; instead of --Wo "
                           "--gamma --beta --eps; --nu is the layer's Poisson ratio)")
     p.set_defaults(func=_cmd_simulate)
@@ -101,28 +113,23 @@ def add_simulate_parser(sub):
 
 
 def _numerics(args):
-    from alefsi.config.case import PRESETS, preset
     if args.preset not in PRESETS:
         raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {args.preset!r})")
-    from .inputs import flag_message, ignored_flags
     given = {f.name: getattr(args, dest) for dest, f, _ in numerics_flags()
              if getattr(args, dest) is not None}
     kw = dict(given)
     if args.resolution is not None and args.mesh is None:
         kw["mesh"] = "mshr"
     try:
-        num = preset(args.preset, **kw)     # Numerics validates (ValueError names the field)
-    except ValueError as exc:
-        raise CLIError(flag_message(str(exc), flag_of())) from None
+        num = preset(args.preset, **kw)     # Numerics validates (InputError names the field)
+    except InputError as exc:
+        raise CLIError(inputs.flag_message(str(exc), flag_of())) from None
     implied = {"mesh": "--resolution"} if "mesh" in kw and "mesh" not in given else {}
-    ignored_flags(given, num, flag_of(), implied=implied)
+    inputs.ignored_flags(given, num, flag_of(), implied=implied)
     return num
 
 
 def _case(args):
-    from . import inputs
-    from alefsi.config.case import Case
-    from .dimensional import given_dimensional, physical_case
     pc = physical_case(args)
     if pc is not None:
         clash = [f"--{k}" for k in ("Wo", "gamma", "beta", "eps") if getattr(args, k) is not None]
@@ -156,14 +163,12 @@ def _case(args):
 
 def _resumed(args):
     """(case, numerics, run dir) of --resume DIR, or None when DIR holds a complete run."""
-    from pathlib import Path
-    from alefsi.timedomain.checkpoint import NON_ARITHMETIC, read_run_input
-    from alefsi.errors import CheckpointError
-    from .dimensional import given_dimensional
     flags = {dest: f.name for dest, f, _ in numerics_flags()}
+    free = non_arithmetic()
     given = [f"--{k.replace('_', '-')}" for k in ("Wo", "gamma", "beta", "nu", "eps", "out", *flags)
-             if flags.get(k) not in NON_ARITHMETIC and getattr(args, k) is not None]
+             if flags.get(k) not in free and getattr(args, k) is not None]
     given += given_dimensional(args) + (["--overwrite"] if args.overwrite else [])
+    given += [f"--method {args.method}"] if args.method != "time" else []
     if given or args.preset != "fast":
         raise CLIError(f"--resume takes the case and numerics from DIR/run.json; drop "
                        f"{' '.join(given) or '--preset'}")
@@ -171,60 +176,44 @@ def _resumed(args):
     if not d.is_dir():
         raise CLIError(f"--resume {d}: no such folder" if not d.exists() else
                        f"--resume {d} is a file, not a run folder")
-    if (d / "summary.json").is_file():
+    if (d / SUMMARY).is_file():
         return None
-    try:
-        case, numerics = read_run_input(d)
-    except CheckpointError as exc:
-        raise CLIError(str(exc))
+    case, numerics, method = read_run_input(d)          # CheckpointError (exit 2) names the file
+    if method != "time":
+        raise CLIError(f"--resume {d}: a {method} run has no time steps to resume; run it again")
     # settings that do not change the arithmetic may be changed on resume
     over = {flags[k]: getattr(args, k) for k in flags
-            if flags[k] in NON_ARITHMETIC and getattr(args, k) is not None}
+            if flags[k] in free and getattr(args, k) is not None}
     return case, (numerics.with_(**over) if over else numerics), d
 
 
-# numerics flags the perturbation method has no use for (time stepping and its solvers)
-TIME_ONLY = ("cycles", "stop_tol", "scheme", "newton", "lu_method", "inner_rtol", "init",
-             "checkpoint_every", "max_retries", "progress_every", "mesh_predictor", "coupling_test",
-             "newton_atol_si", "solid_target")
-
-
-def _perturbation(args, case, numerics, out, resume):
-    import json
-    import sys
-    if resume:
-        raise CLIError("--resume is for time-domain runs (the perturbation method has no steps)")
-    if numerics.xdmf_phases or numerics.write_published_layout:
-        raise CLIError("--method perturbation writes summary.json, series.npz and snapshot_T0.npz "
-                       "only: drop --xdmf-phases / --write-published-layout (or use --preset fast)")
-    ignored = [dest for dest, f, _ in numerics_flags()
-               if f.name in TIME_ONLY and getattr(args, dest) is not None]
-    for dest in ignored:
-        print(f"alefsi: warning: --{dest.replace('_', '-')} does nothing with --method perturbation "
-              f"(no time steps; --steps-per-cycle still sets the stabilisation's dt)", file=sys.stderr)
-    from alefsi.perturbation.solver import simulate_perturbation
-    res = simulate_perturbation(case, numerics, out=out, quiet=args.quiet, compare=not args.no_compare,
-                                theory=args.theory)
-    s = res.summary
-    rm = {k: v for k, v in s.get("rmse", {}).items() if k.startswith("rmse") and isinstance(v, float)}
-    print(json.dumps({"run_dir": str(res.run_dir), "method": "perturbation", "cells": s["mesh"]["cells"],
-                      "wall_time_s": round(s["wall_time_s"], 2), "Q1_sim": s["Q1_in_sim"], "rmse": rm},
-                     indent=1))
-    return 0
+def method_flags(given: dict, numerics: Numerics, method: str) -> list:
+    """Warnings for flags `method` does not use (Opt.methods); an error (CLIError) for a setting it
+    cannot honour (Opt.elsewhere = "refuse": a non-default value, given or from the preset)."""
+    warn, flag = [], flag_of()
+    defaults = {f.name: f.default for f in fields(Numerics)}
+    for name, opt in options().items():
+        if method in opt.methods:
+            continue
+        value = getattr(numerics, name)
+        if opt.elsewhere == "refuse" and value != defaults[name] and value != ():
+            raise CLIError(f"--method {method} writes summary.json, series.npz and snapshot_T0.npz "
+                           f"only: drop {flag.get(name, name)} (or use --preset fast)")
+        if name in given and opt.is_flag:
+            warn.append(f"{flag[name]} does nothing with --method {method} (no time steps; "
+                        f"--steps-per-cycle still sets the stabilisation's dt)")
+    return warn
 
 
 def _new_run(args):
     """(case, numerics, out) of a new run, every input checked before dolfin is imported."""
-    from alefsi.timedomain.checkpoint import refuse_to_overwrite
-    from .inputs import output_dir
-    from .dimensional import given_dimensional
     need = ("out",) if given_dimensional(args) else ("Wo", "gamma", "out")
     missing = [f"--{k}" for k in need if getattr(args, k) is None]
     if missing:
         raise CLIError(f"the following arguments are required: {', '.join(missing)} (or --resume "
                        f"DIR; or a device in physical units: --h0 --b0 --l ...)")
     case, numerics = _case(args), _numerics(args)
-    out = output_dir(args.out, "--out")
+    out = inputs.output_dir(args.out, "--out")
     refuse_to_overwrite(out, args.overwrite)          # RunExistsError: exit 2, nothing touched
     return case, numerics, out
 
@@ -234,8 +223,6 @@ def _warn_up_front(case, numerics, quiet: bool) -> None:
     summary.json either way)."""
     if not quiet:
         return                                 # the run logs them on the terminal as it starts
-    import sys
-    from alefsi.config.validate import resolution_warnings
     for msg in resolution_warnings(case, numerics):
         print(f"alefsi: warning: {msg}", file=sys.stderr)
 
@@ -245,10 +232,16 @@ def _rank0() -> bool:
     return dolfin.MPI.rank(dolfin.MPI.comm_world) == 0
 
 
+def _report(res, method: str) -> None:
+    s = res.summary
+    rm = {k: v for k, v in s.get("rmse", {}).items() if k.startswith("rmse") and isinstance(v, float)}
+    out = {"run_dir": str(res.run_dir), "method": method, "steps": s["steps"],
+           "cells": s["mesh"]["cells"], "wall_time_s": round(s["wall_time_s"], 2),
+           "Q1_sim": s["Q1_in_sim"], "rmse": rm}
+    print(json.dumps(out, indent=1))
+
+
 def _cmd_simulate(args):
-    import json
-    import sys
-    from alefsi.errors import CheckpointError, RunExistsError, SolverError
     if args.resume is not None:
         r = _resumed(args)
         if r is None:
@@ -257,30 +250,29 @@ def _cmd_simulate(args):
         (case, numerics, out), resume = r, True
     else:
         (case, numerics, out), resume = _new_run(args), False
+    given = {f.name for dest, f, _ in numerics_flags() if getattr(args, dest) is not None}
+    for msg in method_flags(given, numerics, args.method):
+        print(f"alefsi: warning: {msg}", file=sys.stderr)
     _warn_up_front(case, numerics, args.quiet)
-    if args.method == "perturbation":
-        return _perturbation(args, case, numerics, out, resume)
-    from alefsi.timedomain.loop import simulate        # imports dolfin lazily
+    kw = {"resume": resume, "overwrite": args.overwrite} if args.method == "time" else \
+        {"overwrite": args.overwrite}
+    run = entry(args.method)                      # imports dolfin
     try:
-        res = simulate(case, numerics, out=out, quiet=args.quiet, compare=not args.no_compare,
-                       resume=resume, overwrite=args.overwrite, theory=args.theory)
-    except (CheckpointError, RunExistsError, ValueError) as exc:   # inputs (e.g. MPI limits): 2
-        raise CLIError(str(exc)) from None
-    except OSError:                        # a file of the run cannot be written: exit 2, named
+        res = run(case, numerics, out=out, quiet=args.quiet, compare=not args.no_compare,
+                  theory=args.theory, **kw)
+    except (InputError, RunExistsError, OSError):   # the user's: exit 2, one line (exitcodes)
         raise
     except SolverError as exc:
         if _rank0():
             print(f"alefsi: simulation failed: {exc}", file=sys.stderr)
         return 1
-    except Exception as exc:                  # any other failure of the run: run.log has the story
+    except Exception as exc:                  # a bug: one line, the traceback in run.log
         if _rank0():
-            print(f"alefsi: simulation failed: {type(exc).__name__}: {exc} (traceback in "
-                  f"{out}/run.log)", file=sys.stderr)
+            print(f"alefsi: internal error (a bug, please report it with the output of `alefsi "
+                  f"--version`): {type(exc).__name__}: {exc} (traceback in {out}/run.log)",
+                  file=sys.stderr)
         return 1
     if res.run_dir is None and out is not None:       # an MPI rank other than 0: rank 0 reports
         return 0
-    s = res.summary
-    rm = {k: v for k, v in s.get("rmse", {}).items() if k.startswith("rmse") and isinstance(v, float)}
-    print(json.dumps({"run_dir": str(res.run_dir), "steps": s["steps"], "cells": s["mesh"]["cells"],
-                      "wall_time_s": round(s["wall_time_s"], 2), "rmse": rm}, indent=1))
+    _report(res, args.method)
     return 0

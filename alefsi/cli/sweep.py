@@ -2,7 +2,10 @@
 command only."""
 from __future__ import annotations
 
+from alefsi.cli.inputs import finite_positive, jobs_count, open_unit, output_dir, parse_range
+from alefsi.config.presets import PRESETS, preset
 from alefsi.errors import CLIError
+from alefsi.pipeline.sweep import sweep
 
 
 def add_sweep_parser(sub):
@@ -29,9 +32,6 @@ def add_sweep_parser(sub):
 
 
 def _cmd_sweep(args):
-    from alefsi.config.case import PRESETS, preset
-    from .inputs import finite_positive, jobs_count, open_unit, output_dir, parse_range
-    from alefsi.pipeline.sweep import sweep
     if args.preset not in PRESETS:
         raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {args.preset!r})")
     Wos, gammas = parse_range(args.Wo, "--Wo"), parse_range(args.gamma, "--gamma")

@@ -21,6 +21,8 @@ import warnings
 
 import numpy as np
 
+import theory
+
 __all__ = ["resolution_warnings", "warn_resolution", "theory_range_warnings", "ResolutionWarning",
            "BETA_MAX_THEORY", "MIN_CELLS_STOKES", "MIN_CELLS_WAVE", "MIN_STEPS_PER_CYCLE",
            "EPS_WO2_MAX", "MIN_STATIONS_WAVE"]
@@ -61,7 +63,6 @@ def theory_range_warnings(Wo, gamma, theta, vartheta, eps_f=None, n_stations=Non
 
     Arrays broadcast (a sweep gives one message per kind); eps_f None skips the inertia check
     (unknown geometry); n_stations None skips the station check."""
-    import theory
     Wo, gamma = (np.atleast_1d(np.asarray(x, dtype=float)) for x in (Wo, gamma))
     Wo, gamma, theta, vartheta = np.broadcast_arrays(Wo, gamma, theta, vartheta)
     out = []
@@ -86,7 +87,6 @@ def theory_range_warnings(Wo, gamma, theta, vartheta, eps_f=None, n_stations=Non
 
 def resolution_warnings(case, numerics) -> list:
     """Human-readable warnings (empty when the setting resolves the physics)."""
-    import theory
     g = case.groups
     out = []
     if g.beta > BETA_MAX_THEORY:

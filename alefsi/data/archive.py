@@ -35,7 +35,10 @@ from typing import Optional
 
 import numpy as np
 
-from alefsi.fem.sampling import cycle_mean, first_harmonic
+from alefsi.errors import InputError
+from alefsi.output.provenance import provenance
+from alefsi.output.results import cycle_mean, first_harmonic
+from alefsi.output.rundir import CHECKPOINT, SUMMARY, read_json, write_atomic
 
 __all__ = ["Reduced", "reduce_published", "write_bundle", "read_bundle", "reduce_run_dir", "load_any",
            "BUNDLE_VERSION", "PUBLISHED_FILES", "PUBLISHED_STEPS_PER_CYCLE", "PROFILE_STATIONS",
@@ -98,7 +101,7 @@ def read_csv(path: Path, cols=None, rows=None) -> np.ndarray:
     try:
         lines = path.read_text().splitlines()
     except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{path}: cannot read ({getattr(exc, 'strerror', None) or exc})") from None
+        raise InputError(f"{path}: cannot read ({getattr(exc, 'strerror', None) or exc})") from None
     data, first = [], True
     for i, ln in enumerate(lines, 1):
         tokens = [t for t in re.split(r"[,;\s]+", ln.strip()) if t]
@@ -108,22 +111,22 @@ def read_csv(path: Path, cols=None, rows=None) -> np.ndarray:
             data.append((i, [float(t) for t in tokens]))
         except ValueError:
             if not (first and _is_header(tokens)):
-                raise ValueError(f"{path}, line {i}: not a row of numbers: {ln.strip()[:60]!r}") from None
+                raise InputError(f"{path}, line {i}: not a row of numbers: {ln.strip()[:60]!r}") from None
         first = False
     if not data:
-        raise ValueError(f"{path}: no data (empty file)")
+        raise InputError(f"{path}: no data (empty file)")
     widths = sorted({len(v) for _, v in data})
     if len(widths) != 1:
-        raise ValueError(f"{path}: rows of {' and '.join(map(str, widths))} columns (malformed)")
+        raise InputError(f"{path}: rows of {' and '.join(map(str, widths))} columns (malformed)")
     a = np.array([v for _, v in data], dtype=float)
     bad = ~np.all(np.isfinite(a), axis=1)
     if np.any(bad):
-        raise ValueError(f"{path}, line {data[int(np.argmax(bad))][0]}: NaN or Inf (a diverged run or "
+        raise InputError(f"{path}, line {data[int(np.argmax(bad))][0]}: NaN or Inf (a diverged run or "
                          f"a damaged file)")
     if cols is not None and a.shape[1] not in cols:
-        raise ValueError(f"{path}: {a.shape[1]} columns, expected {' or '.join(map(str, cols))}")
+        raise InputError(f"{path}: {a.shape[1]} columns, expected {' or '.join(map(str, cols))}")
     if rows is not None and a.shape[0] != rows:
-        raise ValueError(f"{path}: {a.shape[0]} rows, expected {rows}")
+        raise InputError(f"{path}: {a.shape[0]} rows, expected {rows}")
     return a
 
 
@@ -150,7 +153,7 @@ def _window(folder: Path, counts, spc: int) -> list:
     full = [r for r in runs if len(r) >= spc]
     if not full:
         longest = max(runs, key=len) if runs else []
-        raise ValueError(f"{folder}: {len(longest)} consecutive steps (of {len(counts)} with pmean and "
+        raise InputError(f"{folder}: {len(longest)} consecutive steps (of {len(counts)} with pmean and "
                          f"dispdata files), need one cycle of {spc} (--steps-per-cycle)")
     r = full[-1]
     at_zero = [i for i in range(len(r) - spc + 1) if (r[i] + 1) % spc == 0]
@@ -168,7 +171,7 @@ def _check_z(path: Path, z: np.ndarray, length: float, h0: float) -> np.ndarray:
         hint = ": z looks scaled as Z = z/l (0..1) rather than in metres"
     elif abs(zmax - length / h0) <= 1e-6 * length / h0:
         hint = ": z looks scaled by h0 (0..l/h0) rather than in metres"
-    raise ValueError(f"{path}: its z column ends at {zmax:.6g} but the channel is l = {length:.6g} m "
+    raise InputError(f"{path}: its z column ends at {zmax:.6g} but the channel is l = {length:.6g} m "
                      f"long{hint} (give the case's --l, or write z in metres)")
 
 
@@ -208,7 +211,7 @@ def _stack(folder, steps, idx, optional, pc) -> dict:
     for k in present:
         miss = [n for n in idx if k not in steps[n]]
         if miss:
-            raise ValueError(f"{folder}: {k}{miss[0]:06d}.csv is missing ({len(miss)} of the cycle's "
+            raise InputError(f"{folder}: {k}{miss[0]:06d}.csv is missing ({len(miss)} of the cycle's "
                              f"{len(idx)} {k} files)")
     per = []
     for n in idx:
@@ -216,7 +219,7 @@ def _stack(folder, steps, idx, optional, pc) -> dict:
         s = _read_step(paths, pc)
         for k, v in (s.items() if per else ()):
             if v is not None and np.shape(v) != np.shape(per[0][k]):
-                raise ValueError(f"{paths[_kind_of(k)]}: {np.size(v)} values, {np.size(per[0][k])} in "
+                raise InputError(f"{paths[_kind_of(k)]}: {np.size(v)} values, {np.size(per[0][k])} in "
                                  f"the cycle's first step ({idx[0]:06d})")
         per.append(s)
     return {k: (np.array([s[k] for s in per]) if per[0][k] is not None else None) for k in per[0]}
@@ -230,11 +233,11 @@ def reduce_published(folder, pc, *, steps_per_cycle: int | None = None) -> Reduc
     folder = Path(folder)
     spc = PUBLISHED_STEPS_PER_CYCLE if steps_per_cycle is None else int(steps_per_cycle)
     if spc < 4:
-        raise ValueError(f"--steps-per-cycle must be >= 4 (got {spc})")
+        raise InputError(f"--steps-per-cycle must be >= 4 (got {spc})")
     steps = _index(folder)
     counts = [n for n, d in steps.items() if all(k in d for k in REQUIRED)]
     if not counts:
-        raise ValueError(f"{folder}: no pmeanCCCCCC.csv with dispdataCCCCCC.csv (not a published-"
+        raise InputError(f"{folder}: no pmeanCCCCCC.csv with dispdataCCCCCC.csv (not a published-"
                          f"layout folder)")
     idx = _window(folder, counts, spc)
     s = _stack(folder, steps, idx, [k for k in PUBLISHED_FILES if k not in REQUIRED], pc)
@@ -274,13 +277,12 @@ def _reduce(s: dict, idx, spc: int, pc, folder) -> Reduced:
 def _need(d: dict, keys, path) -> None:
     missing = [k for k in keys if k not in d]
     if missing:
-        raise ValueError(f"{path} lacks {', '.join(missing)} (not written by `alefsi simulate`, or "
+        raise InputError(f"{path} lacks {', '.join(missing)} (not written by `alefsi simulate`, or "
                          f"by another version?)")
 
 
 def reduce_run_dir(run_dir) -> Reduced:
     """The reductions stored in one of our run folders (summary.json)."""
-    from alefsi.output.rundir import SUMMARY, read_json
     d = Path(run_dir)
     path = d / SUMMARY
     s = read_json(path, "a finished run folder of `alefsi simulate`")
@@ -314,8 +316,6 @@ def _arrays(r: Reduced) -> dict:
 def write_bundle(run_dir, out_file) -> Path:
     """A compact archive of a run: reduced arrays (npz) + metadata (json) + their sha256, in one zip,
     written to a temp file in the target folder and renamed (nothing is left on failure)."""
-    from alefsi.output.rundir import atomic_write
-    from alefsi.output.provenance import provenance
     r = reduce_run_dir(run_dir)
     buf = io.BytesIO()
     np.savez_compressed(buf, **_arrays(r))
@@ -331,7 +331,7 @@ def write_bundle(run_dir, out_file) -> Path:
             z.writestr("SHA256SUMS", "".join(f"{h}  {n}\n" for n, h in sums.items()))
 
     out = Path(out_file)
-    atomic_write(out, write)
+    write_atomic(out, write)
     return out
 
 
@@ -342,18 +342,18 @@ def _open_bundle(path) -> tuple:
             names = set(z.namelist())
             need = {"arrays.npz", "meta.json", "SHA256SUMS"}
             if not need <= names:
-                raise ValueError(f"{path} is a zip file but not a bundle of `alefsi archive` (it lacks "
+                raise InputError(f"{path} is a zip file but not a bundle of `alefsi archive` (it lacks "
                                  f"{', '.join(sorted(need - names))})")
             arrays, meta, sums_text = z.read("arrays.npz"), z.read("meta.json"), z.read("SHA256SUMS")
     except zipfile.BadZipFile:
-        raise ValueError(f"{path} is not a bundle of `alefsi archive` (not a zip file)") from None
+        raise InputError(f"{path} is not a bundle of `alefsi archive` (not a zip file)") from None
     except OSError as exc:
-        raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
+        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
     sums = {}
     for ln in sums_text.decode(errors="replace").splitlines():
         parts = ln.split("  ")
         if len(parts) != 2:
-            raise ValueError(f"{path}: SHA256SUMS is malformed (the bundle is corrupt or was edited)")
+            raise InputError(f"{path}: SHA256SUMS is malformed (the bundle is corrupt or was edited)")
         sums[parts[1]] = parts[0]
     return arrays, meta, sums
 
@@ -363,12 +363,12 @@ def read_bundle(path) -> Reduced:
     arrays, meta, sums = _open_bundle(path)
     for name, blob in (("arrays.npz", arrays), ("meta.json", meta)):
         if hashlib.sha256(blob).hexdigest() != sums.get(name):
-            raise ValueError(f"{path}: checksum mismatch in {name} (the bundle is corrupt or was edited)")
+            raise InputError(f"{path}: checksum mismatch in {name} (the bundle is corrupt or was edited)")
     with np.load(io.BytesIO(arrays)) as a:
         d = {k: a[k] for k in a.files}
     m = json.loads(meta)
     if m.get("bundle_version") not in (1, BUNDLE_VERSION):
-        raise ValueError(f"{path}: bundle_version {m.get('bundle_version')} (this code reads 1 and "
+        raise InputError(f"{path}: bundle_version {m.get('bundle_version')} (this code reads 1 and "
                          f"{BUNDLE_VERSION})")
     r = Reduced(Z=d["Z"], P0=d["P0_re"] + 1j * d["P0_im"], P1=d["P1"], UY1=d["UY1"], UZ1=d["UZ1"],
                 UY_T0=d["UY_T0"], UZ_T0=d["UZ_T0"], meta=m)
@@ -384,19 +384,17 @@ def read_bundle(path) -> Reduced:
 
 def load_any(path, pc=None, steps_per_cycle=None) -> Reduced:
     """A run folder, a bundle (.zip) or a published-layout folder (which needs the PhysicalCase pc)."""
-    from alefsi.output.rundir import SUMMARY
     p = Path(path)
     if p.is_file():
         return read_bundle(p)
     if (p / SUMMARY).exists():
         return reduce_run_dir(p)
     if (p / "run.json").exists():
-        from alefsi.timedomain.checkpoint import CHECKPOINT
         how = (f"resume it with `alefsi simulate --resume {p}`" if (p / CHECKPOINT).exists()
                else "it holds no results")
-        raise ValueError(f"{p} is a run folder of `alefsi simulate` that did not finish (no "
+        raise InputError(f"{p} is a run folder of `alefsi simulate` that did not finish (no "
                          f"{SUMMARY}): {how}")
     if pc is None:
-        raise ValueError(f"{p} is not a run folder (no {SUMMARY}): a published-layout folder needs the "
+        raise InputError(f"{p} is not a run folder (no {SUMMARY}): a published-layout folder needs the "
                          f"case (--case WO GAMMA or the dimensional flags)")
     return reduce_published(p, pc, steps_per_cycle=steps_per_cycle)

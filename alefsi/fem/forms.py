@@ -7,22 +7,21 @@ Every residual is posed on the reference domain; each piece has a name and R_fs 
 
 The pieces are functions of UFL expressions.  The time derivatives -- the fluid acceleration
 dv/dt|_y, the mesh velocity vhat = duhat/dt|_y -- and the solid displacement u_s are arguments,
-not built here, so one set of forms serves every time scheme (alefsi.timedomain.schemes: the coefficient set
-of the time-domain runs) and the frequency-domain solves (where d/dt is a multiplication by i).
+not built here, so one set of forms serves every time scheme (alefsi.timedomain.residual assembles
+them with the scheme's coefficients) and the frequency-domain methods (d/dt an argument: the
+perturbation solves, harmonic balance's spectral derivative).
 The time step enters only the stabilisation parameter tau_M (`dt_stab`).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import ufl
 from ufl import Identity, Jacobian, det, dot, grad, inner, inv, sqrt, sym, tr
 
 from .mesh import Ids
 
-__all__ = ["neo_hookean_S", "svk_S", "mesh_motion_S", "solid_S", "Kinematics", "Material",
-           "Measures", "fluid_residual", "fluid_sum", "solid_residual", "mesh_residual", "FSIForms",
-           "time_domain_forms"]
+__all__ = ["neo_hookean_S", "svk_S", "mesh_motion_S", "SOLID_LAWS", "Kinematics", "Material",
+           "Measures", "fluid_residual", "fluid_sum", "solid_residual", "mesh_residual"]
 
 
 # --------------------------------------------------------------------------- material laws
@@ -56,12 +55,9 @@ def mesh_motion_S(F_hat):
     return K * tr(E) * Identity(d) + 2.0 * mu * (E - tr(E) / 3.0 * Identity(d))
 
 
-def solid_S(law: str, F, mu, lam, K):
-    if law == "neohookean":
-        return neo_hookean_S(F, mu, K)
-    if law == "svk":
-        return svk_S(F, mu, lam)
-    raise ValueError(f"solid law must be 'neohookean' or 'svk' (got {law!r})")
+# Numerics.solid's choices -> the second Piola-Kirchhoff stress S(F, mu, lambda, K)
+SOLID_LAWS = {"neohookean": lambda F, mu, lam, K: neo_hookean_S(F, mu, K),
+              "svk": lambda F, mu, lam, K: svk_S(F, mu, lam)}
 
 
 # --------------------------------------------------------------------------- ingredients
@@ -166,7 +162,7 @@ def solid_residual(mat: Material, dm: Measures, u_s, dvdt, w):
     """eq:weak solid: rho_s dv/dt|_X . w + F S : grad_X w on the solid (X = y there)."""
     grad_X, dX = grad, dm.dx_s
     F = Identity(u_s.ufl_shape[0]) + grad_X(u_s)
-    S = solid_S(mat.law, F, mat.mu_s, mat.lam_s, mat.K_s)
+    S = SOLID_LAWS[mat.law](F, mat.mu_s, mat.lam_s, mat.K_s)
     return (mat.rho_s * dot(dvdt, w) + inner(F * S, grad_X(w))) * dX
 
 
@@ -183,41 +179,3 @@ def fluid_sum(pieces: dict, backflow: bool = True):
     if backflow:
         R = R + pieces["backflow"]
     return R + pieces["inlet_traction"]
-
-
-# --------------------------------------------------------------------------- the time-domain forms
-@dataclass
-class FSIForms:
-    R_fs: object          # fluid-structure residual (unknown vp)
-    J_fs: object
-    R_mesh: object        # mesh-motion residual (unknown uhat)
-    J_mesh: object
-    inlet_load: object    # the inlet-traction piece alone (the scale of the residuals)
-
-
-def time_domain_forms(cm, case, numerics, W, Vm, levels: dict, a, dt, p_in) -> FSIForms:
-    """R_fs = Galerkin + SUPG/PSPG + LSIC + backflow + inlet traction + solid (eq:fluid-solid residual);
-    R_mesh = fictitious elasticity on the fluid region (solid region set by Dirichlet values).
-
-    levels: the Functions "vp", "vp_old", "vp_old2", "uhat", "uhat_old", "uhat_old2" (t_{n+1}, t_n,
-    t_{n-1}); a = (a0, a1, a2) the scheme's coefficients (dolfin Constants, set per step):
-    d/dt|_y f ~ (a0 f^{n+1} + a1 f^n + a2 f^{n-1}) / dt, and the solid's u_s from the same
-    coefficients (alefsi.timedomain.schemes)."""
-    import dolfin
-    from alefsi.timedomain.schemes import solid_displacement, time_derivative
-    mat, dm = Material.of(case, numerics), Measures.of(cm)
-    v, p = ufl.split(levels["vp"])
-    v_n, _ = ufl.split(levels["vp_old"])
-    v_nm1, _ = ufl.split(levels["vp_old2"])
-    uhat, uhat_n, uhat_nm1 = levels["uhat"], levels["uhat_old"], levels["uhat_old2"]
-    w, q = dolfin.TestFunctions(W)
-
-    dvdt = time_derivative(a, dt, v, v_n, v_nm1)            # fluid acceleration dv/dt|_y
-    vhat = time_derivative(a, dt, uhat, uhat_n, uhat_nm1)   # mesh velocity dx/dt|_y
-    u_s = solid_displacement(a, dt, v, uhat_n, uhat_nm1)     # v = du_s/dt|_X, same scheme
-
-    fluid = fluid_residual(Kinematics(uhat), mat, dm, v, p, dvdt, vhat, w, q, p_in, dt)
-    R_fs = fluid_sum(fluid, numerics.backflow) + solid_residual(mat, dm, u_s, dvdt, w)
-    R_mesh = mesh_residual(dm, uhat, dolfin.TestFunction(Vm))
-    return FSIForms(R_fs=R_fs, J_fs=dolfin.derivative(R_fs, levels["vp"]), R_mesh=R_mesh,
-                    J_mesh=dolfin.derivative(R_mesh, uhat), inlet_load=fluid["inlet_traction"])

@@ -9,6 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from alefsi.fem.parallel import Par
+
 
 class Ids:
     """The one table of subdomain (cell) and boundary (facet) ids."""
@@ -133,6 +135,7 @@ def _generate_in_subprocess(geom, path) -> None:
 def _write_mshr(path, l, h0, b0, unit, resolution) -> None:
     import os
     from pathlib import Path
+
     import dolfin
     mesh = generate_mshr(l, h0, b0, unit, resolution)
     path = Path(path)
@@ -150,7 +153,6 @@ def build_mesh(case, numerics) -> ChannelMesh:
     """Mesh of the reference domain with cell and facet markers (raises if not conforming at y=h0)."""
     import dolfin
     mesh = _structured(case, numerics) if numerics.mesh == "structured" else _mshr(case, numerics)
-    from .parallel import Par
     par = Par(mesh.mpi_comm())                  # under MPI a rank may hold no facet of a boundary
     h0, b0, l = case.h0, case.b0, case.length
     tol = 1e-8 * max(l, h0 + b0)

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from alefsi.errors import InputError
+
 __all__ = ["Par", "check_mpi"]
 
 
@@ -89,11 +91,11 @@ class Par:
 
 
 def check_mpi(numerics, nranks: int, resume: bool = False) -> None:
-    """Every restriction of a run under MPI, in one place (ValueError naming the flag)."""
+    """Every restriction of a run under MPI, in one place (InputError naming the flag)."""
     if nranks <= 1:
         return
     if numerics.newton == "reuse-lu" and numerics.lu_method != "mumps":
-        raise ValueError(f"lu_method {numerics.lu_method!r} is a serial LU package: under MPI use "
+        raise InputError(f"lu_method {numerics.lu_method!r} is a serial LU package: under MPI use "
                          f"lu_method='mumps' (--lu-method mumps)")
     if numerics.xdmf_phases:
-        raise ValueError("xdmf_phases (full-field XDMF output) is serial only: drop it under MPI")
+        raise InputError("xdmf_phases (full-field XDMF output) is serial only: drop it under MPI")

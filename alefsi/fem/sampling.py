@@ -1,4 +1,4 @@
-"""Precomputed sampling operators (scipy.sparse) and cycle reductions.
+"""Precomputed sampling operators (scipy.sparse).
 
 A sampling operator is a sparse matrix M with `M @ values` giving values at stations, where `values`
 are the local dof values (`Sampler.values(f)`; serial: `f.vector().get_local()`).  They are built once
@@ -15,13 +15,14 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["point_operator", "line_average_operator", "Sampler", "cycle_mean", "first_harmonic"]
+from .parallel import Par
+
+__all__ = ["point_operator", "line_average_operator", "Sampler"]
 
 
 def _locate(mesh, pts):
     """Local cell containing each point, -1 where this rank has none (or another rank owns it)."""
     import dolfin
-    from .parallel import Par
     par = Par(mesh.mpi_comm())
     tree = mesh.bounding_box_tree()
     cells = np.full(len(pts), -1, dtype=np.int64)
@@ -83,7 +84,6 @@ def _crossings(mesh, z, y0, y1, edges=None):
     sl = hit & ~flat
     s_ = (z - za[sl]) / (zb[sl] - za[sl])
     ys += list(ya[sl] + s_ * (yb[sl] - ya[sl]))
-    from .parallel import Par
     ys = Par(mesh.mpi_comm()).allgather_concat(np.array(ys, dtype=float))   # crossings on every rank
     ys = np.unique(np.clip(ys, y0, y1))
     keep = np.concatenate([[True], np.diff(ys) > 1e-12 * (y1 - y0)])
@@ -110,36 +110,24 @@ def line_average_operator(space, ncols, Zs, y0, y1):
 
 
 class Sampler:
-    """Station operators for the reduced time series (built once)."""
+    """Station operators of the reduced outputs (built once), for a space layout of
+    alefsi.fem.channel (quasi-direct: (v, p) in W and uhat in Vm; monolithic: all in M)."""
 
-    def __init__(self, cm, W, Vm, n_stations: int):
-        """Time-domain spaces: (v, p) in W, the mesh displacement in Vm."""
-        wc = len(W.dofmap().tabulate_local_to_global_dofs())
-        mc = len(Vm.dofmap().tabulate_local_to_global_dofs())
-        self._build(cm, n_stations, W.sub(1), W.sub(0).sub(0), (Vm.sub(0), Vm.sub(1)), wc, mc)
-
-    @classmethod
-    def monolithic(cls, cm, M, n_stations: int) -> "Sampler":
-        """One space M = (v, p, uhat) (alefsi.perturbation.solver): every operator acts on its vector."""
-        self = cls.__new__(cls)
-        mc = len(M.dofmap().tabulate_local_to_global_dofs())
-        self._build(cm, n_stations, M.sub(1), M.sub(0).sub(0), (M.sub(2).sub(0), M.sub(2).sub(1)),
-                    mc, mc)
-        return self
-
-    def _build(self, cm, n_stations, p_space, vz_space, u_spaces, vp_cols, u_cols) -> None:
+    def __init__(self, cm, layout, n_stations: int):
         l, h0 = cm.length, cm.h0
         tol = 1e-9 * l
         self.Z = np.linspace(0.0, 1.0, n_stations)
         zs = np.clip(self.Z * l, tol, l - tol)
-        from .parallel import Par
         self.par = Par(cm.mesh.mpi_comm())
         # columns: every local dof, owned and ghost (serial: all dofs)
-        self.P_avg = line_average_operator(p_space, vp_cols, zs, 0.0, h0)
-        self.Q_ends = h0 * line_average_operator(vz_space, vp_cols, np.array([tol, l - tol]), 0.0, h0)
+        vp_cols = len(layout.vp_space.dofmap().tabulate_local_to_global_dofs())
+        u_cols = len(layout.u_space.dofmap().tabulate_local_to_global_dofs())
+        self.P_avg = line_average_operator(layout.p, vp_cols, zs, 0.0, h0)
+        self.Q_ends = h0 * line_average_operator(layout.v.sub(0), vp_cols, np.array([tol, l - tol]),
+                                                 0.0, h0)
         ipts = np.column_stack([zs, np.full_like(zs, h0)])
-        self.Uz = point_operator(u_spaces[0], u_cols, ipts)
-        self.Uy = point_operator(u_spaces[1], u_cols, ipts)
+        self.Uz = point_operator(layout.uhat.sub(0), u_cols, ipts)
+        self.Uy = point_operator(layout.uhat.sub(1), u_cols, ipts)
 
     def values(self, function):
         """Local dof values (owned and ghost) of a Function: the argument of the methods below."""
@@ -154,20 +142,11 @@ class Sampler:
     def interface(self, uhat_values):
         return self.par.sum(self.Uy @ uhat_values), self.par.sum(self.Uz @ uhat_values)
 
-
-# --------------------------------------------------------------------------- reductions
-def cycle_mean(series: np.ndarray, steps_per_cycle: int, cycle: int = -1) -> np.ndarray:
-    """Mean over one cycle of samples taken at t_n = n dt, n = 1..N (rectangle rule on the period)."""
-    n = series.shape[0] // steps_per_cycle
-    c = n + cycle if cycle < 0 else cycle
-    if not 0 <= c < n:
-        raise ValueError(f"cycle {cycle} not available ({n} complete cycles)")
-    return series[c * steps_per_cycle:(c + 1) * steps_per_cycle].mean(axis=0)
-
-
-def first_harmonic(series: np.ndarray, times: np.ndarray, steps_per_cycle: int) -> np.ndarray:
-    """Complex amplitude A over the last cycle with series ~ Re[A e^{iT}]: A = (1/pi) int f e^{-iT} dT."""
-    s = series[-steps_per_cycle:]
-    T = times[-steps_per_cycle:]
-    e = np.exp(-1j * T)
-    return 2.0 * np.tensordot(e, s, axes=(0, 0)) / steps_per_cycle
+    def reduced(self, vp_values, uhat_values, case) -> dict:
+        """The reduced outputs of one state in the paper's scalings (Case.output_scales): P = p/p0
+        height-averaged, U = u/(beta h0) at the interface, Q = q l mu_f/(p0 h0^3) at the ends."""
+        sc = case.output_scales
+        uy, uz = self.interface(uhat_values)
+        q_in, q_out = self.flow_rates(vp_values)
+        return {"P": self.pressure(vp_values) / sc["P"], "UY": uy / sc["U"], "UZ": uz / sc["U"],
+                "Q_in": q_in / sc["Q"], "Q_out": q_out / sc["Q"]}

@@ -1,6 +1,5 @@
-"""Vertex fields of a solver's current state on the reference mesh (for the contour figures).
-
-Scaled units: p, v_z, v_y, u_z, u_y at the vertices, with the topology and the cell domains.
+"""Vertex fields of a state on the reference mesh (for the contour figures), the same for every
+method: scaled p, v_z, v_y, u_z, u_y at the vertices, with the topology and the cell domains.
 Collective under MPI: rank 0 gets every rank's part (vertices on partition boundaries appear once
 per rank, which triangulation plots do not mind); other ranks get None.
 """
@@ -8,20 +7,24 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["snapshot"]
+__all__ = ["vertex_fields"]
 
 
-def snapshot(solver):
-    mesh = solver.cm.mesh
+def vertex_fields(cm, vp, uhat, par, p=None):
+    """The snapshot of a state: vp the (v, p) Function of the quasi-direct layout and uhat the mesh
+    displacement; or (monolithic) vp = v, p and uhat the three deep-copied sub-functions."""
+    mesh = cm.mesh
     nv = mesh.num_vertices()
-    v_f, p_f = solver.vp.split(deepcopy=True)
+    if p is None:
+        v_f, p_f = vp.split(deepcopy=True)
+    else:
+        v_f, p_f = vp, p
     vv = v_f.compute_vertex_values(mesh).reshape(2, nv)
-    uu = solver.uhat.compute_vertex_values(mesh).reshape(2, nv)
+    uu = uhat.compute_vertex_values(mesh).reshape(2, nv)
     snap = {"coordinates": mesh.coordinates().copy(), "triangles": mesh.cells().astype(np.int64),
-            "cell_domain": solver.cm.cells.array().astype(np.int64),
+            "cell_domain": cm.cells.array().astype(np.int64),
             "p": p_f.compute_vertex_values(mesh), "vz": vv[0], "vy": vv[1],
             "uz": uu[0], "uy": uu[1]}
-    par = solver.par
     if par.serial:
         return snap
     parts = par.comm.gather(snap, root=0)

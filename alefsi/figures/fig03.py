@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 import theory
+from theory.params import paper_eps
 
 from .simdata import variant
 from .style import COLORS, SeriesLog, legend_outside, save, subplots
@@ -34,9 +35,7 @@ def render(spec: dict, runs, out_dir) -> list:
     G = np.asarray(t["flux_gammas"], dtype=float)
     pert, rows = spec.get("perturbation"), []
     if runs is not None and pert:
-        from theory.params import paper_eps
-        from alefsi.figures import perturbation_grid
-        rows = perturbation_grid(runs, pert["Wos"], G, eps=float(paper_eps(g)), profiles=True)
+        rows = runs.perturbation_grid(pert["Wos"], G, eps=float(paper_eps(g)), profiles=True)
     for c, W in zip(COLORS, t["profile_Wo"]):
         r = theory.streaming(W, g, th, vth, nz=201, variant=variant(spec))
         a.plot(r.Z, r.P1, color=c, label=rf"$\mathrm{{Wo}}={W:g}$")

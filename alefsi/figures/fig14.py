@@ -6,11 +6,12 @@ theory); the paper's 12 simulated cases marked."""
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.colors import LogNorm
 
 from .style import SeriesLog, save, subplots
+from .sweep_map import PAPER_CASES
 
 NEEDS_SIMULATION = True
-PAPER_CASES = [(w, g) for g in (0.5, 0.75, 1.0, 1.5) for w in (1.0, 2.0, 3.0)]
 
 
 def simulation_cases(spec: dict) -> list:
@@ -43,15 +44,13 @@ def _panel(a, rows, key, title, log, name, norm):
 
 
 def render(spec: dict, runs, out_dir) -> list:
-    from alefsi.figures import perturbation_grid
     m = spec["map"]
     fig, ax = subplots(1, 3, width=3.0, height=2.6)
     log = SeriesLog()
-    with_bf = perturbation_grid(runs, m["Wos"], m["gammas"]) if runs is not None else []
+    with_bf = runs.perturbation_grid(m["Wos"], m["gammas"]) if runs is not None else []
     if not with_bf:
         return save(fig, out_dir, "fig14", log)
-    no_bf = perturbation_grid(runs, m["Wos"], m["gammas"], backflow=False)
-    from matplotlib.colors import LogNorm
+    no_bf = runs.perturbation_grid(m["Wos"], m["gammas"], backflow=False)
     top = max(max(r[k] for r in rows) for rows, k in
               ((with_bf, "rmse_P1"), (no_bf, "rmse_P1"), (with_bf, "rmse_P0")))
     norm = LogNorm(vmin=5e-3, vmax=max(top, 6e-3))   # one scale: the panels compare by colour

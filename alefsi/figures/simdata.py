@@ -6,6 +6,8 @@ import numpy as np
 import theory
 from theory.params import paper_physical
 
+from .style import SeriesLog, subplots
+
 PHASES = tuple(2 * np.pi * k / 5 for k in range(5))      # T = 0, 2pi/5, ..., 8pi/5 (Fig. 5, 8)
 PHASE_LABELS = ("0", r"2\pi/5", r"4\pi/5", r"6\pi/5", r"8\pi/5")
 
@@ -44,7 +46,6 @@ def cases_from_spec(spec: dict) -> list:
 
 def case_panels(spec: dict, runs, width: float = 2.9):
     """One panel per simulated case of the spec: (fig, log, [(axis, j, Wo, gamma, run, Z, theory), ...])."""
-    from .style import SeriesLog, subplots
     cases = cases_from_spec(spec)
     fig, ax = subplots(1, len(cases), width=width)
     panels = []

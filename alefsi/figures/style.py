@@ -14,6 +14,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from alefsi.output.rundir import write_bytes_atomic  # noqa: E402
+
 RC = {
     "figure.dpi": 110, "savefig.dpi": 200, "font.size": 9, "axes.labelsize": 10, "axes.titlesize": 10,
     "legend.fontsize": 7.5, "legend.frameon": False, "lines.linewidth": 1.4, "lines.markersize": 4,
@@ -42,7 +44,6 @@ class SeriesLog:
             self.rows.append((panel, label, kind, float(a), float(b)))
 
     def write(self, path: Path):
-        from alefsi.output.rundir import write_bytes_atomic
         buf = io.StringIO(newline="")
         w = csv.writer(buf)
         w.writerow(["panel", "series", "kind", "x", "y"])
@@ -60,7 +61,6 @@ def legend_outside(ax, **kw):
 
 def save_figure(fig, path) -> Path:
     """fig as one file (format from the suffix), atomically."""
-    from alefsi.output.rundir import write_bytes_atomic
     path = Path(path)
     buf = io.BytesIO()
     with plt.rc_context(RC):
@@ -71,7 +71,6 @@ def save_figure(fig, path) -> Path:
 
 
 def save(fig, out_dir, name: str, log: SeriesLog) -> list:
-    from alefsi.output.rundir import write_bytes_atomic
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = []

@@ -17,6 +17,8 @@ import sys
 from importlib import metadata
 from pathlib import Path
 
+from alefsi import __version__
+
 __all__ = ["provenance", "version_line", "git_commit", "package_version", "add_version_flag"]
 
 # distribution names of the FEniCS stack as Debian installs them (key in the provenance dict -> names)
@@ -26,7 +28,6 @@ _DISTRIBUTIONS = {"dolfin": ("fenics-dolfin", "dolfin"), "mshr": ("mshr",),
 
 
 def package_version() -> str:
-    from alefsi import __version__
     return __version__
 
 
@@ -123,7 +124,7 @@ def _petsc_version() -> str | None:
     Never imports petsc4py.PETSc: that initialises PETSc, a collective call, and a rank doing it
     alone (rank 0 writes run.json) deadlocks an MPI job."""
     try:
-        import petsc4py                  # the package only: PETSc is not initialised by this
+        import petsc4py  # the package only: PETSc is not initialised by this
         cfg = petsc4py.get_config()
     except Exception:                    # no petsc4py, or an odd build: the versions say enough
         return None

@@ -1,4 +1,5 @@
-"""The reduced results of a run and the format of summary.json (one place).
+"""The reduced results of a run, the same for every method: the cycle reductions and the reduced
+arrays of summary.json (one place).
 
 Scalings: P = p/p0 (height-averaged over the reference line), U = u/(beta h0) at y = h0,
 Q = q l mu_f/(p0 h0^3); P1_sim = <P>/beta over the last cycle, P0_sim the complex first harmonic
@@ -12,9 +13,9 @@ from typing import Optional
 
 import numpy as np
 
-from alefsi.fem.sampling import cycle_mean, first_harmonic
+from .si import si_summary
 
-__all__ = ["RunResult", "reduce_series", "build_summary", "reduced_arrays", "SCALINGS"]
+__all__ = ["RunResult", "reduce_series", "reduced_arrays", "SCALINGS", "cycle_mean", "first_harmonic"]
 
 SCALINGS = {"P": "p/p0 (height-averaged over the reference line)",
             "U": "u/(beta h0) at y = h0", "Q": "q l mu_f/(p0 h0^3)",
@@ -22,6 +23,23 @@ SCALINGS = {"P": "p/p0 (height-averaged over the reference line)",
             "Q1_in_sim": "<q>/(beta p0 h0^3/(l mu_f)) at the inlet, last cycle (theory: <Q1>)",
             "si": "the same arrays in Pa, m, m^2/s per unit width; <q> also in uL/min per mm of "
                   "width (cases given in physical units)"}
+
+
+def cycle_mean(series: np.ndarray, steps_per_cycle: int, cycle: int = -1) -> np.ndarray:
+    """Mean over one cycle of samples taken at t_n = n dt, n = 1..N (rectangle rule on the period)."""
+    n = series.shape[0] // steps_per_cycle
+    c = n + cycle if cycle < 0 else cycle
+    if not 0 <= c < n:
+        raise ValueError(f"cycle {cycle} not available ({n} complete cycles)")
+    return series[c * steps_per_cycle:(c + 1) * steps_per_cycle].mean(axis=0)
+
+
+def first_harmonic(series: np.ndarray, times: np.ndarray, steps_per_cycle: int) -> np.ndarray:
+    """Complex amplitude A over the last cycle with series ~ Re[A e^{iT}]: A = (1/pi) int f e^{-iT} dT."""
+    s = series[-steps_per_cycle:]
+    T = times[-steps_per_cycle:]
+    e = np.exp(-1j * T)
+    return 2.0 * np.tensordot(e, s, axes=(0, 0)) / steps_per_cycle
 
 
 @dataclass
@@ -62,32 +80,8 @@ def _harmonic_pair(x, times, spc) -> list:
     return list(np.array([first_harmonic(x, times, spc)]).view(float))
 
 
-def build_summary(result: RunResult, *, case, numerics, key: str, mesh: dict, run: dict,
-                  series: dict, solver: dict) -> dict:
-    """summary.json of a time-domain run.
-
-    run: bookkeeping (steps, warnings, cycles_completed, stopped_early, cycle_change_P, timings,
-    resumed_from_step, checkpoints_written, recoveries, min_det_F); series: the sampled iteration
-    counts; solver: factorizations, residual_scale, residual_roundoff_floor."""
-    from .provenance import provenance
-    its = series["coupling_its"]
-    N = run["steps"]
-    return {
-        "method": "time", "case": case.metadata(), "numerics": numerics.as_dict(), "key": key,
-        "mesh": mesh, "provenance": provenance(), **run,
-        "wall_per_step_s": run["loop_time_s"] / N,
-        "iterations": {"coupling_total": int(its.sum()), "coupling_max": int(its.max()),
-                       "coupling_mean": float(its.mean()),
-                       "newton_fs_total": int(series["newton_fs"].sum()),
-                       "newton_mesh_total": int(series["newton_mesh"].sum())},
-        "scheme": numerics.scheme, "newton": numerics.newton, **solver,
-        **reduced_arrays(result, case),
-    }
-
-
 def reduced_arrays(result: RunResult, case) -> dict:
     """The reduced arrays of summary.json, the same for every method (figures, compare, archive)."""
-    from alefsi.cli.dimensional import si_summary
     spc, times = result.steps_per_cycle, result.times
     q_in_h, q_out_h = (_harmonic_pair(q, times, spc) for q in (result.Q_in, result.Q_out))
     # the rectified flux <Q>/beta (compare the theory's <Q1>) through the clamped, fixed inlet and

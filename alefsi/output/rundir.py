@@ -1,24 +1,48 @@
-"""Run directory: summary.json, series.npz, snapshot_T0.npz (atomic writes), run.log, optional XDMF.
+"""The run folder, the same for every method: its file names, atomic writes, run.json (the inputs and
+their key), the overwrite rule, run.log, and reading a finished run back.
 
-summary.json is written last and atomically: its presence marks a complete run.  run.json (inputs)
-and checkpoint.npz (while running) are written by alefsi.timedomain.checkpoint.
-
+    run.json         the inputs (case metadata, numerics, method) and their key, written when a run
+                     starts (not part of the key: the provenance of the process)
+    summary.json     written last and atomically: its presence marks a complete run
+    series.npz       the reduced series on the run's steps (or phases)
+    snapshot_T0.npz  vertex fields at T = 0 (contour figures)
+    checkpoint.npz   while a time-domain run runs (alefsi.timedomain.checkpoint)
+    run.log          the run's story (appended; a failure with its reason)
+Every file but run.log and the XDMF fields is written to a temp file and renamed.
 XDMF fields are on the REFERENCE mesh y; to see the deformed configuration in ParaView apply
 "Warp By Vector" with the field `uhat` (scale factor 1, or ~1/beta to exaggerate).
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import tempfile
+import traceback
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["RunDir", "write_json_atomic", "write_npz_atomic", "write_bytes_atomic", "atomic_write",
-           "json_default", "read_json", "SUMMARY"]
+from alefsi.config.case import Case
+from alefsi.config.numerics import Numerics, options
+from alefsi.errors import CheckpointError, InputError, RunExistsError, SolverError
+
+from .provenance import provenance
+
+__all__ = ["RunDir", "write_atomic", "write_json_atomic", "write_npz_atomic", "write_bytes_atomic",
+           "json_default", "read_json", "SUMMARY", "RUN_INPUT", "CHECKPOINT", "SERIES", "SNAPSHOT",
+           "LOG", "OUTPUTS", "run_key", "write_run_input", "read_run_input", "refuse_to_overwrite",
+           "checkpoint_step", "load_run", "non_arithmetic"]
 
 SUMMARY = "summary.json"          # its presence marks a complete run
+RUN_INPUT = "run.json"
+CHECKPOINT = "checkpoint.npz"
+SERIES = "series.npz"
+SNAPSHOT = "snapshot_T0.npz"
+LOG = "run.log"
+OUTPUTS = (SUMMARY, CHECKPOINT, SERIES, SNAPSHOT)     # what an earlier run left and a new one replaces
+FORMAT = 1                                            # of run.json
 
 
 def json_default(obj):
@@ -35,18 +59,15 @@ def json_default(obj):
     raise TypeError(f"not JSON serialisable: {type(obj)}")
 
 
+# --------------------------------------------------------------------------- atomic writes
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
 
 
-def atomic_write(path, write) -> None:
+def write_atomic(path, write) -> None:
     """write(fh) into a temp file in path's folder, then rename it to path (removed on failure)."""
-    _atomic(path, write)
-
-
-def _atomic(path: Path, write):
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=str(path.parent))
@@ -63,44 +84,148 @@ def _atomic(path: Path, write):
 
 def write_json_atomic(path, obj) -> None:
     data = json.dumps(obj, indent=2, default=json_default, allow_nan=True).encode()
-    _atomic(path, lambda fh: fh.write(data))
+    write_atomic(path, lambda fh: fh.write(data))
 
 
 def write_bytes_atomic(path, data: bytes) -> None:
-    _atomic(path, lambda fh: fh.write(data))
+    write_atomic(path, lambda fh: fh.write(data))
+
+
+def write_npz_atomic(path, **arrays) -> None:
+    write_atomic(path, lambda fh: np.savez_compressed(fh, **arrays))
 
 
 def read_json(path, what: str = "") -> dict:
-    """A JSON file; a missing, unreadable or truncated file is a ValueError naming it."""
+    """A JSON file; a missing, unreadable or truncated file is an InputError naming it."""
     path = Path(path)
     try:
         text = path.read_text()
     except FileNotFoundError:
-        raise ValueError(f"{path} not found{' (' + what + ')' if what else ''}") from None
+        raise InputError(f"{path} not found{' (' + what + ')' if what else ''}") from None
     except OSError as exc:
-        raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
+        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ValueError(f"{path} is not valid JSON (truncated or edited?): {exc.msg} at line "
+        raise InputError(f"{path} is not valid JSON (truncated or edited?): {exc.msg} at line "
                          f"{exc.lineno}") from None
 
 
-def write_npz_atomic(path, **arrays) -> None:
-    _atomic(path, lambda fh: np.savez_compressed(fh, **arrays))
+# --------------------------------------------------------------------------- run.json and its key
+def non_arithmetic() -> tuple:
+    """Numerics fields that cannot change the numbers of a successful step (a resume may change
+    them; the run key leaves them out): their Opt says arithmetic=False."""
+    return tuple(name for name, opt in options().items() if not opt.arithmetic)
+
+
+def _plain(v):
+    return list(v) if isinstance(v, tuple) else v
+
+
+def run_key(case, numerics, method: str = "time") -> str:
+    """sha256 of the inputs that determine the arithmetic of a run: the case metadata and every
+    arithmetic numerics field that differs from its default (so a field added to Numerics later, at
+    its default, leaves the keys of earlier runs unchanged); other methods than the time domain
+    append their name."""
+    skip = non_arithmetic()
+    defaults = {f.name: f.default for f in fields(numerics)}
+    num = {k: v for k, v in numerics.as_dict().items() if k not in skip
+           and json.dumps(v, default=json_default) != json.dumps(_plain(defaults[k]), default=json_default)}
+    blob = json.dumps({"case": case.metadata(), "numerics": num}, sort_keys=True,
+                      default=json_default)
+    key = hashlib.sha256(blob.encode()).hexdigest()
+    return key if method == "time" else f"{key}-{method}"
+
+
+def write_run_input(run_dir, case, numerics, method: str = "time") -> None:
+    """run.json: the inputs, the method, their key and (not part of the key) the provenance."""
+    write_json_atomic(Path(run_dir) / RUN_INPUT, {"format": FORMAT, "method": method,
+                                                  "key": run_key(case, numerics, method),
+                                                  "case": case.metadata(),
+                                                  "numerics": numerics.as_dict(),
+                                                  "provenance": provenance()})
+
+
+def read_run_input(run_dir):
+    """(case, numerics, method) of a run directory, from its run.json."""
+    path = Path(run_dir) / RUN_INPUT
+    if not path.is_file():
+        raise CheckpointError(f"{path} not found: not a run directory written by `alefsi simulate`")
+    try:
+        d = json.loads(path.read_text())
+        case, num = Case.from_metadata(d["case"]), Numerics.from_dict(d["numerics"])
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+        raise CheckpointError(f"{path} is unreadable: {exc}") from None
+    method = d.get("method", "time")
+    if run_key(case, num, method) != d.get("key"):
+        raise CheckpointError(f"{path}: its key does not match its inputs (edited by hand, or written "
+                              f"by another alefsi version)")
+    return case, num, method
+
+
+def checkpoint_step(run_dir) -> int | None:
+    """The step a run folder's checkpoint.npz holds (None if there is none or it is unreadable)."""
+    path = Path(run_dir) / CHECKPOINT
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return int(json.loads(str(z["meta"]))["step"])
+    except Exception:            # missing or damaged: the caller only reports it
+        return None
+
+
+def refuse_to_overwrite(run_dir, overwrite: bool) -> None:
+    """Raise RunExistsError when run_dir holds a finished run or a checkpoint and not overwrite."""
+    d = Path(run_dir)
+    if overwrite or not d.is_dir():
+        return
+    if (d / SUMMARY).is_file():
+        raise RunExistsError(f"{d} holds a finished run ({SUMMARY}): choose another --out, or give "
+                             f"--overwrite to replace it")
+    if (d / CHECKPOINT).is_file():
+        step = checkpoint_step(d)
+        at = f" at step {step}" if step is not None else ""
+        raise RunExistsError(f"{d} holds a resumable checkpoint{at}: continue it with `alefsi "
+                             f"simulate --resume {d}`, or give --overwrite to start again")
+
+
+def load_run(d) -> dict:
+    """summary.json (with its arrays as numpy) merged with series.npz (keys series_*) and, when
+    present, snapshot_T0.npz (key snapshot) of one finished run folder."""
+    d = Path(d)
+    try:
+        s = read_json(d / SUMMARY, "a finished run")
+    except InputError as exc:
+        raise InputError(f"{exc}; remove {d} to compute the run again") from None
+    out = {k: (np.asarray(v) if isinstance(v, list) else v) for k, v in s.items()}
+    try:
+        with np.load(d / SERIES) as z:
+            out.update({f"series_{k}": z[k] for k in z.files})
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{d / SERIES} is missing or damaged ({exc}): remove {d} to compute "
+                         f"the run again") from None
+    snap = d / SNAPSHOT
+    if snap.exists():
+        with np.load(snap) as z:
+            out["snapshot"] = {k: z[k] for k in z.files}
+    out["run_dir"] = str(d)
+    return out
+
+
+# --------------------------------------------------------------------------- the folder
+_EXPECTED = (SolverError, CheckpointError, RunExistsError)     # their message is the whole story
 
 
 class RunDir:
-    """One run folder: summary.json, series.npz, run.log, fields.xdmf (optional)."""
+    """One run folder: run.log (appended), the output files, fields.xdmf (optional)."""
 
     def __init__(self, path, quiet: bool = False):
         self.path = Path(path)
         self.path.mkdir(parents=True, exist_ok=True)
         self.quiet = quiet
-        self._log = open(self.path / "run.log", "a", buffering=1)
+        self._log = open(self.path / LOG, "a", buffering=1)
         self._xdmf = None
         self._last = None                    # the last line logged (a failure is logged once)
-        self.fields_name = "fields.xdmf"     # a resumed run writes to a new file (see timeloop)
+        self.fields_name = "fields.xdmf"     # a resumed run writes to a new file
 
     def log(self, msg: str) -> None:
         self._log.write(msg + "\n")
@@ -111,31 +236,38 @@ class RunDir:
     def log_failure(self, exc: BaseException) -> None:
         """Write why the run stopped to run.log (once; the traceback only of an unexpected error:
         the expected ones carry their whole story in the message)."""
-        from alefsi.errors import CheckpointError, RunExistsError, SolverError
         if self._log.closed:
             return
         if isinstance(exc, KeyboardInterrupt):
             msg = "[alefsi] INTERRUPTED (KeyboardInterrupt)"
+        elif isinstance(exc, _EXPECTED):
+            msg = f"[alefsi] FAILED: {exc}"
         else:
-            msg = f"[alefsi] FAILED: {exc}" if isinstance(exc, (SolverError, CheckpointError,
-                                                                RunExistsError)) \
-                else f"[alefsi] FAILED: {type(exc).__name__}: {exc}"
-        if msg != getattr(self, "_last", None):
+            msg = f"[alefsi] FAILED: {type(exc).__name__}: {exc}"
+        if msg != self._last:
             self._log.write(msg + "\n")
             self._last = msg
-        if not isinstance(exc, (SolverError, CheckpointError, RunExistsError, KeyboardInterrupt)):
-            import traceback
+        if not isinstance(exc, (*_EXPECTED, InputError, KeyboardInterrupt)):
             self._log.write("".join(traceback.format_exception(exc)))
+
+    def remove_outputs(self) -> list:
+        """Remove what an earlier run left (OUTPUTS); returns the names removed."""
+        gone = []
+        for name in OUTPUTS:
+            if (self.path / name).exists():
+                (self.path / name).unlink()
+                gone.append(name)
+        return gone
 
     def write_summary(self, summary: dict) -> None:
         write_json_atomic(self.path / SUMMARY, summary)
 
     def write_series(self, **arrays) -> None:
-        write_npz_atomic(self.path / "series.npz", **arrays)
+        write_npz_atomic(self.path / SERIES, **arrays)
 
     def write_snapshot(self, **arrays) -> None:
         """snapshot_T0.npz: reference-mesh vertex values at the last step (T = 0), for contours."""
-        write_npz_atomic(self.path / "snapshot_T0.npz", **arrays)
+        write_npz_atomic(self.path / SNAPSHOT, **arrays)
 
     def write_fields(self, t: float, functions) -> None:
         import dolfin

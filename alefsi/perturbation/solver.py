@@ -38,9 +38,21 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from alefsi.config.case import Case, Numerics, preset
+from alefsi.config.case import Case
+from alefsi.config.numerics import Numerics
+from alefsi.errors import InputError
+from alefsi.fem.channel import ChannelProblem
+from alefsi.fem.forms import (
+    Kinematics,
+    Material,
+    Measures,
+    fluid_residual,
+    fluid_sum,
+    mesh_residual,
+    solid_residual,
+)
 
-__all__ = ["PerturbationSolver", "Perturbation", "simulate_perturbation", "N_PHASES", "AMPLITUDE"]
+__all__ = ["PerturbationSolver", "Perturbation", "N_PHASES", "AMPLITUDE"]
 
 N_PHASES = 8          # phases of the cycle mean of the quadratic part
 AMPLITUDE = 1e-2      # s: the state at which the quadratic part is sampled, relative to w1
@@ -83,33 +95,27 @@ class PerturbationSolver:
     """Mesh, space, forms, conditions and the two linear solves of one mesh; `set_case` changes the
     material constants and the load without recompiling (a sweep over Wo at fixed gamma and eps)."""
 
-    def __init__(self, case: Case, numerics: Numerics):
+    def __init__(self, case: Case, numerics: Numerics, channel: ChannelProblem = None):
         import dolfin
-        from alefsi.fem.mesh import build_mesh
-        from alefsi.fem.parallel import Par
         if dolfin.MPI.size(dolfin.MPI.comm_world) > 1:
-            raise ValueError("the perturbation method is serial: run it without mpirun")
+            raise InputError("the perturbation method is serial: run it without mpirun")
         dolfin.set_log_level(dolfin.LogLevel.WARNING)
         self.num = numerics
         self.fcp = {"quadrature_degree": numerics.quadrature_degree, "optimize": True}
-        self.cm = build_mesh(case, numerics)
-        self.par = Par(self.cm.mesh.mpi_comm())
-        cell = self.cm.mesh.ufl_cell()
-        V_el = dolfin.VectorElement("CG", cell, 1)
-        Q_el = dolfin.FiniteElement("CG", cell, 1)
-        self.M = dolfin.FunctionSpace(self.cm.mesh, dolfin.MixedElement([V_el, Q_el, V_el]))
+        self.channel = ChannelProblem(case, numerics) if channel is None else channel
+        self.cm, self.par = self.channel.cm, self.channel.par
+        self.M, self.layout = self.channel.monolithic()
         self.w, self.wdot = dolfin.Function(self.M), dolfin.Function(self.M)
         self.p_in = dolfin.Constant(0.0)
         self._forms(case)
-        self._rows(case)
+        self._rows()
         self.set_case(case)
+        self.sampler = self.channel.sampler(self.layout, numerics.n_stations)
 
     # ------------------------------------------------------------------ set-up
     def _forms(self, case) -> None:
         import dolfin
         import ufl
-        from alefsi.fem.forms import (Kinematics, Material, Measures, fluid_residual, fluid_sum, mesh_residual,
-                            solid_residual)
         self.mat, dm = Material.of(case, self.num), Measures.of(self.cm)
         v, p, uhat = ufl.split(self.w)
         dvdt, _, vhat = ufl.split(self.wdot)
@@ -128,46 +134,21 @@ class PerturbationSolver:
         self.A_form = dolfin.Form(dolfin.derivative(R, self.w), form_compiler_parameters=self.fcp)
         self.B_form = dolfin.Form(dolfin.derivative(R, self.wdot), form_compiler_parameters=self.fcp)
 
-    def _rows(self, case) -> None:
-        """Dirichlet rows (and their values per unit p_in) and the kinematic rows of the solid."""
+    def _rows(self) -> None:
+        """Dirichlet rows (the channel problem's conditions of the monolithic layout; the inlet rows
+        p = p_in per unit p_in) and the kinematic rows of the solid (ChannelProblem.kinematic_pairs)."""
         import dolfin
-        from alefsi.fem.mesh import Ids
-        M, cm = self.M, self.cm
-        h0, tol = case.h0, 1e-8 * (case.h0 + case.b0)
-        zero, zero2 = dolfin.Constant(0.0), dolfin.Constant((0.0, 0.0))
-        V, Q, U = M.sub(0), M.sub(1), M.sub(2)
-        bcs = [dolfin.DirichletBC(V, zero2, cm.facets, i)
-               for i in (Ids.BOTTOM, Ids.SOLID_LEFT, Ids.SOLID_RIGHT, Ids.SOLID_TOP)]
-        bcs.append(dolfin.DirichletBC(Q, zero, dolfin.CompiledSubDomain("x[1] > h0 + tol", h0=h0, tol=tol),
-                                      "pointwise"))
-        bcs += [dolfin.DirichletBC(U, zero2, cm.facets, i)
-                for i in (Ids.SOLID_LEFT, Ids.SOLID_RIGHT, Ids.SOLID_TOP)]
-        if self.num.mesh_bc == "slip":
-            bcs += [dolfin.DirichletBC(U.sub(1), zero, cm.facets, Ids.BOTTOM)]
-            bcs += [dolfin.DirichletBC(U.sub(0), zero, cm.facets, i) for i in (Ids.INLET, Ids.OUTLET)]
-        else:
-            bcs += [dolfin.DirichletBC(U, zero2, cm.facets, i) for i in (Ids.BOTTOM, Ids.INLET, Ids.OUTLET)]
+        bcs = self.channel.conditions(self.layout, dolfin.Constant(1.0))
         rows = set()
-        for bc in bcs:
+        for bc in bcs.homogeneous():
             rows.update(bc.get_boundary_values())
         self.inlet_rows = np.zeros(0, dtype=np.int64)       # p = p_in rows (per unit p_in: value 1)
-        if self.num.inlet == "dirichlet-p":
-            inlet = dolfin.DirichletBC(Q, dolfin.Constant(1.0), cm.facets, Ids.INLET)
-            self.inlet_rows = np.array(sorted(inlet.get_boundary_values()), dtype=np.int64)
+        if bcs.inlet_pressure is not None:
+            self.inlet_rows = np.array(sorted(bcs.inlet_pressure.get_boundary_values()), dtype=np.int64)
             rows.update(self.inlet_rows.tolist())
-        X = M.tabulate_dof_coordinates().reshape(-1, 2)
-        kin_u, kin_v = [], []                      # uhat row i <-> the velocity dof at its vertex
-        for c in (0, 1):
-            u_dofs = np.asarray(U.sub(c).dofmap().dofs())
-            v_dofs = np.asarray(V.sub(c).dofmap().dofs())
-            solid = u_dofs[X[u_dofs, 1] > h0 - tol]
-            solid = solid[~np.isin(solid, list(rows))]          # clamped sides: Dirichlet instead
-            by_xy = {tuple(X[d]): d for d in v_dofs}
-            kin_u += list(solid)
-            kin_v += [by_xy[tuple(X[d])] for d in solid]
-        self.kin_u, self.kin_v = np.array(kin_u, dtype=np.int64), np.array(kin_v, dtype=np.int64)
+        self.kin_u, self.kin_v = self.channel.kinematic_pairs(self.layout, rows)
         self.bc_rows = np.array(sorted(rows), dtype=np.int64)
-        n = M.dim()
+        n = self.M.dim()
         keep = np.ones(n)
         keep[self.bc_rows] = 0.0
         keep[self.kin_u] = 0.0
@@ -176,11 +157,16 @@ class PerturbationSolver:
         self._K_B = sp.csr_matrix((-np.ones(len(self.kin_u)), (self.kin_u, self.kin_u)), shape=(n, n))
         self._I_bc = sp.csr_matrix((np.ones(len(self.bc_rows)), (self.bc_rows, self.bc_rows)), shape=(n, n))
 
+    def same_mesh(self, case: Case) -> bool:
+        """Whether `case` has this solver's geometry (l, b0; h0 = 1): set_case can take it."""
+        return (abs(self.cm.length - case.length) < 1e-12 * case.length
+                and abs(self.cm.b0 - case.b0) < 1e-12 * case.b0)
+
     def set_case(self, case: Case) -> None:
         """Material constants and load of `case` (same mesh: same l, h0, b0)."""
         for name, c in (("length", self.cm.length), ("b0", self.cm.b0)):
             if abs(getattr(case, name) - c) > 1e-12 * max(c, 1.0):
-                raise ValueError(f"set_case: {name} {getattr(case, name)!r} differs from the mesh's {c!r}")
+                raise InputError(f"set_case: {name} {getattr(case, name)!r} differs from the mesh's {c!r}")
         self.case = case
         m = self.mat
         for const, value in ((m.rho_f, case.rho_f), (m.mu_f, case.mu_f), (m.rho_s, case.rho_s),
@@ -216,7 +202,7 @@ class PerturbationSolver:
         second order; mesh: the mesh-motion law's): the mean problem is linear in its forcing, so
         the parts add up to <w2> (pressure control)."""
         if self.case.control != "pressure":
-            raise ValueError("mean_parts: pressure control only")
+            raise InputError("mean_parts: pressure control only")
         A, _, _ = self.operators()
         L2 = self._keep @ A + self._K_A + self._I_bc
         return {name: _solve_real(L2, -(self._keep @ self.mean_forcing(w1, form)))
@@ -294,98 +280,3 @@ class PerturbationSolver:
         out = dolfin.Function(self._DG)
         self._dg_solver.solve_local_rhs(out)
         return out, self._DG
-
-
-def simulate_perturbation(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,
-                          compare: bool = True, solver: PerturbationSolver = None,
-                          theory: str = "paper"):
-    """One case by the perturbation method -> alefsi.output.results.RunResult with the reduced arrays of a
-    time-domain run (first harmonic + mean, reconstructed on the cycle's steps_per_cycle phases);
-    summary.json, series.npz and snapshot_T0.npz in `out` as a time-domain run writes them.
-    `solver`: a PerturbationSolver of the same mesh to reuse (sweeps)."""
-    from alefsi.timedomain.checkpoint import run_key
-    from alefsi.output.rundir import RunDir
-    from alefsi.output.results import reduce_series, reduced_arrays
-    from alefsi.fem.sampling import Sampler, line_average_operator
-    num = preset("fast") if numerics is None else numerics
-    t0 = time.perf_counter()
-    if solver is None:
-        solver = PerturbationSolver(case, num)
-    else:
-        solver.set_case(case)
-    t_setup = time.perf_counter() - t0
-    pert = solver.solve()
-    if not hasattr(solver, "sampler"):
-        solver.sampler = Sampler.monolithic(solver.cm, solver.M, num.n_stations)
-    smp = solver.sampler
-    spc = num.steps_per_cycle
-    times = num.dt * np.arange(1, spc + 1)
-    u_scale, q_scale = case.beta * case.h0, case.p0 * case.h0 ** 3 / (case.length * case.mu_f)
-
-    def sample(x):
-        uy, uz = smp.interface(x)
-        q_in, q_out = smp.flow_rates(x)
-        return {"P": smp.pressure(x) / case.p0, "UY": uy / u_scale, "UZ": uz / u_scale,
-                "Q_in": q_in / q_scale, "Q_out": q_out / q_scale}
-    s1r, s1i, s2 = sample(pert.w1.real), sample(pert.w1.imag), sample(pert.w2)
-    ph = np.exp(1j * times)
-    series = {}
-    for k in s2:
-        first = np.outer(ph, s1r[k] + 1j * s1i[k]) if np.ndim(s2[k]) else ph * (s1r[k] + 1j * s1i[k])
-        series[k] = np.real(first) + s2[k]
-    result = reduce_series(series, times, smp.Z, spc, case.beta)
-    corr, DG = solver.spatial_correction(pert.w1)
-    if not hasattr(solver, "dg_average"):
-        tol = 1e-9 * case.length
-        zs = np.clip(smp.Z * case.length, tol, case.length - tol)
-        solver.dg_average = line_average_operator(DG, DG.dim(), zs, 0.0, case.h0)
-    P1_spatial = result.P1_sim - (solver.dg_average @ corr.vector().get_local()) / (case.p0 * case.beta)
-    wall = time.perf_counter() - t0
-    summary = {"method": "perturbation", "case": case.metadata(), "numerics": num.as_dict(),
-               "key": run_key(case, num) + "-perturbation",
-               "mesh": {"cells": solver.cm.mesh.num_cells(), "dofs": solver.M.dim(),
-                        "vertices": solver.cm.mesh.num_vertices()},
-               "steps": 0, "warnings": [], "wall_time_s": wall, "setup_time_s": t_setup,
-               "timings": pert.timings, "phases_of_the_mean": N_PHASES, "amplitude_s": AMPLITUDE,
-               "tau_M_dt": num.dt, "control": case.control,
-               "inlet_pressure": {"amplitude_over_p_c": [pert.p_in[0].real / case.p0,
-                                                         pert.p_in[0].imag / case.p0],
-                                  "mean_over_beta_p_c": pert.p_in[1] / (case.p0 * case.beta)},
-               **reduced_arrays(result, case),
-               "P1_spatial_sim": P1_spatial,
-               "note": ("order-beta solution: first harmonic and cycle mean (no second harmonic); the "
-                        "series and the T = 0 values are their sum on the cycle's phases")}
-    if compare:
-        from alefsi.data.compare import compare_with_theory
-        summary["rmse"] = compare_with_theory(case, result, theory)
-    result.summary = summary
-    if out is not None:
-        rd = RunDir(out, quiet=quiet)
-        try:
-            rd.write_series(Z=smp.Z, times=times, **series)
-            rd.write_snapshot(**_snapshot(solver, pert, times[-1]))
-            rd.write_summary(summary)
-            result.run_dir = rd.path
-            rd.log(f"[alefsi] perturbation: {summary['mesh']['cells']} cells, {wall:.2f} s")
-        finally:
-            rd.close()
-    elif not quiet:
-        print(f"[alefsi] perturbation: {summary['mesh']['cells']} cells, {wall:.2f} s", flush=True)
-    return result
-
-
-def _snapshot(solver, pert, t) -> dict:
-    """Vertex fields at T = 0 (first order + mean), as the time-domain snapshot_T0.npz."""
-    import dolfin
-    f = dolfin.Function(solver.M)
-    f.vector().set_local(pert.w1.real + pert.w2)
-    f.vector().apply("insert")
-    v, p, u = f.split(deepcopy=True)
-    mesh = solver.cm.mesh
-    nv = mesh.num_vertices()
-    vv = v.compute_vertex_values(mesh).reshape(2, nv)
-    uu = u.compute_vertex_values(mesh).reshape(2, nv)
-    return {"coordinates": mesh.coordinates().copy(), "triangles": mesh.cells().astype(np.int64),
-            "cell_domain": solver.cm.cells.array().astype(np.int64),
-            "p": p.compute_vertex_values(mesh), "vz": vv[0], "vy": vv[1], "uz": uu[0], "uy": uu[1],
-            "t": np.array(t)}

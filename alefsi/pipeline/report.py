@@ -15,6 +15,10 @@ import re
 import sys
 from pathlib import Path
 
+from alefsi import figures
+from alefsi.output.provenance import provenance
+from alefsi.output.rundir import write_bytes_atomic
+
 __all__ = ["write_report", "latex_to_html", "render_report"]
 
 _SYMBOLS = {
@@ -112,7 +116,6 @@ def _runs_section(summaries) -> str:
 
 
 def _provenance_section(wall: float, args) -> str:
-    from alefsi.output.provenance import provenance
     e = html.escape
     p = provenance()
     git = p["git"] or {}
@@ -128,7 +131,6 @@ def _provenance_section(wall: float, args) -> str:
 
 
 def _figures_section(figure_files, args=None) -> str:
-    from alefsi import figures
     e = html.escape
     out = []
     for n, files, seconds in figure_files:
@@ -167,7 +169,6 @@ def render_report(*, args, figure_files, rows, summaries, wall) -> str:
 
 
 def write_report(path, **kw) -> Path:
-    from alefsi.output.rundir import write_bytes_atomic
     path = Path(path)
     write_bytes_atomic(path, render_report(**kw).encode("utf-8"))
     return path

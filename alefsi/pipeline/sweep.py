@@ -17,15 +17,19 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["sweep", "COLUMNS", "PAPER_CASES"]
+from alefsi.config.case import Case
+from alefsi.config.presets import preset
+from alefsi.errors import InputError
+
+from . import methods
+
+__all__ = ["sweep", "write", "COLUMNS"]
 
 COLUMNS = ("Wo", "gamma", "beta", "eps", "cells", "wall_s", "rmse_P0", "rmse_P1", "max_P1_sim",
            "max_P1_theory", "Q1_sim", "Q1_theory")
-PAPER_CASES = [(w, g) for g in (0.5, 0.75, 1.0, 1.5) for w in (1.0, 2.0, 3.0)]
 
 
 def _case(Wo, gamma, beta, eps, control="pressure"):
-    from alefsi.config.case import Case
     kw = {} if eps is None else {"eps_f": eps}
     return Case.from_dimensionless(float(Wo), float(gamma), beta=beta, label=f"Wo={Wo:g} gamma={gamma:g}",
                                    control=control, **kw)
@@ -55,12 +59,11 @@ def sweep(Wos, gammas, *, method="perturbation", numerics=None, beta=0.0034, eps
     arrays Z_profile, P1_profile).  log(msg) receives one progress line per case (count, percentage,
     elapsed, estimated time left).  jobs > 1 (perturbation method): the gamma values (one mesh
     each) are shared among `jobs` processes; the rows are the serial sweep's, in its order."""
-    from alefsi.config.case import preset
     num = preset("fast") if numerics is None else numerics
-    if method not in ("perturbation", "time"):
-        raise ValueError(f"method must be 'perturbation' or 'time' (got {method!r})")
+    if method not in methods.METHODS:
+        raise InputError(f"method must be one of {sorted(methods.METHODS)} (got {method!r})")
     if jobs < 1:
-        raise ValueError(f"jobs must be >= 1 (got {jobs})")
+        raise InputError(f"jobs must be >= 1 (got {jobs})")
     gammas = list(dict.fromkeys(float(g) for g in gammas))
     if jobs > 1 and method == "perturbation" and len(gammas) > 1:
         rows = _sweep_parallel(Wos, gammas, num, beta, eps, control, jobs, log)
@@ -106,25 +109,18 @@ def _sweep_parallel(Wos, gammas, num, beta, eps, control, jobs, log) -> list:
 
 
 def _sweep_serial(Wos, gammas, num, beta, eps, control, method, log, on_row=None) -> list:
-    """The grid in this process, one PerturbationSolver per mesh; on_row(k, row) after case k."""
+    """The grid in this process (a frequency-domain method builds one solver per mesh and reuses
+    it); on_row(k, row) after case k."""
     cases = [(float(w), float(g)) for g in gammas for w in Wos]
     rows, t0 = [], time.perf_counter()
     solver = None
     for k, (Wo, g) in enumerate(cases, 1):
         case = _case(Wo, g, beta, eps, control)
         t = time.perf_counter()
-        if method == "perturbation":
-            from alefsi.perturbation.solver import PerturbationSolver, simulate_perturbation
-            same_mesh = (solver is not None and abs(solver.cm.length - case.length) < 1e-12 * case.length
-                         and abs(solver.cm.b0 - case.b0) < 1e-12 * case.b0)
-            if not same_mesh:
-                solver = PerturbationSolver(case, num)
-            result = simulate_perturbation(case, num, quiet=True, solver=solver)
-            cells = solver.cm.mesh.num_cells()
-        else:
-            from alefsi.timedomain.loop import simulate
-            result = simulate(case, num, quiet=True)
-            cells = result.summary["mesh"]["cells"]
+        solver = methods.reusable(method, case, num, solver)    # one per mesh (frequency domain)
+        kw = {"solver": solver} if solver is not None else {}
+        result = methods.run(method, case, num, quiet=True, **kw)
+        cells = result.summary["mesh"]["cells"]
         wall = time.perf_counter() - t
         rows.append(_row(case, result, wall, cells))
         if on_row is not None:
@@ -149,45 +145,5 @@ def write(rows, out) -> list:
         paths.append(out / "sweep_profiles.npz")
         np.savez(paths[-1], Wo=[r["Wo"] for r in rows], gamma=[r["gamma"] for r in rows],
                  Z=rows[0]["Z_profile"], P1=np.vstack([r["P1_profile"] for r in rows]))
+    from alefsi.figures.sweep_map import plot_map  # matplotlib: only when drawn
     return [*paths, *plot_map(rows, out / "sweep_map")]
-
-
-def plot_map(rows, stem) -> list:
-    """RMS(theory - FEM) of <P1> and of P0 over (Wo, gamma); the paper's 12 cases marked."""
-    from matplotlib.colors import LogNorm
-    from alefsi.figures.style import subplots
-    Wo = np.array([r["Wo"] for r in rows])
-    g = np.array([r["gamma"] for r in rows])
-    fig, ax = subplots(1, 2, width=3.4, height=2.8)
-    uW, uG = np.unique(Wo), np.unique(g)
-    grid = len(rows) == uW.size * uG.size and uW.size > 1 and uG.size > 1
-    for a, key, title in ((ax[0, 0], "rmse_P1", r"RMS$(\langle P_1\rangle_{\rm theory} - \langle P\rangle/\beta_{\rm FEM})$"),
-                          (ax[0, 1], "rmse_P0", r"RMS$|P_{0,a} - P_{0,\rm FEM}|$")):
-        v = np.array([r[key] for r in rows])
-        norm = LogNorm(vmin=max(v.min(), 1e-4), vmax=max(v.max(), 1e-3))
-        if grid:                               # a full Wo x gamma grid: cells
-            V = np.full((uG.size, uW.size), np.nan)
-            V[np.searchsorted(uG, g), np.searchsorted(uW, Wo)] = v
-            sc = a.pcolormesh(uW, uG, V, shading="nearest", cmap="viridis", norm=norm)
-            if uG.min() > 0 and uG.max() / uG.min() > 3:       # gamma ~ doubling: a log axis
-                a.set_yscale("log")
-                a.set_yticks(uG)
-                a.set_yticklabels([f"{x:g}" for x in uG])
-                a.minorticks_off()
-        else:
-            sc = a.scatter(Wo, g, c=v, s=40, marker="s", cmap="viridis", norm=norm)
-        cb = fig.colorbar(sc, ax=a)
-        cb.set_label("RMSE", fontsize=8)
-        pw, pg = zip(*PAPER_CASES)
-        a.plot(pw, pg, "o", mfc="none", mec="r", ms=7, label="paper's simulated cases")
-        a.set_xlabel(r"$\mathrm{Wo}$")
-        a.set_ylabel(r"$\gamma$")
-        a.set_title(title, fontsize=8)
-    ax[0, 0].legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), fontsize=7)
-    paths = []
-    for ext in ("png", "pdf"):
-        paths.append(Path(f"{stem}.{ext}"))
-        fig.savefig(paths[-1])
-    import matplotlib.pyplot as plt
-    plt.close(fig)
-    return paths

@@ -10,13 +10,15 @@ from __future__ import annotations
 
 import numpy as np
 
+import theory
+from alefsi.fem.mesh import Ids
+from theory.womersley import profiles
+
 __all__ = ["theory_fields", "set_theory_state"]
 
 
 def theory_fields(case, coords):
     """(uz, uy, vz, vy, p) of the theory's primary state at T = 0 at reference points (N x 2)."""
-    import theory
-    from theory.womersley import profiles
     d = case.groups
     l, h0, b0, p0, beta = case.length, case.h0, case.b0, case.p0, case.beta
     pr = theory.primary(d.Wo, d.gamma, d.theta, d.vartheta, control=d.control, Z=np.linspace(0, 1, 5),
@@ -52,7 +54,6 @@ def _fill(vec, space, subs, coords, values) -> None:
 def set_theory_state(solver) -> None:
     """Set the solver's current level (vp, uhat) to the theory state; Dirichlet values enforced."""
     import dolfin
-    from alefsi.fem.mesh import Ids
     case, W, Vm = solver.case, solver.W, solver.Vm
     values = lambda X: theory_fields(case, X)
     X = W.tabulate_dof_coordinates().reshape(-1, 2)

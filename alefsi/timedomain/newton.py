@@ -24,10 +24,9 @@ import math
 
 import numpy as np
 
-from alefsi.config.case import LU_METHODS
 from alefsi.errors import NewtonError
 
-__all__ = ["Newton", "DolfinNewton", "ReusedLUNewton", "make_newton", "NewtonError", "LU_METHODS",
+__all__ = ["Newton", "DolfinNewton", "ReusedLUNewton", "make_newton", "NewtonError",
            "mismatch_norm"]
 
 
@@ -145,8 +144,6 @@ class ReusedLUNewton(Newton):
     def __init__(self, F, J, u, bcs, fcp=None, *, lu_method="mumps", rtol=1e-8, atol=1e-10,
                  max_iter=25, refactor_ratio=0.3, mismatch_weights=None):
         import dolfin
-        if lu_method not in LU_METHODS:
-            raise ValueError(f"lu_method must be one of {LU_METHODS} (got {lu_method!r})")
         super().__init__(F, J, u, bcs, fcp)
         self.J_form = dolfin.Form(J, form_compiler_parameters=self.fcp)
         # Dirichlet rows, found once (pointwise conditions search the mesh on every apply); the

@@ -25,8 +25,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from alefsi.data.archive import PROFILE_STATIONS, PUBLISHED_FILES
-from alefsi.output.rundir import write_json_atomic
+from alefsi.fem.forms import Kinematics, Measures
 from alefsi.fem.sampling import point_operator
+from alefsi.output.rundir import write_json_atomic
 
 __all__ = ["folder_name", "PublishedLayout", "N_STATIONS", "N_PROFILE"]
 
@@ -52,7 +53,6 @@ class PublishedLayout:
 
     def __init__(self, solver, run_dir, root: bool = True):
         import dolfin
-        from alefsi.fem.forms import Kinematics, Measures
         self.solver, self.root = solver, root
         self.case = case = solver.case
         cm, W, Vm = solver.cm, solver.W, solver.Vm

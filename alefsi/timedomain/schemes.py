@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["TimeScheme", "SCHEMES", "scheme", "time_derivative", "solid_displacement"]
+__all__ = ["TimeScheme", "SCHEMES", "time_derivative", "solid_displacement"]
 
 
 @dataclass(frozen=True)
@@ -34,11 +34,6 @@ class TimeScheme:
             return SCHEMES[self.startup].a
         return self.a
 
-    @property
-    def levels(self) -> int:
-        """History levels needed besides u^n (0 for BE, 1 for BDF2)."""
-        return 1 if self.a[2] != 0 else 0
-
 
 SCHEMES = {
     "be": TimeScheme("be", (1.0, -1.0, 0.0), 1),
@@ -60,9 +55,3 @@ def solid_displacement(a, dt, v, u_n, u_nm1):
     (numpy arrays of dof values) both use it."""
     a0, a1, a2 = a
     return (dt * v - a1 * u_n - a2 * u_nm1) / a0
-
-
-def scheme(name: str) -> TimeScheme:
-    if name not in SCHEMES:
-        raise ValueError(f"time scheme must be one of {sorted(SCHEMES)} (got {name!r})")
-    return SCHEMES[name]

@@ -1,0 +1,143 @@
+"""`alefsi figure N` and `alefsi reproduce`: the plan, the cached simulations, the figures, the RMSE
+table against the paper's claims (with `--check`), and report.html.
+
+Before any simulation both commands print what they will compute (and what is cached) with a time
+estimate (alefsi.pipeline.plan); `--dry-run` stops there.  The table names, per quantity, the
+restriction we use, the paper's stated value and that the paper's restriction is unknown; `--check`
+makes the exit status 1 when a quantity is outside the bound we can justify for the preset
+(alefsi.data.compare.JUSTIFIED_BOUNDS).  No dolfin import until a simulation is computed.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from alefsi import figures
+from alefsi.config.presets import PRESETS, preset
+from alefsi.data.compare import JUSTIFIED_BOUNDS
+from alefsi.errors import CLIError
+from alefsi.pipeline.plan import describe_plan
+from alefsi.pipeline.report import write_report
+from alefsi.pipeline.reproduce import figure_cases, figures_to_draw, render_all, rmse_table, runs_rows
+from alefsi.pipeline.runcache import RunCache, SimulationFailed
+
+from . import inputs
+
+__all__ = ["add_figure_parsers", "run_cache", "cmd_figure", "cmd_reproduce"]
+
+
+def run_cache(args, label: str) -> RunCache:
+    """The RunCache of --cache (default OUT/runs) for --preset, every flag checked first."""
+    if args.preset not in PRESETS:
+        raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {args.preset!r})")
+    inputs.jobs_count(args.jobs)
+    if not getattr(args, "dry_run", False):
+        inputs.output_dir(args.out, "--out")
+    cache = Path(args.cache) if args.cache else Path(args.out) / "runs"
+    if args.cache and not getattr(args, "dry_run", False):
+        inputs.output_dir(cache, "--cache")
+    return RunCache(cache, preset=args.preset, label=label, solid=getattr(args, "solid", None) or
+                    "neohookean", jobs=args.jobs)
+
+
+def _print_plan(what, runs, cases, jobs: int = 1, perturbation: int = 0) -> None:
+    todo, cached = runs.plan(cases)
+    for line in describe_plan(what, todo, cached, runs.preset, preset(runs.preset), jobs=jobs,
+                              perturbation=perturbation):
+        print(line, flush=True)
+
+
+def _prefetch(runs, cases, jobs: int = 1) -> bool:
+    """Compute the missing runs; False (after one line on stderr) when a simulation failed."""
+    try:
+        runs.prefetch(cases, jobs=jobs)
+    except SimulationFailed as exc:
+        print(f"alefsi: {exc}", file=sys.stderr)
+        return False
+    return True
+
+
+def cmd_figure(args) -> int:
+    if args.n not in figures.FIGURES:
+        raise CLIError(f"figure must be one of {sorted(figures.FIGURES)} (got {args.n})")
+    runs = run_cache(args, label=f"figure {args.n}")
+    cases = figure_cases(args.n)
+    n_pert = figures.perturbation_count(args.n)
+    _print_plan(f"figure {args.n}", runs, cases, jobs=args.jobs, perturbation=n_pert)
+    if not cases and not n_pert and (args.cache or args.preset != "fast"):
+        print(f"alefsi: warning: figure {args.n} is theory-only: --preset and --cache are ignored",
+              file=sys.stderr)
+    if args.dry_run:
+        return 0
+    if not _prefetch(runs, cases, jobs=args.jobs):
+        return 1
+    for p in figures.render(args.n, args.out, runs, theory=args.theory, solid=runs.solid):
+        print(p)
+    return 0
+
+
+def _check(args) -> None:
+    if args.check and args.preset not in JUSTIFIED_BOUNDS:
+        raise CLIError(f"--check: no justified bounds for preset {args.preset} (measured for "
+                       f"{', '.join(sorted(JUSTIFIED_BOUNDS))})")
+
+
+def cmd_reproduce(args) -> int:
+    t0 = time.perf_counter()
+    _check(args)
+    runs = run_cache(args, label="reproduce")
+    todo, needed = figures_to_draw(args.quick)
+    _print_plan("reproduce", runs, needed, jobs=args.jobs,
+                perturbation=0 if args.quick else sum(figures.perturbation_count(n) for n in todo))
+    if args.dry_run:
+        return 0
+    if not _prefetch(runs, needed, jobs=args.jobs):
+        return 1
+    made, timings = render_all(todo, args.out, None if args.quick else runs, theory=args.theory,
+                               solid=runs.solid)
+    rows, summaries = runs_rows(runs, args.quick)
+    if rows:
+        print(rmse_table(rows))
+    report = write_report(Path(args.out) / "report.html", args=args, figure_files=timings, rows=rows,
+                          summaries=summaries, wall=time.perf_counter() - t0)
+    print(f"reproduce: {len(made)} files and {report.name} in {args.out}, {len(runs.computed)} "
+          f"simulations computed, {len(runs.reused)} reused, {time.perf_counter() - t0:.1f} s")
+    bad = [r for r in rows if r["within"] is False]
+    if args.check and bad:
+        print(f"alefsi: check failed: {len(bad)} quantities outside the bounds justified for preset "
+              f"{args.preset}: " + "; ".join(f"{r['run']} {r['key']} = {r['rmse']:.4f} > {r['bound']:g}"
+                                              for r in bad), file=sys.stderr)
+        return 1
+    return 0
+
+
+def add_figure_parsers(sub):
+    f = sub.add_parser("figure", help="render one figure of the paper (PNG, PDF, CSV)")
+    f.add_argument("n", type=int, help="figure number")
+    r = sub.add_parser("reproduce", help="render the paper's figures; simulations are cached and "
+                                         "reused; writes report.html")
+    g = r.add_mutually_exclusive_group()
+    g.add_argument("--all", action="store_true", help="every figure (default)")
+    g.add_argument("--quick", action="store_true",
+                   help="theory figures + one simulation (Wo=2, gamma=1) with its RMSE table")
+    r.add_argument("--check", action="store_true",
+                   help="exit 1 when an RMSE is outside the bound justified for the preset")
+    for q in (f, r):
+        q.add_argument("--jobs", type=int, default=1,
+                       help="processes: simulations and perturbation-FEM grids run in parallel")
+        q.add_argument("--preset", default="fast",
+                       help="numerics preset of the simulations (default: fast)")
+        q.add_argument("--out", default="out", help="output folder (default ./out)")
+        q.add_argument("--cache", default=None, help="run cache folder (default OUT/runs)")
+        q.add_argument("--dry-run", action="store_true",
+                       help="list the simulations it would compute (and the cached ones) with a time "
+                            "estimate, then stop")
+        q.add_argument("--theory", choices=["paper", "published-script"], default=None,
+                       help="theory curves: the paper's equations or the published script's (no "
+                            "vartheta term); default: each figure's, as the paper shows it "
+                            "(runs/figNN.toml [variant])")
+        q.add_argument("--solid", choices=["neohookean", "svk"], default=None,
+                       help="solid law of the simulations (default: the figures' own, neohookean)")
+    f.set_defaults(func=cmd_figure)
+    r.set_defaults(func=cmd_reproduce)

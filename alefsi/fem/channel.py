@@ -1,0 +1,204 @@
+"""The channel problem of one case on one mesh, shared by every method: the markers (alefsi.fem.mesh),
+the P1 spaces of a space layout, the named Dirichlet conditions, the kinematic rows of the monolithic
+layout and the sampling operators.  A method builds its forms and solvers on it and writes no
+boundary condition, space or sampling operator of its own.
+
+Space layouts (`Layout` names the sub-spaces of v, p and uhat in them):
+    quasi-direct  (v, p) in W = P1^2 x P1 and uhat in Vm = P1^2: the time domain's fluid-structure
+                  and mesh-motion blocks, solved in turn;
+    monolithic    (v, p, uhat) in M = P1^2 x P1 x P1^2: the frequency-domain methods (perturbation,
+                  harmonic balance: one such space per phase).
+Boundary conditions (paper Sec. "Computational model"; alefsi.fem.mesh.Ids for the boundaries):
+    walls          v = 0 on the rigid bottom and the clamped solid sides and top
+    pressure_pin   p = 0 at solid vertices off the interface (the pressure has no equation there)
+    inlet_pressure p = p_in on the inlet (inlet="dirichlet-p", the published scripts'), else None
+    mesh_fixed     uhat = 0 on the bottom, inlet and outlet (mesh_bc="fixed"), or only the normal
+                   component (mesh_bc="slip", the published scripts': the mesh slides along them)
+    mesh_solid     quasi-direct: uhat = u_s at every solid vertex, interface included
+                   (eq:ale_fsi_coupling_u), u_s the time scheme's solid displacement
+    mesh_clamped   monolithic: uhat = 0 on the clamped solid sides and top; the other solid vertices
+                   get the kinematic rows v = duhat/dt instead (`kinematic_pairs`)
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from .mesh import Ids, build_mesh
+from .parallel import Par
+from .sampling import Sampler
+
+__all__ = ["ChannelProblem", "Layout", "BoundaryConditions"]
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where v, p and uhat live: the sub-spaces, and the spaces whose local dof vectors the sampling
+    operators act on (vp_space for v and p, u_space for uhat)."""
+    name: str
+    v: object
+    p: object
+    uhat: object
+    vp_space: object
+    u_space: object
+
+
+@dataclass
+class BoundaryConditions:
+    """The Dirichlet conditions by name (module docstring)."""
+    walls: list
+    pressure_pin: object
+    inlet_pressure: Optional[object]
+    mesh_fixed: list
+    mesh_solid: Optional[object] = None
+    mesh_clamped: tuple = ()
+
+    @property
+    def fs(self) -> list:
+        """The fluid-structure block's conditions (quasi-direct)."""
+        inlet = [self.inlet_pressure] if self.inlet_pressure is not None else []
+        return [*self.walls, self.pressure_pin, *inlet]
+
+    @property
+    def mesh(self) -> list:
+        """The mesh-motion block's conditions (quasi-direct)."""
+        return [*self.mesh_fixed, self.mesh_solid]
+
+    def homogeneous(self) -> list:
+        """Every condition of value zero (monolithic: the rows set to the identity)."""
+        return [*self.walls, self.pressure_pin, *self.mesh_clamped, *self.mesh_fixed]
+
+    def fs_weights(self, units) -> list:
+        """(bc, weight) of the published scripts' SI norm, relative to the momentum rows (N/m):
+        pressure rows in Pa (weight 1/h0[m]), velocity rows in m/s (weight 1/mu_f[Pa s])."""
+        inlet = [self.inlet_pressure] if self.inlet_pressure is not None else []
+        w_v, w_p = units.velocity / units.residual, units.stress / units.residual
+        return [(bc, w_v) for bc in self.walls] + [(bc, w_p) for bc in (self.pressure_pin, *inlet)]
+
+
+class ChannelProblem:
+    """Mesh, markers, spaces, boundary conditions and sampling of one case (module docstring)."""
+
+    def __init__(self, case, numerics, cm=None):
+        self.case, self.num = case, numerics
+        self.cm = build_mesh(case, numerics) if cm is None else cm
+        self.par = Par(self.cm.mesh.mpi_comm())
+        self.tol = 1e-8 * (case.h0 + case.b0)       # vertex tolerance of the sub-domains
+
+    # ------------------------------------------------------------------ spaces
+    def _elements(self):
+        import dolfin
+        cell = self.cm.mesh.ufl_cell()
+        return dolfin.VectorElement("CG", cell, 1), dolfin.FiniteElement("CG", cell, 1)
+
+    def quasi_direct(self):
+        """(W, Vm, Layout): (v, p) in W, uhat in Vm."""
+        import dolfin
+        V_el, Q_el = self._elements()
+        W = dolfin.FunctionSpace(self.cm.mesh, dolfin.MixedElement([V_el, Q_el]))
+        Vm = dolfin.VectorFunctionSpace(self.cm.mesh, "CG", 1)
+        return W, Vm, Layout("quasi-direct", v=W.sub(0), p=W.sub(1), uhat=Vm, vp_space=W, u_space=Vm)
+
+    def monolithic(self):
+        """(M, Layout): (v, p, uhat) in one mixed space M."""
+        import dolfin
+        V_el, Q_el = self._elements()
+        M = dolfin.FunctionSpace(self.cm.mesh, dolfin.MixedElement([V_el, Q_el, V_el]))
+        return M, Layout("monolithic", v=M.sub(0), p=M.sub(1), uhat=M.sub(2), vp_space=M, u_space=M)
+
+    # ------------------------------------------------------------------ sub-domains
+    def solid_interior(self):
+        """Solid vertices off the interface (y > h0)."""
+        import dolfin
+        return dolfin.CompiledSubDomain("x[1] > h0 + tol", h0=self.case.h0, tol=self.tol)
+
+    def solid_closure(self):
+        """Solid vertices, interface included (y >= h0)."""
+        import dolfin
+        return dolfin.CompiledSubDomain("x[1] > h0 - tol", h0=self.case.h0, tol=self.tol)
+
+    # ------------------------------------------------------------------ boundary conditions
+    def conditions(self, layout: Layout, p_in, us_target=None) -> BoundaryConditions:
+        """The named conditions of `layout` (module docstring); us_target: the mesh's Dirichlet data
+        u_s on the solid (quasi-direct), None for the monolithic layout (kinematic rows instead)."""
+        import dolfin
+        facets, num = self.cm.facets, self.num
+        zero, zero2 = dolfin.Constant(0.0), dolfin.Constant((0.0, 0.0))
+        walls = [dolfin.DirichletBC(layout.v, zero2, facets, i)
+                 for i in (Ids.BOTTOM, Ids.SOLID_LEFT, Ids.SOLID_RIGHT, Ids.SOLID_TOP)]
+        pin = dolfin.DirichletBC(layout.p, zero, self.solid_interior(), "pointwise")
+        inlet = (dolfin.DirichletBC(layout.p, p_in, facets, Ids.INLET)
+                 if num.inlet == "dirichlet-p" else None)
+        U = layout.uhat
+        if num.mesh_bc == "slip":           # normal component only: y on the bottom, z at the ends
+            fixed = [dolfin.DirichletBC(U.sub(1), zero, facets, Ids.BOTTOM)] + [
+                dolfin.DirichletBC(U.sub(0), zero, facets, i) for i in (Ids.INLET, Ids.OUTLET)]
+        else:
+            fixed = [dolfin.DirichletBC(U, zero2, facets, i) for i in (Ids.BOTTOM, Ids.INLET, Ids.OUTLET)]
+        if us_target is not None:
+            return BoundaryConditions(walls=walls, pressure_pin=pin, inlet_pressure=inlet,
+                                      mesh_fixed=fixed,
+                                      mesh_solid=dolfin.DirichletBC(U, us_target, self.solid_closure(),
+                                                                    "pointwise"))
+        clamped = tuple(dolfin.DirichletBC(U, zero2, facets, i)
+                        for i in (Ids.SOLID_LEFT, Ids.SOLID_RIGHT, Ids.SOLID_TOP))
+        return BoundaryConditions(walls=walls, pressure_pin=pin, inlet_pressure=inlet, mesh_fixed=fixed,
+                                  mesh_clamped=clamped)
+
+    def check_conditions(self, bcs: BoundaryConditions) -> None:
+        """The pointwise conditions found their vertices (collective)."""
+        pinned = self.par.isum(len(bcs.pressure_pin.get_boundary_values()))
+        solid = self.par.isum(len(bcs.mesh_solid.get_boundary_values())) if bcs.mesh_solid else 1
+        if pinned == 0 or solid == 0:
+            raise RuntimeError(f"boundary conditions found no dofs (pressure pin {pinned}, solid "
+                               f"mesh dofs {solid})")
+
+    def kinematic_pairs(self, layout: Layout, dirichlet_rows) -> tuple:
+        """(kin_u, kin_v): for every solid vertex (interface included) not held by a Dirichlet row,
+        the uhat dof of each component and the velocity dof of that component at the same vertex;
+        the monolithic layout replaces those uhat rows by v = duhat/dt (eq:ale_fsi_coupling_v)."""
+        X = layout.vp_space.tabulate_dof_coordinates().reshape(-1, 2)
+        held = np.asarray(sorted(dirichlet_rows), dtype=np.int64)
+        kin_u, kin_v = [], []
+        for c in (0, 1):
+            u_dofs = np.asarray(layout.uhat.sub(c).dofmap().dofs())
+            v_dofs = np.asarray(layout.v.sub(c).dofmap().dofs())
+            solid = u_dofs[X[u_dofs, 1] > self.case.h0 - self.tol]
+            solid = solid[~np.isin(solid, held)]             # clamped sides: Dirichlet instead
+            by_xy = {tuple(X[d]): d for d in v_dofs}
+            kin_u += list(solid)
+            kin_v += [by_xy[tuple(X[d])] for d in solid]
+        return np.array(kin_u, dtype=np.int64), np.array(kin_v, dtype=np.int64)
+
+    # ------------------------------------------------------------------ sampling
+    def sampler(self, layout: Layout, n_stations: int) -> Sampler:
+        """The station operators of the reduced outputs on `layout`'s dof vectors."""
+        return Sampler(self.cm, layout, n_stations)
+
+    def sizes(self, *spaces) -> dict:
+        """Cells (fluid, solid), dofs of the given spaces, h, ranks (collective)."""
+        mesh, par, cells = self.cm.mesh, self.par, self.cm.cells.array()
+        out = {"cells": par.isum(mesh.num_cells()),
+               "cells_fluid": par.isum(np.sum(cells == Ids.FLUID)),
+               "cells_solid": par.isum(np.sum(cells == Ids.SOLID))}
+        for name, V in spaces:
+            out[name] = V.dim()
+        out.update({"hmin": par.min(mesh.hmin()), "hmax": -par.min(-mesh.hmax()),
+                    "mpi_ranks": par.size})
+        if par.serial:
+            out["vertices"] = mesh.num_vertices()
+        return out
+
+    def load_scale(self, inlet_load, p_in, fcp) -> float:
+        """The scale of every residual tolerance: the l2 norm of the inlet load vector at p_in = p0."""
+        import dolfin
+        p_in.assign(self.case.p0)
+        b = dolfin.assemble(inlet_load, form_compiler_parameters=fcp)
+        p_in.assign(0.0)
+        scale = float(b.norm("l2"))
+        if not (math.isfinite(scale) and scale > 0):
+            raise RuntimeError("inlet load vector is zero: inlet facets not found")
+        return scale

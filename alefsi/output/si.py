@@ -1,0 +1,42 @@
+"""summary.json's "si" block: a run's reduced arrays in SI units (Pa, m, m^2/s per unit width) and
+the rectified flux in uL/min per mm of width, for a case given in physical units.  Every factor comes
+from theory.params (PhysicalCase.pressure_scale, displacement_scale, flux_scale,
+flux_uL_per_min_per_mm): the one place of each.  No dolfin import.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from theory.params import flux_uL_per_min_per_mm
+
+__all__ = ["si_summary"]
+
+
+def si_summary(case, result, Q_in_harmonic, Q_out_harmonic, Q1_in: float, Q1_out: float):
+    """summary.json's "si" block (None for a case given by its groups only: no physical units).
+
+    result: alefsi.output.results.RunResult (scaled arrays); Q_*_harmonic: [re, im] of Q; Q1_*: <Q>/beta."""
+    pc = case.physical
+    if pc is None:
+        return None
+    beta = case.beta
+    p, u, q = pc.pressure_scale, pc.displacement_scale, pc.flux_scale
+    q_in, q_out = Q1_in * beta * q, Q1_out * beta * q
+    arr = lambda x: np.asarray(x, dtype=float)
+    return {
+        "units": {"Z_m": "m", "P_mean_Pa": "Pa", "P_harmonic_Pa": "Pa", "U_mean_m": "m",
+                  "U_T0_m": "m", "Q_harmonic_m2_s": "m^2/s per unit width",
+                  "Q_mean_m2_s": "m^2/s per unit width", "Q_mean_uL_min_per_mm": "uL/min per mm"},
+        "scales": {"pressure_Pa": p, "displacement_m": u, "flux_m2_s": q, "length_m": pc.l,
+                   "period_s": 2 * np.pi / pc.omega},
+        "Z_m": arr(result.Z) * pc.l,
+        "P_mean_Pa": arr(result.P1_sim) * beta * p,
+        "P_harmonic_Pa_re": result.P0_sim.real * p, "P_harmonic_Pa_im": result.P0_sim.imag * p,
+        "UY_mean_m": arr(result.UY1_sim) * beta * u, "UZ_mean_m": arr(result.UZ1_sim) * beta * u,
+        "UY_T0_m": arr(result.UY_T0) * u, "UZ_T0_m": arr(result.UZ_T0) * u,
+        "Q_in_harmonic_m2_s": list(arr(Q_in_harmonic) * q),
+        "Q_out_harmonic_m2_s": list(arr(Q_out_harmonic) * q),
+        "Q_in_mean_m2_s": q_in, "Q_out_mean_m2_s": q_out,
+        "Q_in_mean_uL_min_per_mm": flux_uL_per_min_per_mm(q_in),
+        "Q_out_mean_uL_min_per_mm": flux_uL_per_min_per_mm(q_out),
+    }

@@ -1,0 +1,46 @@
+"""The methods a run can use, by name, behind one call: `run(method, case, numerics, **kw)`.
+
+    time          the time domain (alefsi.timedomain.loop.simulate): the paper's model, stepped
+    perturbation  the O(beta) perturbation FEM (alefsi.perturbation.run.simulate_perturbation)
+Each returns an alefsi.output.results.RunResult whose summary has the same core keys
+(alefsi.output.summary).  The method modules import dolfin: they are imported here on first use, so
+that `alefsi theory ...` and the figures of the theory never start it.  A new method plugs in here.
+"""
+from __future__ import annotations
+
+from alefsi.errors import InputError
+
+__all__ = ["METHODS", "run", "entry", "reusable"]
+
+METHODS = {
+    "time": "time stepping (the paper's model)",
+    "perturbation": "the O(beta) perturbation FEM: periodic primary state and streaming mean, no steps",
+}
+
+
+def entry(method: str):
+    """The run function of `method` (imports its module, and so dolfin)."""
+    if method == "time":
+        from alefsi.timedomain.loop import simulate
+        return simulate
+    if method == "perturbation":
+        from alefsi.perturbation.run import simulate_perturbation
+        return simulate_perturbation
+    raise InputError(f"method must be one of {sorted(METHODS)} (got {method!r})")
+
+
+def run(method: str, case, numerics, **kw):
+    """One run of `method`: entry(method)(case, numerics, **kw) -> RunResult."""
+    return entry(method)(case, numerics, **kw)
+
+
+def reusable(method: str, case, numerics, previous=None):
+    """A solver of `method` that later cases on the same mesh reuse (its compiled forms, spaces and
+    sampling operators): `previous` when it has the mesh of `case`, else a new one; None for the time
+    domain (a run builds its own)."""
+    if method == "perturbation":
+        from alefsi.perturbation.solver import PerturbationSolver
+        if previous is not None and previous.same_mesh(case):
+            return previous
+        return PerturbationSolver(case, numerics)
+    return None

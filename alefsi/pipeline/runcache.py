@@ -1,0 +1,185 @@
+"""The run cache of `figure` and `reproduce`: simulations of the paper's cases keyed by a hash of
+(case metadata, numerics), computed on demand (in this process or `jobs` spawned processes) and
+reused; and cached perturbation-FEM grids (`perturbation_grid`).  A figure asks this object for
+data (`get`, `perturbation_grid`); it never runs a solver itself.  Nothing here imports dolfin until
+a run is missing.
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import multiprocessing as mp
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+from alefsi.config.case import Case
+from alefsi.config.presets import preset as _preset
+from alefsi.errors import CheckpointError, InputError
+from alefsi.output.progress import eta_text
+from alefsi.output.rundir import CHECKPOINT, SUMMARY, load_run, run_key
+
+from . import sweep as sweeps
+
+__all__ = ["RunCache", "SimulationFailed"]
+
+
+class SimulationFailed(RuntimeError):
+    """A simulation the figures need failed (the message says which and where its run.log is)."""
+
+
+def _compute(case, num, run_dir, quiet: bool) -> None:
+    """Run into run_dir; a run killed earlier (checkpoint.npz of the same inputs) is resumed."""
+    from alefsi.timedomain.loop import simulate  # dolfin only now
+    if (Path(run_dir) / CHECKPOINT).exists():
+        try:
+            simulate(case, num, out=run_dir, quiet=quiet, resume=True)
+            return
+        except CheckpointError as exc:
+            print(f"[reproduce] cannot resume {run_dir} ({exc}); starting again", file=sys.stderr,
+                  flush=True)
+            # the cache's own folder: its unusable checkpoint is replaced (said above)
+            simulate(case, num, out=run_dir, quiet=quiet, overwrite=True)
+            return
+    simulate(case, num, out=run_dir, quiet=quiet)
+
+
+def _simulate_one(Wo: float, gamma: float, preset_name: str, solid: str, run_dir: str,
+                  quiet: bool) -> str:
+    """One cached run (a top-level function so that a process pool can call it)."""
+    _compute(Case.paper(Wo, gamma), _preset(preset_name, solid=solid), run_dir, quiet)
+    return run_dir
+
+
+class RunCache:
+    """Simulation results keyed by a hash of (case metadata, numerics); computed on demand."""
+
+    def __init__(self, root, preset: str = "fast", progress=True, label: str = "reproduce",
+                 solid: str = None, jobs: int = 1):
+        self.root = Path(root)
+        self.jobs = jobs                  # processes for the simulations and the perturbation grids
+        self.preset = preset
+        self.solid = solid or _preset(preset).solid    # the solid law of the runs (default: the preset's)
+        self.progress = progress
+        self.label = label
+        self._mem = {}
+        self.computed, self.reused = [], []
+
+    def numerics(self):
+        num = _preset(self.preset)
+        return num if num.solid == self.solid else num.with_(solid=self.solid)
+
+    def key(self, Wo: float, gamma: float):
+        """(case, numerics, the run key's first 16 characters: the one a run's run.json holds)."""
+        case, num = Case.paper(Wo, gamma), self.numerics()
+        return case, num, run_key(case, num)[:16]
+
+    def run_dir(self, Wo: float, gamma: float) -> Path:
+        h = self.key(Wo, gamma)[2]
+        return self.root / f"Wo{Wo:g}_gamma{gamma:g}_{self.preset}_{h}"
+
+    def _note(self, d: Path, computed: bool) -> None:
+        lst = self.computed if computed else self.reused
+        if d not in self.computed and d not in self.reused:
+            lst.append(d)
+
+    def plan(self, cases) -> tuple:
+        """(to compute, cached): the distinct (Wo, gamma) of `cases` without / with a finished run."""
+        todo, cached = [], []
+        for c in dict.fromkeys(tuple(c) for c in cases):
+            (cached if (self.run_dir(*c) / SUMMARY).exists() else todo).append(c)
+        return todo, cached
+
+    def say(self, msg: str) -> None:
+        if self.progress:
+            print(f"[{self.label}] {msg}", file=sys.stderr, flush=True)
+
+    def prefetch(self, cases, jobs: int = 1) -> None:
+        """Compute every missing run of `cases`, `jobs` at a time in separate processes, with a line
+        per finished simulation (percentage, elapsed, ETA)."""
+        todo, cached = self.plan(cases)
+        for c in cached:
+            self._note(self.run_dir(*c), False)
+        if not todo:
+            return
+        t0, n = time.monotonic(), len(todo)
+        done = lambda k: eta_text(k, n, time.monotonic() - t0, unit="simulations")  # noqa: E731
+        if jobs <= 1:
+            for k, (Wo, g) in enumerate(todo):
+                self.say(f"simulation {k + 1}/{n}: Wo={Wo:g} gamma={g:g} (preset {self.preset})")
+                try:
+                    self.get(Wo, g, announce=False)
+                except (RuntimeError, ValueError) as exc:
+                    raise SimulationFailed(f"simulation Wo={Wo:g} gamma={g:g} failed: {exc} (see "
+                                           f"{self.run_dir(Wo, g) / 'run.log'})") from exc
+                self.say(f"done Wo={Wo:g} gamma={g:g}; {done(k + 1)}")
+            return
+        self.say(f"{n} simulations, {jobs} at a time (preset {self.preset})")
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+            futs = {pool.submit(_simulate_one, Wo, g, self.preset, self.solid, str(self.run_dir(Wo, g)),
+                                True):
+                    (Wo, g) for Wo, g in todo}
+            for k, f in enumerate(as_completed(futs)):
+                Wo, g = futs[f]
+                d = self.run_dir(Wo, g)
+                try:
+                    f.result()
+                except Exception as exc:
+                    raise SimulationFailed(f"simulation Wo={Wo:g} gamma={g:g} failed: {exc} "
+                                           f"(see {d / 'run.log'})") from exc
+                self._note(d, True)
+                self.say(f"done Wo={Wo:g} gamma={g:g} -> {d}; {done(k + 1)}")
+
+    def get(self, Wo: float, gamma: float, announce: bool = True) -> dict:
+        """The reduced arrays of the run (summary.json arrays + series.npz), computing it if missing."""
+        if (Wo, gamma) in self._mem:
+            return self._mem[(Wo, gamma)]
+        case, num, _ = self.key(Wo, gamma)
+        d = self.run_dir(Wo, gamma)
+        if (d / SUMMARY).exists():
+            self._note(d, False)
+        else:
+            if announce:
+                self.say(f"simulating Wo={Wo:g} gamma={gamma:g} (preset {self.preset}) -> {d}")
+            _compute(case, num, d, quiet=not self.progress)
+            self._note(d, True)
+        data = load_run(d)
+        self._mem[(Wo, gamma)] = data
+        return data
+
+    def perturbation_grid(self, Wos, gammas, beta: float = 0.0034, eps=None, profiles: bool = False,
+                          **overrides) -> list:
+        """Rows of alefsi.pipeline.sweep (perturbation FEM, the cache's preset and solid law,
+        Numerics fields replaced by `overrides`) for the grid, cached as a sweep folder in the run
+        cache (keyed by the grid and the numerics); computed when missing (`jobs` processes).
+        profiles=True: each row also carries its streaming pressure profile (Z_profile, P1_profile)
+        from the cached sweep_profiles.npz."""
+        num = self.numerics().with_(**overrides)
+        key = hashlib.sha256(json.dumps({"Wo": list(map(float, Wos)), "gamma": list(map(float, gammas)),
+                                         "beta": beta, "eps": eps, "numerics": num.as_dict()},
+                                        sort_keys=True, default=str).encode()).hexdigest()[:16]
+        folder = self.root / f"perturbation_grid_{key}"
+        path, prof = folder / "sweep.csv", folder / "sweep_profiles.npz"
+        if not path.exists() or (profiles and not prof.exists()):   # caches older than the profiles
+            self.say(f"perturbation FEM on {len(Wos) * len(gammas)} cases -> {folder}")
+            sweeps.write(sweeps.sweep(Wos, gammas, method="perturbation", numerics=num, beta=beta,
+                                      eps=eps, log=self.say, jobs=self.jobs), folder)
+        with open(path) as fh:
+            rows = [{k: float(v) for k, v in r.items() if k in sweeps.COLUMNS}
+                    for r in csv.DictReader(fh)]
+        if profiles:
+            try:
+                with np.load(prof) as z:
+                    Z, P1 = z["Z"], z["P1"]
+            except (OSError, ValueError, KeyError) as exc:
+                raise InputError(f"{prof} is damaged ({exc}): remove {folder} to compute it "
+                                 f"again") from None
+            if P1.shape != (len(rows), Z.size):
+                raise InputError(f"{prof} does not match {path}: remove {folder} to compute it again")
+            for r, p in zip(rows, P1):
+                r["Z_profile"], r["P1_profile"] = Z, p
+        return rows
