@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import theory
-from alefsi.cli.main import main
+from alefsi.cli import main
 from alefsi.data import archive
 from theory.params import paper_physical
 

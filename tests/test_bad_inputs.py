@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from alefsi.cli.main import main
+from alefsi.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location("bad_inputs", ROOT / "bench" / "bad_inputs.py")

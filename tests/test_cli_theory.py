@@ -7,7 +7,7 @@ import sys
 import pytest
 
 import theory
-from alefsi.cli.main import main
+from alefsi.cli import main
 
 
 def run(argv, capsys):
@@ -70,7 +70,7 @@ def test_usage_errors_exit_2(argv, word, capsys):
 
 
 def test_theory_cli_does_not_import_dolfin():
-    code = ("import sys; from alefsi.cli.main import main; "
+    code = ("import sys; from alefsi.cli import main; "
             "main(['theory','streaming','--Wo','2','--gamma','1','--nz','5']); "
             "assert 'dolfin' not in sys.modules and 'ufl' not in sys.modules, 'dolfin imported'")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

@@ -40,7 +40,7 @@ def test_figure_csv_holds_the_plotted_theory(tmp_path):
 
 
 def test_unknown_figure_is_a_usage_error(capsys):
-    from alefsi.cli.main import main
+    from alefsi.cli import main
     assert main(["figure", "99", "--out", "/tmp/none"]) == 2
     assert "figure must be one of" in capsys.readouterr().err
 

@@ -54,7 +54,7 @@ def test_estimates_are_the_documented_cost_per_step_times_the_steps():
 
 
 def _alefsi(*args):
-    code = ("import sys; from alefsi.cli.main import main; rc = main(sys.argv[1:]); "
+    code = ("import sys; from alefsi.cli import main; rc = main(sys.argv[1:]); "
             "assert 'dolfin' not in sys.modules, 'dolfin imported'; sys.exit(rc)")
     return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True)
 

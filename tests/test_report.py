@@ -107,7 +107,7 @@ GOOD = {"rmse_P": 0.0080, "rmse_UY0": 0.085, "rmse_UY0_interior": 0.009, "rmse_U
 
 
 def _reproduce(out, *extra):
-    code = ("import sys; from alefsi.cli.main import main; rc = main(sys.argv[1:]); "
+    code = ("import sys; from alefsi.cli import main; rc = main(sys.argv[1:]); "
             "assert 'dolfin' not in sys.modules; sys.exit(rc)")
     return subprocess.run([sys.executable, "-c", code, "reproduce", "--quick", "--out", str(out),
                            *extra], capture_output=True, text=True)

@@ -11,7 +11,7 @@ import pytest
 
 dolfin = pytest.importorskip("dolfin")
 
-from alefsi.cli.main import main  # noqa: E402
+from alefsi.cli import main  # noqa: E402
 from theory.params import paper_physical  # noqa: E402
 
 pytestmark = pytest.mark.dolfin

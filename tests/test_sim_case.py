@@ -66,7 +66,7 @@ def test_cycle_reductions_on_synthetic_series():
 
 
 def test_cli_usage_error_without_dolfin(tmp_path):
-    code = ("import sys; from alefsi.cli.main import main; "
+    code = ("import sys; from alefsi.cli import main; "
             f"rc = main(['simulate', '--Wo', '2', '--gamma', '1', '--preset', 'bogus', '--out', r'{tmp_path}']); "
             "assert 'dolfin' not in sys.modules; sys.exit(rc)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

@@ -165,7 +165,7 @@ def test_coupling_failure_raises_solver_error(tmp_path):
 def test_cli_simulate_writes_run_directory(tmp_path, capsys):
     import json
 
-    from alefsi.cli.main import main
+    from alefsi.cli import main
     out = tmp_path / "run"
     rc = main(["simulate", "--Wo", "2", "--gamma", "1", "--preset", "tiny", "--cycles", "1",
                "--xdmf-phases", "0,3.1416", "--out", str(out), "--quiet", "--no-compare"])

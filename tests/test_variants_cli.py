@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import theory
-from alefsi.cli.main import main
+from alefsi.cli import main
 from theory.params import paper_foundation
 
 
