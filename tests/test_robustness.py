@@ -163,7 +163,7 @@ def test_resume_refuses_other_inputs(tmp_path):
     from alefsi.output.rundir import run_key
     from alefsi.timedomain.checkpoint import STATE_FIELDS, save_checkpoint
     num = preset("tiny", cycles=1, checkpoint_every=4)
-    sizes = FSISolver(CASE, num).state_sizes()
+    sizes = FSISolver(CASE, num).levels.sizes()
     state = {f: np.zeros(sizes[f]) for f in STATE_FIELDS}
     save_checkpoint(run, "another-key", 4, state, {}, {})
     with pytest.raises(CheckpointError, match="belongs to other inputs"):

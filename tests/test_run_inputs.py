@@ -120,7 +120,9 @@ def test_a_failure_in_setup_is_one_line_and_written_to_run_log(tmp_path, monkeyp
                  str(run)])
     err = capsys.readouterr().err
     assert code == 1 and err.count("\n") == 1
-    assert "simulation failed: RuntimeError: boom in the probe" in err and "run.log" in err
+    # a bug, never the user's mistake: said so, one line, the traceback in run.log only
+    assert "internal error" in err and "RuntimeError: boom in the probe" in err and "run.log" in err
+    assert "Traceback" not in err
     log = (run / "run.log").read_text()
     assert "[alefsi] FAILED: RuntimeError: boom in the probe" in log and "Traceback" in log
 

@@ -56,16 +56,12 @@ def test_material_law_reduces_to_linear_elasticity(law):
 
 # --------------------------------------------------------------------------- sampling operator
 def test_sampling_operators_exact_for_linear_fields():
-    from alefsi.fem.mesh import build_mesh
-    from alefsi.fem.sampling import Sampler
+    from alefsi.fem.channel import ChannelProblem
     case = Case.from_dimensionless(1.0, 1.0, eps_f=0.1)
     num = Numerics(mesh="structured", nz=20, ny_fluid=3, ny_solid=2, n_stations=11)
-    cm = build_mesh(case, num)
-    cell = cm.mesh.ufl_cell()
-    W = dolfin.FunctionSpace(cm.mesh, dolfin.MixedElement(
-        [dolfin.VectorElement("CG", cell, 1), dolfin.FiniteElement("CG", cell, 1)]))
-    Vm = dolfin.VectorFunctionSpace(cm.mesh, "CG", 1)
-    s = Sampler(cm, W, Vm, 11)
+    ch = ChannelProblem(case, num)
+    W, Vm, layout = ch.quasi_direct()
+    s = ch.sampler(layout, 11)
     vp = dolfin.interpolate(dolfin.Expression(("x[1]*(1-x[1])", "0", "2 + 0.1*x[0] + 3*x[1]"),
                                               degree=2), W)
     uh = dolfin.interpolate(dolfin.Expression(("x[0]", "0.5*x[0]+x[1]"), degree=1), Vm)

@@ -1,8 +1,7 @@
 """Resolution warnings are issued before any mesh is built, with the numbers that triggered them."""
-import pytest
 
 from alefsi.case import Case, preset
-from alefsi.config.validate import ResolutionWarning, resolution_warnings, warn_resolution
+from alefsi.config.validate import resolution_warnings
 
 
 def test_presets_on_paper_cases_are_quiet():
@@ -22,5 +21,4 @@ def test_under_resolved_settings_warn_with_numbers():
     assert any("axial pressure length" in m for m in msgs)
     assert any("--steps-per-cycle 12 < 20" in m for m in msgs)
     big = Case.from_dimensionless(2.0, 1.0, beta=0.08)
-    with pytest.warns(ResolutionWarning, match="beta = 0.08"):
-        warn_resolution(big, preset("quick"))
+    assert any("beta = 0.08" in m for m in resolution_warnings(big, preset("quick")))

@@ -1,4 +1,7 @@
-"""Checks of a (Case, Numerics) pair before any mesh is built: resolution warnings with the numbers.
+"""Checks of a (Case, Numerics) pair before any mesh is built: the model's range and the resolution,
+each a `Check` (code, severity, message with the numbers); `verdict` folds them (and the checks of a
+finished run, alefsi.output.validity) into one word: ok < caution < outside < failed.  The rules and
+the measurements behind their thresholds: docs/validity.md.
 
 Hard errors (bad physical ranges) are raised by the dataclasses themselves (theory.params,
 alefsi.config.case).  Here: warnings where the run would still work but the answer may not mean what the
@@ -17,16 +20,18 @@ No dolfin import.
 """
 from __future__ import annotations
 
-import warnings
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 import theory
 
-__all__ = ["resolution_warnings", "warn_resolution", "theory_range_warnings", "ResolutionWarning",
+__all__ = ["Check", "verdict", "model_checks", "resolution_checks", "pre_run_checks",
+           "resolution_warnings", "theory_range_warnings", "SEVERITIES",
            "BETA_MAX_THEORY", "MIN_CELLS_STOKES", "MIN_CELLS_WAVE", "MIN_STEPS_PER_CYCLE",
            "EPS_WO2_MAX", "MIN_STATIONS_WAVE"]
 
+SEVERITIES = ("ok", "caution", "outside", "failed")
 BETA_MAX_THEORY = 0.05
 MIN_CELLS_STOKES = 2.0
 MIN_CELLS_WAVE = 8.0
@@ -35,8 +40,21 @@ EPS_WO2_MAX = 0.3
 MIN_STATIONS_WAVE = 4.0
 
 
-class ResolutionWarning(UserWarning):
-    pass
+@dataclass(frozen=True)
+class Check:
+    """One finding: `code` names the rule (docs/validity.md), severity one of SEVERITIES[1:]."""
+    code: str
+    severity: str
+    message: str
+
+
+def verdict(checks) -> dict:
+    """{"verdict": the worst severity ("ok" without findings), "codes": the rules that fired,
+    "checks": [{code, severity, message}]} (summary.json's "validity")."""
+    checks = list(checks)
+    worst = max((SEVERITIES.index(c.severity) for c in checks), default=0)
+    return {"verdict": SEVERITIES[worst], "codes": list(dict.fromkeys(c.code for c in checks)),
+            "checks": [asdict(c) for c in checks]}
 
 
 def _cell_sizes(case, numerics):
@@ -108,11 +126,3 @@ def resolution_warnings(case, numerics) -> list:
         out.append(f"--steps-per-cycle {numerics.steps_per_cycle} < {MIN_STEPS_PER_CYCLE}: the cycle is "
                    f"under-resolved in time")
     return out
-
-
-def warn_resolution(case, numerics) -> list:
-    """Issue every resolution warning as a ResolutionWarning; return the messages."""
-    msgs = resolution_warnings(case, numerics)
-    for m in msgs:
-        warnings.warn(m, ResolutionWarning, stacklevel=2)
-    return msgs

@@ -257,9 +257,10 @@ class PerturbationSolver:
                                      "mean_forcing_s": t3 - t2, "mean_s": t4 - t3})
 
     # ------------------------------------------------------------------ reductions
-    def spatial_correction(self, w1) -> np.ndarray:
-        """<uhat . grad p> at the vertices (the mean at fixed spatial points is <p2> minus it), as a
-        DG1 field sampled like p: returned as values of the pressure sub-space's line average."""
+    def spatial_correction(self, w1):
+        """(f, DG): <uhat . grad p> of the primary state w1 as a DG1 Function f on the space DG (the
+        mean at fixed spatial points is the reference-point mean <p2> minus it; the caller samples
+        f with a line-average operator of DG, as p is sampled)."""
         import dolfin
         if not hasattr(self, "_DG"):
             # the L2 projection onto DG1 is cell-local: one LocalSolver, built once per mesh
