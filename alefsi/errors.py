@@ -7,11 +7,12 @@
     SolverError      a failed time step: reason, step, time and the coupling residual history
     CheckpointError  run.json / checkpoint.npz that cannot be used to resume (an InputError)
     RunExistsError   a run folder that holds a finished run or a resumable checkpoint (no overwrite)
+    RunLockedError   a folder that another live process is writing (its pid in the message)
 """
 from __future__ import annotations
 
 __all__ = ["InputError", "CLIError", "NewtonError", "SolverError", "CheckpointError", "RunExistsError",
-           "format_history"]
+           "RunLockedError", "format_history"]
 
 
 def format_history(history) -> str:
@@ -60,3 +61,8 @@ class CheckpointError(InputError):
 class RunExistsError(FileExistsError):
     """A new run into a folder that holds a finished run (summary.json) or a resumable checkpoint,
     without overwrite: nothing a user made is replaced unless asked (the CLI exits with 2)."""
+
+
+class RunLockedError(RuntimeError):
+    """A run, sweep or cache folder that a live process is writing (alefsi.output.lock): a second
+    writer or a --resume is refused with that process's pid (the CLI exits with 2)."""

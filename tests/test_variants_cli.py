@@ -47,6 +47,5 @@ def test_figures_say_which_variant_they_show_and_take_another(tmp_path):
 
 
 def test_unknown_theory_variant_is_refused(capsys):
-    with pytest.raises(SystemExit) as exc:                  # argparse: one line, exit 2
-        main(["theory", "streaming", "--Wo", "2", "--gamma", "1", "--variant", "nope"])
-    assert exc.value.code == 2 and "--variant" in capsys.readouterr().err
+    code = main(["theory", "streaming", "--Wo", "2", "--gamma", "1", "--variant", "nope"])
+    assert code == 2 and "--variant" in capsys.readouterr().err        # argparse: one line, exit 2

@@ -85,7 +85,10 @@ def _main_mpi(argv) -> int:
 def _main(argv=None) -> int:
     _writable_home()
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:                  # argparse's errors (one line, exit 2), --help, --version
+        return exc.code if isinstance(exc.code, int) else 2
     try:
         return int(args.func(args) or 0)
     except Exception as exc:           # one line and an exit code (alefsi.cli.exitcodes), no traceback

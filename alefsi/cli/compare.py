@@ -8,6 +8,8 @@ only with --overwrite.  No dolfin import.
 """
 from __future__ import annotations
 
+import re
+import sys
 from pathlib import Path
 
 from alefsi.cli import inputs
@@ -44,6 +46,43 @@ def _groups(red, pc):
                                                  "control")})
 
 
+def _case_text(d) -> str:
+    return f"Wo={d.Wo:.4g} gamma={d.gamma:.4g} beta={d.beta:.4g} eps={d.eps_f:.4g}"
+
+
+def _same_case(a, b, rtol: float = 1e-3) -> bool:
+    return all(abs(getattr(a, k) - getattr(b, k)) <= rtol * max(abs(getattr(a, k)), abs(getattr(b, k)))
+               for k in ("Wo", "gamma", "beta", "eps_f", "eps_s"))
+
+
+_PUBLISHED_NAME = re.compile(r"FSIGm(\d+)pt(\d+)Wo([0-9.]+)$")
+
+
+def _name_case(path):
+    """(Wo, gamma) a published-layout folder's name states (FSIGm1pt0Wo2: gamma = 1, Wo = 2), or None."""
+    m = _PUBLISHED_NAME.search(Path(path).name)
+    if not m:
+        return None
+    return float(m.group(3).rstrip(".")), float(f"{m.group(1)}.{m.group(2)}")
+
+
+def _notes(src, d, against, d_against, case_flag, against_flag) -> list:
+    """What a reader of the table must know: runs of different cases, a folder named for another
+    case than --case (or --against-case)."""
+    out = []
+    for path, given in ((src, case_flag), (against, against_flag or case_flag)):
+        named = _name_case(path) if path is not None else None
+        if named and given is not None and (abs(named[0] - given[0]) > 1e-3 * given[0]
+                                             or abs(named[1] - given[1]) > 1e-3 * given[1]):
+            out.append(f"{_label(path)}'s name says Wo={named[0]:g} gamma={named[1]:g} but the case "
+                       f"given is Wo={given[0]:g} gamma={given[1]:g}: check --case")
+    if d_against is not None and not _same_case(d, d_against):
+        out.append(f"the two runs are of different cases ({_label(src)}: {_case_text(d)}; "
+                   f"{_label(against)}: {_case_text(d_against)}): their differences include the "
+                   f"change of case, not only numerics")
+    return out
+
+
 def _label(path) -> str:
     """A short name for a table column or a legend: the folder or file name, not the whole path."""
     p = Path(path)
@@ -67,11 +106,11 @@ def _table(src, red, d, others) -> None:
 def cmd_compare(args) -> int:
     src = inputs.input_path(args.archive, "archive")
     if args.against is not None:
-        inputs.input_path(args.against, "--against")
+        args.against = inputs.input_path(args.against, "--against")
     if args.plot is not None:
         if Path(args.plot).suffix.lower() not in (".png", ".pdf", ".svg"):
             raise CLIError(f"--plot {args.plot}: give a .png, .pdf or .svg file")
-        inputs.output_file(args.plot, "--plot")
+        args.plot = inputs.output_file(args.plot, "--plot")
     pc = _physical(args)
     published = src.is_dir() and not (src / "summary.json").exists() and not (src / "run.json").exists()
     if args.steps_per_cycle is not None and not published:
@@ -79,25 +118,44 @@ def cmd_compare(args) -> int:
                        "bundle knows its own)")
     red = archive.load_any(src, pc=pc, steps_per_cycle=args.steps_per_cycle)
     d = _groups(red, pc)
-    others = [("theory", compare.theory_reduced(d, red.Z, Y=red.Y))]
-    if args.against:
-        others.append((_label(args.against), archive.load_any(args.against)))
+    others, d_against = [("theory", compare.theory_reduced(d, red.Z, Y=red.Y))], None
+    if args.against is not None:
+        pc_against = _against_case(args, pc)
+        other = archive.load_any(args.against, pc=pc_against, steps_per_cycle=args.steps_per_cycle)
+        d_against = _groups(other, pc_against)
+        others.append((_label(args.against), other))
+    for note in _notes(src, d, args.against, d_against, args.case, args.against_case):
+        print(f"alefsi: note: {note}", file=sys.stderr)
     _table(src, red, d, others)
     if args.plot:
-        _plot(args.plot, red, _label(src), others)
+        _plot(args.plot, red, _label(src), others, d, d_against)
         print(f"wrote {args.plot}")
     return 0
 
 
-def _plot(path, red, name, others) -> None:
+def _against_case(args, pc):
+    """The case of --against when it is a published-layout folder: --against-case, else the
+    archive's own (--case or the dimensional flags)."""
+    if args.against_case is None:
+        return pc
+    inputs.finite_positive("--against-case WO", args.against_case[0])
+    inputs.finite_positive("--against-case GAMMA", args.against_case[1])
+    return paper_physical(*args.against_case)
+
+
+def _plot(path, red, name, others, d, d_against) -> None:
     from alefsi.figures.style import legend_outside, save_figure, subplots
     fig, ax = subplots(1, 3, width=3.0)
+    title = f"{name}: {_case_text(d)}"
+    if d_against is not None and not _same_case(d, d_against):
+        title += f"\n{others[-1][0]}: {_case_text(d_against)} (another case)"
+    fig.suptitle(title, fontsize=8)
     panels = [("P1", r"$\langle P\rangle/\beta$"), ("UY1", r"$\langle U_Y\rangle/\beta$"),
               ("UZ1", r"$\langle U_Z\rangle/\beta$")]
     for a, (key, lab) in zip(ax[0], panels):
         a.plot(red.Z, getattr(red, key), "k.", ms=2, label=name)
         for other, o in others:
-            a.plot(o.Z, getattr(o, key), label=other)
+            a.plot(o.Z, getattr(o, key), label=other if other != "theory" else f"theory ({_case_text(d)})")
         a.set_xlabel("$Z$")
         a.set_ylabel(lab)
     legend_outside(ax[0, -1])
@@ -110,7 +168,8 @@ def cmd_archive(args) -> int:
         how = " (it has a checkpoint: finish it with `alefsi simulate --resume`)" \
             if (d / "checkpoint.npz").exists() else ""
         raise CLIError(f"{d} is not a finished run folder (no summary.json){how}")
-    out = inputs.output_file(args.out or d / "bundle.zip", "--out", overwrite=args.overwrite)
+    out = inputs.output_file(args.out if args.out is not None else d / "bundle.zip", "--out",
+                             overwrite=args.overwrite)
     print(archive.write_bundle(d, out))
     return 0
 
@@ -124,7 +183,11 @@ def add_archive_parsers(sub):
                         "give the device with the dimensional flags below")
     c.add_argument("--steps-per-cycle", type=int, default=None,
                    help="published layout: steps per cycle (default 350, the published Dt = T/350)")
-    c.add_argument("--against", default=None, help="another run folder or bundle to compare with")
+    c.add_argument("--against", default=None, help="another run folder, bundle or published-layout "
+                   "folder to compare with (a published-layout one: of the same case, or --against-case)")
+    c.add_argument("--against-case", nargs=2, type=float, metavar=("WO", "GAMMA"), default=None,
+                   help="the paper's case of a published-layout --against folder (default: the case of "
+                        "the archive)")
     c.add_argument("--plot", default=None, help="write a PNG comparing the reductions")
     add_dimensional_flags(c, title="the device of a published-layout folder (SI; instead of --case)")
     c.set_defaults(func=cmd_compare)

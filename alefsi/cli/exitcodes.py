@@ -17,20 +17,27 @@ import argparse
 import os
 import sys
 
-from alefsi.errors import CLIError, InputError, RunExistsError
+from alefsi.errors import CLIError, InputError, RunExistsError, RunLockedError
 from theory.params import ParameterError
 
 __all__ = ["OneLineParser", "report", "TRACEBACK_ENV", "USER_ERRORS"]
 
 TRACEBACK_ENV = "ALEFSI_TRACEBACK"
-USER_ERRORS = (InputError, ParameterError, RunExistsError)      # exit 2: the user's input
+USER_ERRORS = (InputError, ParameterError, RunExistsError, RunLockedError)   # exit 2: the user's
 
 
 class OneLineParser(argparse.ArgumentParser):
-    """argparse with a one-line error: 'alefsi simulate: error: ... (see alefsi simulate --help)'."""
+    """argparse with a one-line error: 'alefsi simulate: error: ... (see alefsi simulate --help)',
+    and no prefix matching (`--gam` is not `--gamma`: a typo must not pick a flag)."""
+
+    def __init__(self, *args, **kw):
+        kw.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kw)
 
     def error(self, message):
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        if _mpi_rank() == 0:                   # under MPI every rank parses: one prints
+            self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        self.exit(2)
 
 
 def _os_message(exc: OSError) -> str:
@@ -40,8 +47,19 @@ def _os_message(exc: OSError) -> str:
     return f"{name}{other}: {why}" if name else why
 
 
+def _mpi_rank() -> int:
+    """This process's rank in an MPI job (0 outside one), from the launcher's environment."""
+    for k in ("OMPI_COMM_WORLD_RANK", "PMI_RANK"):
+        try:
+            return int(os.environ[k])
+        except (KeyError, ValueError):
+            pass
+    return 0
+
+
 def report(exc: BaseException) -> int:
-    """Print one line for `exc` and return the exit code (re-raises SystemExit)."""
+    """Print one line for `exc` and return the exit code (re-raises SystemExit).  Under MPI a user's
+    error (every rank meets the same one) is printed by rank 0 only; a failure by the rank it hit."""
     if isinstance(exc, SystemExit):
         raise exc
     if os.environ.get(TRACEBACK_ENV) and not isinstance(exc, (CLIError, KeyboardInterrupt)):
@@ -56,10 +74,12 @@ def report(exc: BaseException) -> int:
         print("alefsi: interrupted", file=sys.stderr)
         return 130
     if isinstance(exc, USER_ERRORS):
-        print(f"alefsi: error: {exc}", file=sys.stderr)
+        if _mpi_rank() == 0:
+            print(f"alefsi: error: {exc}", file=sys.stderr)
         return 2
     if isinstance(exc, OSError):
-        print(f"alefsi: error: {_os_message(exc)}", file=sys.stderr)
+        if _mpi_rank() == 0:
+            print(f"alefsi: error: {_os_message(exc)}", file=sys.stderr)
         return 2
     print(f"alefsi: internal error (a bug, please report it with the output of `alefsi --version`): "
           f"{type(exc).__name__}: {exc}; set {TRACEBACK_ENV}=1 for the traceback", file=sys.stderr)

@@ -27,7 +27,7 @@ import numpy as np
 from alefsi.config.numerics import options
 from alefsi.errors import CLIError
 
-__all__ = ["output_dir", "output_file", "input_path", "finite_positive", "open_unit", "poisson",
+__all__ = ["path_of", "output_dir", "output_file", "input_path", "finite_positive", "open_unit", "poisson",
            "nonnegative", "jobs_count", "ignored_flags", "flag_message", "fmt", "parse_range"]
 
 
@@ -50,9 +50,16 @@ def _probe_write(folder: Path, what: str) -> None:
     os.unlink(name)
 
 
+def path_of(path, flag: str) -> Path:
+    """The path a flag names, ~ expanded; an empty one is refused (it would mean the current folder)."""
+    if path is None or not str(path).strip():
+        raise CLIError(f"{flag} is empty: give a path")
+    return Path(str(path)).expanduser()
+
+
 def output_dir(path, flag: str) -> Path:
     """A folder to write into: created (with parents) when missing; must not be a file."""
-    p = Path(path)
+    p = path_of(path, flag)
     what = f"{flag} {p}"
     if p.exists() and not p.is_dir():
         raise CLIError(f"{what} is a file, not a folder")
@@ -68,7 +75,7 @@ def output_file(path, flag: str, *, overwrite: bool | None = None) -> Path:
     """A file to write: its folder is created when missing; a folder at `path` is refused.
 
     overwrite=False refuses an existing file (the message names the flag that allows it)."""
-    p = Path(path)
+    p = path_of(path, flag)
     what = f"{flag} {p}"
     if p.is_dir():
         raise CLIError(f"{what} is a folder: give a file name (for example {p / 'out'}.<ext>)")
@@ -87,7 +94,7 @@ def output_file(path, flag: str, *, overwrite: bool | None = None) -> Path:
 
 def input_path(path, what: str, *, kind: str = "any") -> Path:
     """An existing path; kind 'file' or 'dir' also checks which."""
-    p = Path(path)
+    p = path_of(path, what)
     if not p.exists():
         raise CLIError(f"{what} {p} does not exist")
     if kind == "file" and not p.is_file():
@@ -172,9 +179,14 @@ def flag_message(message: str, flag_of: dict) -> str:
     return message
 
 
+RANGE_HELP = "a value, a list a,b,c or a range start:stop:count (count points, both ends included)"
+
+
 def parse_range(text: str, flag: str = ""):
     """'x' -> [x];  'a:b:n' -> n points from a to b (inclusive);  'a,b,c' -> list.  `flag`: the
-    option's name for the message."""
+    option's name for the message.  Repeated values are refused: they would run the same case
+    twice, and they are what MATLAB's start:step:stop gives read as start:stop:count."""
+    where = f"{flag + ': ' if flag else ''}"
     try:
         if ":" in text:
             parts = text.split(":")
@@ -183,10 +195,22 @@ def parse_range(text: str, flag: str = ""):
             a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
             if n < 1:
                 raise ValueError
-            return np.linspace(a, b, n)
-        if "," in text:
-            return np.array([float(t) for t in text.split(",")])
-        return np.array([float(text)])
+            values = np.linspace(a, b, n)
+        elif "," in text:
+            values = np.array([float(t) for t in text.split(",")])
+        else:
+            values = np.array([float(text)])
     except ValueError:
-        raise CLIError(f"{flag + ': ' if flag else ''}cannot read {text!r}: use a number, a list "
-                       f"'a,b,c' or a range 'start:stop:count'") from None
+        raise CLIError(f"{where}cannot read {text!r}: use {RANGE_HELP}") from None
+    uniq = np.unique(values)
+    if uniq.size < values.size:
+        hint = ""
+        if ":" in text:
+            a, step, stop = (float(x) for x in text.split(":"))
+            if step > 0 and stop > a:
+                count = int(round((stop - a) / step)) + 1
+                hint = (f"; if you meant MATLAB's start:step:stop, that is {a:g}:{stop:g}:{count} "
+                        f"here")
+        raise CLIError(f"{where}{text!r} gives repeated values ({values.size} values, {uniq.size} "
+                       f"distinct): the form is start:stop:count{hint}")
+    return values

@@ -32,10 +32,10 @@ def run_cache(args, label: str) -> RunCache:
     if args.preset not in PRESETS:
         raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {args.preset!r})")
     inputs.jobs_count(args.jobs)
-    if not getattr(args, "dry_run", False):
-        inputs.output_dir(args.out, "--out")
-    cache = Path(args.cache) if args.cache else Path(args.out) / "runs"
-    if args.cache and not getattr(args, "dry_run", False):
+    dry = getattr(args, "dry_run", False)
+    args.out = inputs.output_dir(args.out, "--out") if not dry else inputs.path_of(args.out, "--out")
+    cache = inputs.path_of(args.cache, "--cache") if args.cache is not None else args.out / "runs"
+    if args.cache is not None and not dry:
         inputs.output_dir(cache, "--cache")
     return RunCache(cache, preset=args.preset, label=label, solid=getattr(args, "solid", None) or
                     "neohookean", jobs=args.jobs)
@@ -94,8 +94,8 @@ def cmd_reproduce(args) -> int:
         return 0
     if not _prefetch(runs, needed, jobs=args.jobs):
         return 1
-    made, timings = render_all(todo, args.out, None if args.quick else runs, theory=args.theory,
-                               solid=runs.solid)
+    made, timings = render_all(todo, args.out, runs, theory=args.theory, solid=runs.solid,
+                               quick=args.quick)
     rows, summaries = runs_rows(runs, args.quick)
     if rows:
         print(rmse_table(rows))

@@ -17,13 +17,15 @@ from pathlib import Path
 from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics, options
 from alefsi.config.presets import PRESETS, preset
-from alefsi.config.validate import resolution_warnings
-from alefsi.errors import CLIError, InputError, RunExistsError, SolverError
+from alefsi.config.validate import model_checks, resolution_warnings
+from alefsi.errors import CLIError, InputError, SolverError
 from alefsi.output.rundir import SUMMARY, non_arithmetic, read_run_input, refuse_to_overwrite
+from alefsi.output.si import si_digest, si_text
 from alefsi.pipeline.methods import METHODS, entry
 
 from . import inputs
 from .dimensional import add_dimensional_flags, given_dimensional, physical_case
+from .exitcodes import USER_ERRORS
 
 __all__ = ["add_simulate_parser", "numerics_flags", "flag_of", "method_flags"]
 
@@ -178,6 +180,7 @@ def _resumed(args):
                        f"--resume {d} is a file, not a run folder")
     if (d / SUMMARY).is_file():
         return None
+    refuse_to_overwrite(d, overwrite=True)              # only the lock: a live writer refuses
     case, numerics, method = read_run_input(d)          # CheckpointError (exit 2) names the file
     if method != "time":
         raise CLIError(f"--resume {d}: a {method} run has no time steps to resume; run it again")
@@ -213,18 +216,23 @@ def _new_run(args):
         raise CLIError(f"the following arguments are required: {', '.join(missing)} (or --resume "
                        f"DIR; or a device in physical units: --h0 --b0 --l ...)")
     case, numerics = _case(args), _numerics(args)
+    failed = [c for c in model_checks(case.groups, numerics.backflow) if c.severity == "failed"]
+    if failed:
+        raise CLIError(failed[0].message)
     out = inputs.output_dir(args.out, "--out")
     refuse_to_overwrite(out, args.overwrite)          # RunExistsError: exit 2, nothing touched
     return case, numerics, out
 
 
-def _warn_up_front(case, numerics, quiet: bool) -> None:
-    """With --quiet the run prints nothing: its warnings go to stderr here (they are in run.log and
-    summary.json either way)."""
+def _warn_up_front(case, numerics, quiet: bool) -> list:
+    """With --quiet the run prints nothing: its pre-run warnings go to stderr here, the others after
+    the run (_report); they are in run.log and summary.json either way."""
     if not quiet:
-        return                                 # the run logs them on the terminal as it starts
-    for msg in resolution_warnings(case, numerics):
+        return []                              # the run warns on stderr as it goes
+    msgs = resolution_warnings(case, numerics)
+    for msg in msgs:
         print(f"alefsi: warning: {msg}", file=sys.stderr)
+    return msgs
 
 
 def _rank0() -> bool:
@@ -232,12 +240,23 @@ def _rank0() -> bool:
     return dolfin.MPI.rank(dolfin.MPI.comm_world) == 0
 
 
-def _report(res, method: str) -> None:
+def _report(res, method: str, case, printed: list) -> None:
+    """The run on stdout (JSON: folder, method, sizes, <Q>/beta, RMSEs, the verdict, and for a device
+    in physical units its numbers in Pa, uL/min per mm and um); the warnings --quiet kept back on
+    stderr."""
     s = res.summary
     rm = {k: v for k, v in s.get("rmse", {}).items() if k.startswith("rmse") and isinstance(v, float)}
     out = {"run_dir": str(res.run_dir), "method": method, "steps": s["steps"],
            "cells": s["mesh"]["cells"], "wall_time_s": round(s["wall_time_s"], 2),
-           "Q1_sim": s["Q1_in_sim"], "rmse": rm}
+           "Q1_sim": s["Q1_in_sim"], "rmse": rm, "validity": s["validity"]["verdict"]}
+    if case.physical is not None:
+        d = si_digest(case.physical, case.beta, res.Z, res.P1_sim, s["Q1_in_sim"], res.UY1_sim,
+                      res.UY_T0, res.P0_sim)
+        out["si"] = {k: float(f"{v:.6g}") for k, v in d.items()}
+        print(f"device: {si_text(d)}", file=sys.stderr)
+    for msg in s["warnings"]:
+        if printed is not None and msg not in printed:
+            print(f"alefsi: warning: {msg}", file=sys.stderr)
     print(json.dumps(out, indent=1))
 
 
@@ -253,14 +272,14 @@ def _cmd_simulate(args):
     given = {f.name for dest, f, _ in numerics_flags() if getattr(args, dest) is not None}
     for msg in method_flags(given, numerics, args.method):
         print(f"alefsi: warning: {msg}", file=sys.stderr)
-    _warn_up_front(case, numerics, args.quiet)
+    printed = _warn_up_front(case, numerics, args.quiet) if args.quiet else None
     kw = {"resume": resume, "overwrite": args.overwrite} if args.method == "time" else \
         {"overwrite": args.overwrite}
     run = entry(args.method)                      # imports dolfin
     try:
         res = run(case, numerics, out=out, quiet=args.quiet, compare=not args.no_compare,
                   theory=args.theory, **kw)
-    except (InputError, RunExistsError, OSError):   # the user's: exit 2, one line (exitcodes)
+    except (*USER_ERRORS, OSError):           # the user's: exit 2, one line (exitcodes)
         raise
     except SolverError as exc:
         if _rank0():
@@ -274,5 +293,5 @@ def _cmd_simulate(args):
         return 1
     if res.run_dir is None and out is not None:       # an MPI rank other than 0: rank 0 reports
         return 0
-    _report(res, args.method)
+    _report(res, args.method, case, printed)
     return 0

@@ -1,53 +1,111 @@
-"""`alefsi sweep`: many (Wo, gamma) cases in one process (alefsi.pipeline.sweep). dolfin is imported by the
-command only."""
+"""`alefsi sweep`: a grid of (Wo, gamma) cases (alefsi.pipeline.sweep), resumable.  dolfin is imported
+by the runs only."""
 from __future__ import annotations
 
-from alefsi.cli.inputs import finite_positive, jobs_count, open_unit, output_dir, parse_range
+import sys
+from pathlib import Path
+
+from alefsi.config.numerics import Numerics
 from alefsi.config.presets import PRESETS, preset
 from alefsi.errors import CLIError
-from alefsi.pipeline.sweep import sweep
+from alefsi.pipeline.methods import METHODS
+from alefsi.pipeline.sweep import SWEEP_INPUT, read_inputs, sweep
+
+from .inputs import RANGE_HELP, finite_positive, jobs_count, open_unit, output_dir, parse_range
+
+__all__ = ["add_sweep_parser"]
+
+_GRID_FLAGS = ("Wo", "gamma", "out")
+_DEFAULTS = {"method": "perturbation", "beta": 0.0034, "eps": None, "preset": "fast", "control": "pressure"}
 
 
 def add_sweep_parser(sub):
-    p = sub.add_parser("sweep", help="a grid of (Wo, gamma) cases in one process -> sweep.csv + map",
+    p = sub.add_parser("sweep", help="a grid of (Wo, gamma) cases -> sweep.csv + map (resumable)",
                        description="Run every (Wo, gamma) of the grid with one method, reusing meshes "
-                                   "and compiled forms; write OUT/sweep.csv and OUT/sweep_map.png/.pdf "
-                                   "(RMSE of theory vs FEM over the grid, the paper's cases marked).")
-    p.add_argument("--method", choices=["perturbation", "time"], default="perturbation",
+                                   "and compiled forms; write OUT/sweep.csv (rows as cases finish), "
+                                   "OUT/sweep_profiles.npz and OUT/sweep_map.png/.pdf (RMSE of theory "
+                                   "vs FEM over the grid, the paper's cases marked).")
+    p.add_argument("--method", choices=list(METHODS), default=None,
                    help="perturbation (default: the O(beta) FEM, ~1 s per case) or time (time domain)")
-    p.add_argument("--Wo", required=True, help="values: a, a,b,c or start:stop:count")
-    p.add_argument("--gamma", required=True, help="values: a, a,b,c or start:stop:count")
-    p.add_argument("--beta", type=float, default=0.0034, help="compliance number (default 0.0034)")
+    p.add_argument("--Wo", default=None, help=f"Womersley numbers: {RANGE_HELP}")
+    p.add_argument("--gamma", default=None, help=f"elastoviscous numbers: {RANGE_HELP}")
+    p.add_argument("--beta", type=float, default=None, help="compliance number (default 0.0034)")
     p.add_argument("--eps", type=float, default=None,
                    help="aspect ratio eps_f = eps_s (default: the paper's h0/l at each gamma)")
-    p.add_argument("--preset", default="fast", help="numerics preset (default fast)")
-    p.add_argument("--control", choices=["pressure", "flow"], default="pressure",
+    p.add_argument("--preset", default=None, help="numerics preset (default fast)")
+    p.add_argument("--control", choices=["pressure", "flow"], default=None,
                    help="inlet condition (flow: Appendix B, perturbation method only)")
-    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--out", default=None, help="output folder (required unless --resume)")
+    p.add_argument("--resume", metavar="DIR", default=None,
+                   help="continue the interrupted sweep in DIR: only the cases its sweep.csv lacks "
+                        "are computed, with the inputs of its sweep.json")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the sweep in --out (never done without this flag)")
     p.add_argument("--jobs", type=int, default=1,
-                   help="processes (perturbation method): the gamma values are shared among them")
+                   help="processes: the gamma values (one mesh each) are shared among them")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_sweep)
     return p
 
 
-def _cmd_sweep(args):
-    if args.preset not in PRESETS:
-        raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {args.preset!r})")
+def _new(args) -> dict:
+    missing = [f"--{k}" for k in _GRID_FLAGS if getattr(args, k) is None]
+    if missing:
+        raise CLIError(f"the following arguments are required: {', '.join(missing)} (or --resume DIR)")
+    v = {k: (getattr(args, k) if getattr(args, k) is not None else d) for k, d in _DEFAULTS.items()}
+    if v["preset"] not in PRESETS:
+        raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {v['preset']!r})")
     Wos, gammas = parse_range(args.Wo, "--Wo"), parse_range(args.gamma, "--gamma")
     finite_positive("--Wo", Wos)
     finite_positive("--gamma", gammas)
-    open_unit("--beta", args.beta)
-    if args.eps is not None:
-        open_unit("--eps", args.eps)
-    output_dir(args.out, "--out")
-    if args.control == "flow" and args.method != "perturbation":
+    open_unit("--beta", v["beta"])
+    if v["eps"] is not None:
+        open_unit("--eps", v["eps"])
+    if v["control"] == "flow" and v["method"] != "perturbation":
         raise CLIError("--control flow needs --method perturbation")
+    return dict(Wos=Wos, gammas=gammas, method=v["method"], numerics=preset(v["preset"]),
+                beta=v["beta"], eps=v["eps"], control=v["control"], out=output_dir(args.out, "--out"))
+
+
+def _resumed(args) -> dict:
+    given = [f"--{k}" for k in (*_GRID_FLAGS, *_DEFAULTS) if getattr(args, k) is not None]
+    if given or args.overwrite:
+        raise CLIError(f"--resume takes the grid and inputs from DIR/{SWEEP_INPUT}; drop "
+                       f"{' '.join(given or ['--overwrite'])}")
+    d = Path(args.resume)
+    if not d.is_dir():
+        raise CLIError(f"--resume {d}: no such folder" if not d.exists() else
+                       f"--resume {d} is a file, not a sweep folder")
+    old = read_inputs(d)
+    return dict(Wos=old["Wo"], gammas=old["gamma"], method=old["method"],
+                numerics=Numerics.from_dict(old["numerics"]), beta=old["beta"], eps=old["eps"],
+                control=old["control"], out=d)
+
+
+def _cmd_sweep(args):
+    kw = _resumed(args) if args.resume is not None else _new(args)
     jobs_count(args.jobs)
-    if args.jobs > 1 and args.method != "perturbation":
-        raise CLIError("--jobs needs --method perturbation (time-domain sweeps run one case at a time)")
-    rows = sweep(Wos, gammas, method=args.method, numerics=preset(args.preset), beta=args.beta,
-                 eps=args.eps, out=args.out, log=(lambda m: None) if args.quiet else print,
-                 control=args.control, jobs=args.jobs)
-    print(f"sweep: {len(rows)} cases -> {args.out}/sweep.csv, {args.out}/sweep_map.png")
+    out = kw["out"]
+    n = len(kw["Wos"]) * len(dict.fromkeys(float(g) for g in kw["gammas"]))
+    try:
+        rows = sweep(**kw, log=(lambda m: None) if args.quiet else print, jobs=args.jobs,
+                     resume=args.resume is not None, overwrite=args.overwrite)
+    except KeyboardInterrupt:
+        done = _count_rows(out)
+        print(f"alefsi: sweep interrupted: {done} of {n} cases are in {out}/sweep.csv; continue "
+              f"with `alefsi sweep --resume {out}`", file=sys.stderr)
+        return 130
+    bad = [r for r in rows if r.get("validity") not in ("", "ok")]
+    if bad:
+        print(f"alefsi: warning: {len(bad)} of {len(rows)} cases are outside the theory's range or "
+              f"not converged (column 'validity' of {out}/sweep.csv; docs/validity.md)",
+              file=sys.stderr)
+    print(f"sweep: {len(rows)} cases -> {out}/sweep.csv, {out}/sweep_map.png")
     return 0
+
+
+def _count_rows(out) -> int:
+    try:
+        return max(0, len((Path(out) / "sweep.csv").read_text().splitlines()) - 1)
+    except OSError:
+        return 0

@@ -11,14 +11,15 @@ import sys
 import numpy as np
 
 import theory
-from alefsi.config.validate import theory_range_warnings
+from alefsi.config.validate import model_checks, theory_range_warnings
 from alefsi.errors import CLIError
 from alefsi.output.rundir import json_default, write_bytes_atomic
+from alefsi.output.si import si_digest, si_text
 from theory.params import Dimensionless, paper_eps, paper_foundation, paper_physical
 
 from . import inputs
 from .dimensional import add_dimensional_flags, given_dimensional, physical_case
-from .inputs import parse_range
+from .inputs import RANGE_HELP, parse_range
 
 __all__ = ["add_theory_parser"]
 
@@ -29,8 +30,9 @@ def add_theory_parser(sub):
     tsub.required = True
 
     def common(q):
-        q.add_argument("--Wo", required=True, help="Womersley number: value, list a,b or range a:b:n")
-        q.add_argument("--gamma", required=True, help="elastoviscous number: value, list or range")
+        q.add_argument("--Wo", default=None, help=f"Womersley number: {RANGE_HELP} (required unless a "
+                       f"device in physical units is given, streaming only)")
+        q.add_argument("--gamma", default=None, help=f"elastoviscous number: {RANGE_HELP}")
         q.add_argument("--theta", type=float, default=None,
                        help="foundation parameter theta = eps_s^2 C_I/C_W (default: the paper's geometry at this gamma)")
         q.add_argument("--vartheta", type=float, default=None,
@@ -45,9 +47,13 @@ def add_theory_parser(sub):
                        "script's (no vartheta term in kappa and in U_Y; docs/theory-variants.md)")
         q.add_argument("--json", action="store_true", help="print one JSON object (single case only)")
         q.add_argument("--out", default=None, help="CSV file for a sweep (default: standard output)")
+        q.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
 
-    s = tsub.add_parser("streaming", help="streaming flux <Q1> and pressure <P1>(Z)")
+    s = tsub.add_parser("streaming", help="streaming flux <Q1> and pressure <P1>(Z) (also of a device "
+                                          "in SI units)")
     common(s)
+    add_dimensional_flags(s, flow=True, title="a device in physical units (SI; instead of --Wo "
+                          "--gamma --theta --vartheta: prints the results in Pa, uL/min per mm, um too)")
     s.add_argument("--method", choices=["exact", "bvp", "approx"], default="exact")
     s.add_argument("--quadrature", choices=["exact", "published"], default="exact",
                    help="Z integrals to round-off (default) or as the published script: trapz/cumtrapz "
@@ -79,6 +85,11 @@ def _foundation(args, gamma):
 
 def _grid(args):
     """(Wo, gamma) of the sweep, every flag of the theory commands checked before any work."""
+    missing = [f for f in ("--Wo", "--gamma") if getattr(args, f[2:]) is None]
+    if missing:
+        raise CLIError(f"the following arguments are required: {', '.join(missing)}"
+                       + (" (or a device in physical units: --h0 --b0 --l ...)"
+                          if hasattr(args, "h0") else ""))
     Wo = parse_range(args.Wo, "--Wo")
     gamma = parse_range(args.gamma, "--gamma")
     inputs.finite_positive("--Wo", Wo)
@@ -90,8 +101,8 @@ def _grid(args):
         args.nz = 50 if getattr(args, "quadrature", "exact") == "published" else 201
     if args.nz < 2:
         raise CLIError(f"--nz must be >= 2 (got {args.nz})")
-    if args.out:
-        inputs.output_file(args.out, "--out")
+    if args.out is not None:
+        args.out = inputs.output_file(args.out, "--out", overwrite=args.overwrite)
     W, G = np.meshgrid(Wo, gamma, indexing="ij")
     return W.ravel(), G.ravel()
 
@@ -105,26 +116,52 @@ def _theory_warnings(args, Wo, gamma, theta, vartheta, n_stations=None):
         print(f"alefsi: warning: {msg}", file=sys.stderr)
 
 
+def _device_warnings(pc) -> None:
+    """The model's range for a device (alefsi.config.validate.model_checks), on stderr."""
+    for c in model_checks(pc.dimensionless(), backflow=False):      # the FEM's outlet term: not here
+        print(f"alefsi: warning: {c.message}", file=sys.stderr)
+
+
 def _write_csv(args, header, rows):
     buf = io.StringIO()
     w = csv.writer(buf)
     w.writerow(header)
     for r in rows:
         w.writerow([f"{x:.12g}" for x in r])
-    if not args.out:
+    if args.out is None:
         sys.stdout.write(buf.getvalue())
         return
     write_bytes_atomic(args.out, buf.getvalue().encode())     # temp file + rename
     print(f"wrote {len(rows)} rows to {args.out}", file=sys.stderr)
 
 
+def _device(args):
+    """The PhysicalCase of the dimensional flags of `theory streaming` (None when none is given),
+    refusing the flags a device already sets."""
+    if not given_dimensional(args):
+        return None
+    clash = [f"--{k}" for k in ("Wo", "gamma", "theta", "vartheta") if getattr(args, k) is not None]
+    if clash:
+        raise CLIError(f"give the case either by its groups or as a device in physical units, not "
+                       f"both: drop {' '.join(clash)}")
+    pc = physical_case(args, flow=True)
+    d = pc.dimensionless()
+    args.Wo, args.gamma, args.theta, args.vartheta = f"{d.Wo!r}", f"{d.gamma!r}", d.theta, d.vartheta
+    args.control = d.control
+    return pc
+
+
 def _cmd_theory_streaming(args):
+    pc = _device(args)
     Wo, gamma = _grid(args)
     theta, vartheta = _foundation(args, gamma)
     single = Wo.size == 1
     if args.json and not single:
         raise CLIError("--json takes a single case; use --out FILE.csv for a sweep")
-    _theory_warnings(args, Wo, gamma, theta, vartheta, n_stations=args.nz if single else None)
+    if pc is not None:
+        _device_warnings(pc)
+    else:
+        _theory_warnings(args, Wo, gamma, theta, vartheta, n_stations=args.nz if single else None)
     if single:
         r = theory.streaming(Wo[0], gamma[0], theta[0], vartheta[0], control=args.control,
                              method=args.method, nz=args.nz, tension=args.tension,
@@ -135,6 +172,10 @@ def _cmd_theory_streaming(args):
                "kappa_re": float(np.real(r.kappa)), "kappa_im": float(np.imag(r.kappa)),
                "Q1": float(r.Q1), "Q1_slip": float(r.Q1_slip), "Q1_inertia": float(r.Q1_inertia),
                "Z": r.Z, "P1": r.P1}
+        if pc is not None:
+            d = pc.dimensionless()
+            out["dimensionless"] = d.as_dict()
+            out["si"] = si_digest(pc, d.beta, r.Z, r.P1, float(r.Q1))
         if args.json:
             print(json.dumps(out, default=json_default))
         else:
@@ -143,6 +184,8 @@ def _cmd_theory_streaming(args):
             print(f"kappa = {out['kappa_re']:.8g} {out['kappa_im']:+.8g}i")
             print(f"<Q1> = {out['Q1']:.10g}  (slip {out['Q1_slip']:.10g}, inertia {out['Q1_inertia']:.10g})")
             print(f"max|<P1>| = {np.max(np.abs(r.P1)):.10g} at Z = {r.Z[np.argmax(np.abs(r.P1))]:.4g}")
+            if pc is not None:
+                print(f"device (beta = {out['dimensionless']['beta']:.4g}): {si_text(out['si'])}")
         return 0
     if args.quadrature == "published":
         raise CLIError("--quadrature published needs the stations of one case: give one --Wo and "
@@ -192,7 +235,7 @@ def _cmd_theory_params(args):
     if args.paper is not None:
         if given:
             raise CLIError(f"--paper takes the paper's dimensional values: drop {' '.join(given)}")
-            inputs.finite_positive("--paper WO", args.paper[0])
+        inputs.finite_positive("--paper WO", args.paper[0])
         inputs.finite_positive("--paper GAMMA", args.paper[1])
         pc = paper_physical(*args.paper)
     else:
@@ -200,6 +243,7 @@ def _cmd_theory_params(args):
         if pc is None:
             raise CLIError("give the device (--h0 --b0 --l --E|--G --nu --rho-f --mu-f --omega "
                            "--p0|--q0) or --paper WO GAMMA")
+    _device_warnings(pc)
     print(json.dumps({"physical": pc.as_dict(), "dimensionless": pc.dimensionless().as_dict()},
                      indent=2, default=json_default))
     return 0

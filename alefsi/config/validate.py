@@ -38,6 +38,13 @@ MIN_CELLS_WAVE = 8.0
 MIN_STEPS_PER_CYCLE = 20
 EPS_WO2_MAX = 0.3
 MIN_STATIONS_WAVE = 4.0
+# the model's range (docs/validity.md: every threshold with the measurements behind it)
+BETA_CLOSED = 1.0            # beta = C_W p0/h0 >= 1: the foundation model closes the channel
+EPS_WO2_OUTSIDE = 1.0        # stress grid: rmse(<P>/beta) 0.07-0.5 beyond eps_f Wo^2 = 1
+C_BACKFLOW = 0.002           # rms of the outlet backflow term's part of <P>/beta ~ C Wo^2/gamma
+BACKFLOW_CAUTION, BACKFLOW_OUTSIDE = 0.1, 0.5      # that part / max|<P1>| of the theory
+SLENDER_CAUTION, SLENDER_OUTSIDE = 0.05, 0.1       # eps_f = h0/l, eps_s = b0/l
+NU_CAUTION, NU_OUTSIDE = 0.47, 0.49                # the foundation model's U_Z ~ 1/(1 - 2 nu)
 
 
 @dataclass(frozen=True)
@@ -55,6 +62,51 @@ def verdict(checks) -> dict:
     worst = max((SEVERITIES.index(c.severity) for c in checks), default=0)
     return {"verdict": SEVERITIES[worst], "codes": list(dict.fromkeys(c.code for c in checks)),
             "checks": [asdict(c) for c in checks]}
+
+
+def model_checks(d, backflow: bool = True, P1_max: float = None) -> list:
+    """Where the model (the FEM and the lubrication theory it is compared with) leaves the range in
+    which the theory describes it, for the Dimensionless groups d (docs/validity.md).  backflow:
+    whether the FEM has the outlet backflow term; P1_max: max|<P1>| of the theory (computed when
+    None).  [Check], empty inside the range."""
+    out = []
+    if d.beta >= BETA_CLOSED:
+        out.append(Check("beta", "failed", f"beta = C_W p0/h0 = {d.beta:.3g} >= 1: the wall would "
+                         f"deflect by more than the channel height (check the units of E or G and "
+                         f"p0: E in Pa, p0 in Pa)"))
+    elif d.beta > BETA_MAX_THEORY:
+        out.append(Check("beta", "outside", f"beta = {d.beta:.3g} > {BETA_MAX_THEORY}: the O(beta) "
+                         f"theory used for the comparison no longer applies (O(beta^2) effects)"))
+    re = d.eps_f * d.Wo ** 2
+    if re > EPS_WO2_MAX:
+        sev = "outside" if re > EPS_WO2_OUTSIDE else "caution"
+        out.append(Check("inertia", sev, f"reduced Reynolds number eps_f Wo^2 = {re:.3g} > "
+                         f"{EPS_WO2_MAX:g}: the lubrication theory assumes it small (the stress grid "
+                         f"measured rmse(<P>/beta) 0.016 at 0.28, 0.059 at 0.56)"))
+    if P1_max is None:
+        P1_max = float(np.max(np.abs(theory.streaming(d.Wo, d.gamma, d.theta, d.vartheta,
+                                                      control=d.control, nz=101).P1)))
+    share = C_BACKFLOW * d.Wo ** 2 / d.gamma / max(P1_max, 1e-12)
+    if backflow and share > BACKFLOW_CAUTION:
+        sev = "outside" if share > BACKFLOW_OUTSIDE else "caution"
+        out.append(Check("backflow", sev, f"Wo^2/gamma = {d.Wo ** 2 / d.gamma:.3g}: the outlet "
+                         f"backflow term adds a mean outlet pressure ~ rho <v^2> that the theory does "
+                         f"not have, estimated {C_BACKFLOW:g} Wo^2/gamma = {share * P1_max:.3g} in "
+                         f"<P>/beta ({100 * share:.0f} % of the theory's max |<P1>| = {P1_max:.3g}); "
+                         f"--no-backflow removes it"))
+    for name, e, what in (("eps_f", d.eps_f, "h0/l"), ("eps_s", d.eps_s, "b0/l")):
+        if e > SLENDER_CAUTION:
+            sev = "outside" if e > SLENDER_OUTSIDE else "caution"
+            out.append(Check("slender", sev, f"{name} = {what} = {e:.3g} > {SLENDER_CAUTION:g}: the "
+                             f"lubrication theory and the foundation model drop O({name}^2) terms (at "
+                             f"Wo = gamma = 1 the FEM's <P>/beta departs from the theory by 11 % of "
+                             f"its size at 0.05, 57 % at 0.1)"))
+    if d.nu > NU_CAUTION:
+        sev = "outside" if d.nu > NU_OUTSIDE else "caution"
+        out.append(Check("poisson", sev, f"nu = {d.nu:.4g} > {NU_CAUTION:g}: the combined "
+                         f"foundation model's U_Z grows as 1/(1 - 2 nu) and departs from the FEM (at "
+                         f"Wo = gamma = 1, rmse(<P>/beta) 18 % of its size at 0.48, 41 % at 0.49)"))
+    return out
 
 
 def _cell_sizes(case, numerics):
@@ -103,26 +155,34 @@ def theory_range_warnings(Wo, gamma, theta, vartheta, eps_f=None, n_stations=Non
     return out
 
 
-def resolution_warnings(case, numerics) -> list:
-    """Human-readable warnings (empty when the setting resolves the physics)."""
+def resolution_checks(case, numerics) -> list:
+    """Where the mesh or the time step may not resolve the physics ([Check], severity caution)."""
     g = case.groups
     out = []
-    if g.beta > BETA_MAX_THEORY:
-        out.append(f"beta = {g.beta:.3g} > {BETA_MAX_THEORY}: the O(beta) theory used for the comparison "
-                   f"no longer applies (O(beta^2) effects)")
-    out += theory_range_warnings(g.Wo, g.gamma, g.theta, g.vartheta, eps_f=g.eps_f)
     dz, dy = _cell_sizes(case, numerics)
     # Stokes layer thickness sqrt(2 nu_f/omega) = sqrt(2) h0/Wo (capped at the gap for small Wo)
     stokes = min(np.sqrt(2.0) * case.h0 / g.Wo, case.h0)
     if stokes / dy < MIN_CELLS_STOKES:
-        out.append(f"Stokes layer sqrt(2) h0/Wo = {stokes:.3g} h0 is resolved by {stokes / dy:.2g} fluid cells "
-                   f"(dy = {dy:.3g} h0; want >= {MIN_CELLS_STOKES:g}): increase --ny-fluid (mshr: --resolution)")
+        out.append(Check("resolution", "caution", f"Stokes layer sqrt(2) h0/Wo = {stokes:.3g} h0 is "
+                         f"resolved by {stokes / dy:.2g} fluid cells (dy = {dy:.3g} h0; want >= "
+                         f"{MIN_CELLS_STOKES:g}): increase --ny-fluid (mshr: --resolution)"))
     k = abs(complex(theory.kappa(g.Wo, g.gamma, g.theta, g.vartheta)))
     wave = case.length / max(k, 1.0)                # decay/oscillation length of P0a along z
     if wave / dz < MIN_CELLS_WAVE:
-        out.append(f"axial pressure length l/|kappa| = {wave:.3g} h0 (|kappa| = {k:.3g}) is resolved by "
-                   f"{wave / dz:.2g} cells (dz = {dz:.3g} h0; want >= {MIN_CELLS_WAVE:g}): increase --nz (mshr: --resolution)")
+        out.append(Check("resolution", "caution", f"axial pressure length l/|kappa| = {wave:.3g} h0 "
+                         f"(|kappa| = {k:.3g}) is resolved by {wave / dz:.2g} cells (dz = {dz:.3g} h0; "
+                         f"want >= {MIN_CELLS_WAVE:g}): increase --nz (mshr: --resolution)"))
     if numerics.steps_per_cycle < MIN_STEPS_PER_CYCLE:
-        out.append(f"--steps-per-cycle {numerics.steps_per_cycle} < {MIN_STEPS_PER_CYCLE}: the cycle is "
-                   f"under-resolved in time")
+        out.append(Check("resolution", "caution", f"--steps-per-cycle {numerics.steps_per_cycle} < "
+                         f"{MIN_STEPS_PER_CYCLE}: the cycle is under-resolved in time"))
     return out
+
+
+def pre_run_checks(case, numerics) -> list:
+    """Every check a run can make before its mesh is built: the model's range and the resolution."""
+    return model_checks(case.groups, backflow=numerics.backflow) + resolution_checks(case, numerics)
+
+
+def resolution_warnings(case, numerics) -> list:
+    """The messages of pre_run_checks (empty when the setting is in range and resolves the physics)."""
+    return [c.message for c in pre_run_checks(case, numerics)]

@@ -38,7 +38,7 @@ import numpy as np
 from alefsi.errors import InputError
 from alefsi.output.provenance import provenance
 from alefsi.output.results import cycle_mean, first_harmonic
-from alefsi.output.rundir import CHECKPOINT, SUMMARY, read_json, write_atomic
+from alefsi.output.rundir import CHECKPOINT, SUMMARY, read_json, write_bytes_atomic
 
 __all__ = ["Reduced", "reduce_published", "write_bundle", "read_bundle", "reduce_run_dir", "load_any",
            "BUNDLE_VERSION", "PUBLISHED_FILES", "PUBLISHED_STEPS_PER_CYCLE", "PROFILE_STATIONS",
@@ -292,7 +292,8 @@ def reduce_run_dir(run_dir) -> Reduced:
     red = Reduced(Z=arr("Z"), P0=arr("P0_sim_re") + 1j * arr("P0_sim_im"), P1=arr("P1_sim"),
                   UY1=arr("UY1_sim"), UZ1=arr("UZ1_sim"), UY_T0=arr("UY_T0_sim"),
                   UZ_T0=arr("UZ_T0_sim"),
-                  meta={"source": str(d), "layout": "alefsi-run", "case": s.get("case"),
+                  meta={"source": str(d), "layout": "alefsi-run", "method": s.get("method", "time"),
+                        "case": s.get("case"),
                         "numerics": s.get("numerics"), "mesh": s.get("mesh"), "steps": s.get("steps"),
                         "provenance": s.get("provenance")})
     if "Q_in_harmonic" in s and "Q1_in_sim" in s:
@@ -324,14 +325,13 @@ def write_bundle(run_dir, out_file) -> Path:
                       indent=1, default=str).encode()
     sums = {"arrays.npz": hashlib.sha256(arrays).hexdigest(), "meta.json": hashlib.sha256(meta).hexdigest()}
 
-    def write(fh):
-        with zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("arrays.npz", arrays)
-            z.writestr("meta.json", meta)
-            z.writestr("SHA256SUMS", "".join(f"{h}  {n}\n" for n, h in sums.items()))
-
+    data = io.BytesIO()                  # in memory: a full disk fails the one write, naming the file
+    with zipfile.ZipFile(data, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("arrays.npz", arrays)
+        z.writestr("meta.json", meta)
+        z.writestr("SHA256SUMS", "".join(f"{h}  {n}\n" for n, h in sums.items()))
     out = Path(out_file)
-    write_atomic(out, write)
+    write_bytes_atomic(out, data.getvalue())
     return out
 
 

@@ -11,9 +11,8 @@ figures get runs=None and never import dolfin.
 from __future__ import annotations
 
 import importlib
-from pathlib import Path
-
 import tomllib
+from pathlib import Path
 
 from alefsi.errors import InputError
 
@@ -66,10 +65,17 @@ def figure_variant(spec: dict, theory: str = None, solid: str = None) -> tuple:
     return v, s
 
 
-def render(n: int, out_dir, runs=None, theory: str = None, solid: str = None) -> list:
+def render(n: int, out_dir, runs=None, theory: str = None, solid: str = None, only=None) -> list:
     """Figure n as PNG, PDF and CSV; the CSV's last two columns say which theory variant and solid
-    law it was drawn with."""
+    law it was drawn with.  only=(Wo, gamma): a figure whose [simulation] table lists gammas and
+    Wos drawn for that one case (`reproduce --quick`)."""
     spec = load_spec(n)
+    if only is not None:
+        sim = spec.get("simulation", {})
+        if "gammas" not in sim or "Wos" not in sim:
+            raise InputError(f"figure {n} cannot be drawn for one case")
+        spec["simulation"] = {**sim, "Wos": [only[0]], "gammas": [only[1]]}
+        spec["title"] = f"{spec.get('title', '')} (one case: Wo = {only[0]:g}, gamma = {only[1]:g})"
     mod = module(n)
     spec["theory_variant"], spec["solid_law"] = figure_variant(spec, theory, solid)
     if mod.NEEDS_SIMULATION and runs is not None and runs.solid != spec["solid_law"]:

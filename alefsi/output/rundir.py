@@ -26,8 +26,9 @@ import numpy as np
 
 from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics, options
-from alefsi.errors import CheckpointError, InputError, RunExistsError, SolverError
+from alefsi.errors import CheckpointError, InputError, RunExistsError, RunLockedError, SolverError
 
+from .lock import lock_holder
 from .provenance import provenance
 
 __all__ = ["RunDir", "write_atomic", "write_json_atomic", "write_npz_atomic", "write_bytes_atomic",
@@ -67,15 +68,21 @@ def _umask() -> int:
 
 
 def write_atomic(path, write) -> None:
-    """write(fh) into a temp file in path's folder, then rename it to path (removed on failure)."""
+    """write(fh) into a temp file in path's folder, then rename it to path (removed on failure: no
+    half-written file is left).  An OSError of the write (a full disk, a quota) names `path`."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=str(path.parent))
     try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-        os.chmod(tmp, 0o666 & ~_umask())          # mkstemp makes 0600; honour the umask instead
-        os.replace(tmp, path)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                write(fh)
+            os.chmod(tmp, 0o666 & ~_umask())          # mkstemp makes 0600; honour the umask instead
+            os.replace(tmp, path)
+        except OSError as exc:
+            if exc.filename is None:
+                raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
+            raise
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
@@ -174,9 +181,17 @@ def checkpoint_step(run_dir) -> int | None:
 
 
 def refuse_to_overwrite(run_dir, overwrite: bool) -> None:
-    """Raise RunExistsError when run_dir holds a finished run or a checkpoint and not overwrite."""
+    """RunLockedError when a live process writes run_dir (whatever overwrite says); RunExistsError
+    when it holds a finished run or a checkpoint and not overwrite."""
     d = Path(run_dir)
-    if overwrite or not d.is_dir():
+    if not d.is_dir():
+        return
+    holder = lock_holder(d)
+    if holder is not None:
+        raise RunLockedError(f"{d} is being written by process {holder.get('pid')} (started "
+                             f"{holder.get('started', '?')}: {holder.get('command', '?')}); wait for "
+                             f"it to finish or stop it")
+    if overwrite:
         return
     if (d / SUMMARY).is_file():
         raise RunExistsError(f"{d} holds a finished run ({SUMMARY}): choose another --out, or give "
@@ -212,7 +227,7 @@ def load_run(d) -> dict:
 
 
 # --------------------------------------------------------------------------- the folder
-_EXPECTED = (SolverError, CheckpointError, RunExistsError)     # their message is the whole story
+_EXPECTED = (SolverError, CheckpointError, RunExistsError, RunLockedError)     # their message is the whole story
 
 
 class RunDir:
@@ -228,10 +243,14 @@ class RunDir:
         self.fields_name = "fields.xdmf"     # a resumed run writes to a new file
 
     def log(self, msg: str) -> None:
-        self._log.write(msg + "\n")
-        self._last = msg
+        self.log_only(msg)
         if not self.quiet:
             print(msg, flush=True)
+
+    def log_only(self, msg: str) -> None:
+        """A line in run.log, not on the terminal."""
+        self._log.write(msg + "\n")
+        self._last = msg
 
     def log_failure(self, exc: BaseException) -> None:
         """Write why the run stopped to run.log (once; the traceback only of an unexpected error:

@@ -9,7 +9,7 @@ import numpy as np
 
 from theory.params import flux_uL_per_min_per_mm
 
-__all__ = ["si_summary"]
+__all__ = ["si_summary", "si_digest", "si_text"]
 
 
 def si_summary(case, result, Q_in_harmonic, Q_out_harmonic, Q1_in: float, Q1_out: float):
@@ -40,3 +40,33 @@ def si_summary(case, result, Q_in_harmonic, Q_out_harmonic, Q1_in: float, Q1_out
         "Q_in_mean_uL_min_per_mm": flux_uL_per_min_per_mm(q_in),
         "Q_out_mean_uL_min_per_mm": flux_uL_per_min_per_mm(q_out),
     }
+
+
+def si_digest(pc, beta: float, Z, P1, Q1: float, UY1=None, UY_T0=None, P0=None) -> dict:
+    """The few numbers of a streaming result a person reads, in a device's units: the largest mean
+    pressure <p> [Pa] and where [m], the rectified flux <q> [uL/min per mm of width and m^2/s], the
+    largest mean and T = 0 wall deflections [um], the inlet pressure amplitude [Pa].  Scaled inputs:
+    P1 = <P>/beta, Q1 = <Q>/beta, UY1 = <U_Y>/beta, UY_T0 = U_Y at T = 0, P0 = the first harmonic."""
+    P1 = np.asarray(P1, dtype=float)
+    i = int(np.argmax(np.abs(P1)))
+    p, u, q = pc.pressure_scale, pc.displacement_scale, pc.flux_scale
+    out = {"P_mean_max_Pa": float(P1[i]) * beta * p, "at_z_m": float(np.asarray(Z)[i]) * pc.l,
+           "Q_mean_m2_s": Q1 * beta * q, "Q_mean_uL_min_per_mm": flux_uL_per_min_per_mm(Q1 * beta * q)}
+    if UY1 is not None:
+        out["UY_mean_max_um"] = float(np.max(np.abs(np.asarray(UY1)))) * beta * u * 1e6
+    if UY_T0 is not None:
+        out["UY_T0_max_um"] = float(np.max(np.abs(np.asarray(UY_T0)))) * u * 1e6
+    if P0 is not None:
+        out["P_amplitude_inlet_Pa"] = float(np.abs(np.asarray(P0)[0])) * p
+    return out
+
+
+def si_text(d: dict) -> str:
+    """si_digest as one line."""
+    parts = [f"max <p> = {d['P_mean_max_Pa']:.4g} Pa at z = {d['at_z_m'] * 1e3:.4g} mm",
+             f"<q> = {d['Q_mean_uL_min_per_mm']:.4g} uL/min per mm ({d['Q_mean_m2_s']:.4g} m^2/s)"]
+    if "UY_mean_max_um" in d:
+        parts.append(f"max <u_y> = {d['UY_mean_max_um']:.4g} um")
+    if "UY_T0_max_um" in d:
+        parts.append(f"max |u_y| at T = 0: {d['UY_T0_max_um']:.4g} um")
+    return "; ".join(parts)

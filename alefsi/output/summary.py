@@ -4,7 +4,8 @@ perturbation method and harmonic balance, plus each method's own extras (listed 
 Core: method, case, numerics, key, mesh, provenance, steps, warnings, wall_time_s, setup_time_s,
 the reduced arrays (alefsi.output.results.reduced_arrays: Z, P1_sim, P0_sim_re/_im, UY1_sim, UZ1_sim,
 UY_T0_sim, UZ_T0_sim, Q_in/out_harmonic, Q1_in_sim, Q1_out_sim, scalings, si) and rmse (against the
-theory, alefsi.output.rmse; absent with compare=False).  No dolfin import.
+theory, alefsi.output.rmse; absent with compare=False) and validity (the verdict of the run's checks,
+alefsi.output.validity; its messages are the warnings).  No dolfin import.
 """
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ __all__ = ["build_summary", "CORE_KEYS", "EXTRAS", "time_extras"]
 CORE_KEYS = ("method", "case", "numerics", "key", "mesh", "provenance", "steps", "warnings",
              "wall_time_s", "setup_time_s", "scalings", "Z", "P1_sim", "P0_sim_re", "P0_sim_im",
              "UY1_sim", "UZ1_sim", "UY_T0_sim", "UZ_T0_sim", "Q_in_harmonic", "Q_out_harmonic",
-             "Q1_in_sim", "Q1_out_sim", "si", "rmse")
+             "Q1_in_sim", "Q1_out_sim", "si", "rmse", "validity")
 # the keys each method adds to the core (tests/test_run_writer.py checks both lists)
 EXTRAS = {
     "time": ("cycles_completed", "stopped_early", "cycle_change_P", "loop_time_s", "resumed_from_step",

@@ -8,10 +8,16 @@ terminal unless quiet.
 """
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
+from alefsi.config.validate import pre_run_checks, verdict
+from alefsi.errors import InputError
+
+from .lock import FolderLock
 from .rundir import CHECKPOINT, RunDir, run_key, write_run_input
 from .summary import build_summary
+from .validity import check_finite, result_checks
 
 __all__ = ["RunWriter"]
 
@@ -23,11 +29,14 @@ class RunWriter:
                  root: bool = True, compare: bool = True, theory: str = "paper"):
         self.case, self.numerics, self.method = case, numerics, method
         self.out = Path(out) if out is not None else None        # every rank
-        self.rd = RunDir(out, quiet=quiet) if out is not None and root else None
+        self.writes = out is not None and root
+        self.rd = None                    # the folder, opened by start() once the lock is held
+        self.lock = FolderLock(self.out, "run folder") if self.writes else None
         self.quiet = quiet or not root
         self.compare, self.theory = compare, theory
         self.key = run_key(case, numerics, method)
         self.before_log = None           # called before a line is printed (a progress bar clears)
+        self.checks = []                 # alefsi.config.validate.Check of this run, in order
 
     @property
     def path(self):
@@ -42,24 +51,65 @@ class RunWriter:
         elif not self.quiet:
             print(msg, flush=True)
 
+    def warn(self, msg: str) -> None:
+        """A warning: in run.log, and on stderr (unless quiet: a sweep's cases; the caller then
+        reports them) -- never on stdout, where the progress goes."""
+        if self.before_log is not None:
+            self.before_log()
+        if self.rd is not None:
+            self.rd.log_only(f"[alefsi] warning: {msg}")
+        if not self.quiet:
+            print(f"alefsi: warning: {msg}", file=sys.stderr, flush=True)
+
     def start(self, resume: bool = False) -> None:
-        """A new run: remove what an earlier run left in the folder (it must not look like this
-        run's) and write run.json.  A resumed run keeps both."""
-        if self.rd is None or resume:
+        """The pre-run checks (InputError for a case the model cannot take), then: lock the folder
+        (RunLockedError while another live process writes it), open run.log, warn about the
+        checks; a new run then removes what an earlier run left there (it must not look like this
+        run's) and writes run.json.  A resumed run keeps both."""
+        self.pre_run_checks()
+        if self.writes:
+            self.lock.acquire()
+            self.rd = RunDir(self.out, quiet=self.quiet)
+        for c in self.checks:
+            self.warn(c.message)
+        if not self.writes or resume:
             return
         for name in self.rd.remove_outputs():
             self.log(f"[alefsi] removed {name} of an earlier run in {self.rd.path}")
         write_run_input(self.rd.path, self.case, self.numerics, self.method)
 
-    def summary(self, result, *, mesh: dict, steps: int, warnings: list, wall_time_s: float,
-                setup_time_s: float, extras: dict) -> dict:
-        """The run's summary.json (alefsi.output.summary), also set as result.summary."""
-        result.summary = build_summary(result, method=self.method, case=self.case,
-                                       numerics=self.numerics, key=self.key, mesh=mesh, steps=steps,
-                                       warnings=warnings, wall_time_s=wall_time_s,
-                                       setup_time_s=setup_time_s, extras=extras,
-                                       compare=self.compare, theory=self.theory, log=self.log)
-        return result.summary
+    def pre_run_checks(self) -> list:
+        """The checks made before any mesh (alefsi.config.validate); a case the model cannot take
+        ("failed": beta >= 1) is refused (InputError) before anything is written.  start() warns
+        about the others."""
+        checks = pre_run_checks(self.case, self.numerics)
+        failed = [c for c in checks if c.severity == "failed"]
+        if failed:
+            raise InputError(failed[0].message)
+        self.checks = list(checks)
+        return self.checks
+
+    def add_check(self, check) -> None:
+        """A check the method made as it ran (e.g. not periodic), warned about now."""
+        self.checks.append(check)
+        self.warn(check.message)
+
+    def summary(self, result, *, mesh: dict, steps: int, wall_time_s: float, setup_time_s: float,
+                extras: dict, backflow_P1=None) -> dict:
+        """The run's summary.json (alefsi.output.summary), also set as result.summary: a result with
+        NaN/Inf is a failed run (NonFiniteResult); the checks of the result (alefsi.output.validity)
+        join the run's, their messages in "warnings", the verdict in "validity"."""
+        check_finite(result)
+        s = build_summary(result, method=self.method, case=self.case, numerics=self.numerics,
+                          key=self.key, mesh=mesh, steps=steps, warnings=[], wall_time_s=wall_time_s,
+                          setup_time_s=setup_time_s, extras=extras, compare=self.compare,
+                          theory=self.theory, log=self.log)
+        for c in result_checks(self.method, self.case, result, s.get("rmse", {}), backflow_P1):
+            self.add_check(c)
+        s["warnings"] = list(dict.fromkeys(c.message for c in self.checks))
+        s["validity"] = verdict(self.checks)
+        result.summary = s
+        return s
 
     def finish(self, result, *, series: dict, snapshot) -> None:
         """series.npz, snapshot_T0.npz, then summary.json (last); the checkpoint goes.  snapshot: the
@@ -81,3 +131,5 @@ class RunWriter:
     def close(self) -> None:
         if self.rd is not None:
             self.rd.close()
+        if self.lock is not None:
+            self.lock.release()

@@ -101,8 +101,10 @@ def _run(case, num, solver, writer):
                                                         pert.p_in[0].imag / case.p0],
                                  "mean_over_beta_p_c": pert.p_in[1] / (case.p0 * case.beta)},
               "P1_spatial_sim": P1_spatial, "note": NOTE}
-    writer.summary(result, mesh=mesh, steps=0, warnings=[], wall_time_s=wall, setup_time_s=t_setup,
-                   extras=extras)
+    part = solver.backflow_part(pert)
+    backflow_P1 = None if part is None else solver.sampler.reduced(part, part, case)["P"] / case.beta
+    writer.summary(result, mesh=mesh, steps=0, wall_time_s=wall, setup_time_s=t_setup, extras=extras,
+                   backflow_P1=backflow_P1)
     writer.finish(result, series={"Z": solver.sampler.Z, "times": times, **series},
                   snapshot=lambda: _snapshot(solver, pert, times[-1]))
     writer.log(f"[alefsi] perturbation: {mesh['cells']} cells, {wall:.2f} s")

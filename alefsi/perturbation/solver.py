@@ -78,17 +78,22 @@ def _vec(b) -> np.ndarray:
     return b.get_local().copy()
 
 
-def _solve_real(M: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
-    """A real sparse system by scipy's SuperLU, as the complex one.  (PETSc's SuperLU through
+def _factor(M: sp.csc_matrix):
+    """scipy's SuperLU factors of a sparse system (real or complex).  (PETSc's SuperLU through
     petsc4py was 10 % faster but kept 20-30 MB per factorisation after every object was destroyed:
-    a 192-case sweep grew to 24 GB and was killed.)"""
+    a 192-case sweep grew to 24 GB and was killed; the real 2x2 block form of the complex system
+    through PETSc was 2-3x slower.)"""
+    return spla.splu(M, options={"SymmetricMode": True, "DiagPivotThresh": 0.01})
+
+
+def _solve_real(M: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
+    """A real sparse system by scipy's SuperLU, as the complex one."""
     return _solve_complex(M.tocsc(), rhs)
 
 
 def _solve_complex(M: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
-    """The complex first-order system by scipy's SuperLU (the real 2x2 block form through PETSc
-    was 2-3x slower)."""
-    return spla.splu(M, options={"SymmetricMode": True, "DiagPivotThresh": 0.01}).solve(rhs)
+    """The complex first-order system by scipy's SuperLU."""
+    return _factor(M).solve(rhs)
 
 
 class PerturbationSolver:
@@ -131,6 +136,8 @@ class PerturbationSolver:
         # the three blocks of R, for the decomposition of the mean forcing (mean_parts)
         self.R_parts = {name: dolfin.Form(f, form_compiler_parameters=self.fcp)
                         for name, f in (("fluid", fluid), ("solid", solid), ("mesh", mesh))}
+        # the outlet backflow piece alone (its share of the mean: alefsi.output.validity)
+        self._backflow_form = dolfin.Form(fl["backflow"], form_compiler_parameters=self.fcp)
         self.A_form = dolfin.Form(dolfin.derivative(R, self.w), form_compiler_parameters=self.fcp)
         self.B_form = dolfin.Form(dolfin.derivative(R, self.wdot), form_compiler_parameters=self.fcp)
 
@@ -244,17 +251,25 @@ class PerturbationSolver:
         # order beta^2: the cycle mean of the quadratic part, at a small amplitude s
         R2 = self.mean_forcing(w1, p_hat=p_hat)
         t3 = time.perf_counter()
-        L2 = keep @ A + self._K_A + self._I_bc
+        self.mean_lu = _factor((keep @ A + self._K_A + self._I_bc).tocsc())   # kept: backflow_part
         if flow:                                             # <p_in2> so that the mean flux is zero
-            y, x2 = (_solve_real(L2, r) for r in (-(keep @ R2), unit))
+            y, x2 = (self.mean_lu.solve(r) for r in (-(keep @ R2), unit))
             p_mean = -(self.inflow @ y) / (self.inflow @ x2)
             w2 = y + p_mean * x2
         else:
-            p_mean, w2 = 0.0, _solve_real(L2, -(keep @ R2))
+            p_mean, w2 = 0.0, self.mean_lu.solve(-(keep @ R2))
         t4 = time.perf_counter()
         return Perturbation(w1=w1, w2=w2, p_in=(p_hat, float(p_mean)),
                             timings={"assemble_s": t1 - t0, "first_order_s": t2 - t1,
                                      "mean_forcing_s": t3 - t2, "mean_s": t4 - t3})
+
+    def backflow_part(self, pert: Perturbation):
+        """The part of the mean <w2> that the outlet backflow term's quadratic mean drives (the mean
+        problem is linear in its forcing; pressure control, backflow on; else None)."""
+        if not self.num.backflow or self.case.control != "pressure":
+            return None
+        R2b = self.mean_forcing(pert.w1, self._backflow_form, p_hat=pert.p_in[0])
+        return self.mean_lu.solve(-(self._keep @ R2b))
 
     # ------------------------------------------------------------------ reductions
     def spatial_correction(self, w1):

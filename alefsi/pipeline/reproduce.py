@@ -12,9 +12,10 @@ from alefsi import figures
 from alefsi.data.compare import claim_rows
 from alefsi.output.rundir import load_run
 
-__all__ = ["QUICK_CASE", "figure_cases", "figures_to_draw", "rmse_table", "runs_rows", "render_all"]
+__all__ = ["QUICK_CASE", "QUICK_FIGURE", "figure_cases", "figures_to_draw", "rmse_table", "runs_rows", "render_all"]
 
 QUICK_CASE = (2.0, 1.0)          # (Wo, gamma) of the one simulation in `reproduce --quick`
+QUICK_FIGURE = 11                # drawn for QUICK_CASE alone: theory curve and simulation symbols
 
 
 def figure_cases(n: int) -> list:
@@ -28,7 +29,8 @@ def figures_to_draw(quick: bool) -> tuple:
     Fig. 3 with the one QUICK_CASE run)."""
     todo = sorted(figures.FIGURES)
     if quick:
-        return [n for n in todo if not figures.module(n).NEEDS_SIMULATION or n == 3], [QUICK_CASE]
+        return ([n for n in todo if not figures.module(n).NEEDS_SIMULATION or n in (3, QUICK_FIGURE)],
+                [QUICK_CASE])
     return todo, [c for n in todo for c in figure_cases(n)]
 
 
@@ -70,13 +72,18 @@ def runs_rows(runs, quick: bool) -> tuple:
     return rows, summaries
 
 
-def render_all(numbers, out, runs, theory=None, solid=None, log=print) -> tuple:
+def render_all(numbers, out, runs, theory=None, solid=None, log=print, quick: bool = False) -> tuple:
     """Render the figures: (files, [(n, files, seconds)]); runs None: theory only (solid: the law
-    their CSV files name)."""
+    their CSV files name); quick: the simulation figures theory-only, but QUICK_FIGURE for the one
+    QUICK_CASE run, so that theory and simulation are seen agreeing."""
     made, timings = [], []
     for n in numbers:
         t = time.perf_counter()
-        files = figures.render(n, out, runs, theory=theory, solid=solid)
+        if quick:
+            kw = {"runs": runs, "only": QUICK_CASE} if n == QUICK_FIGURE else {"runs": None}
+        else:
+            kw = {"runs": runs}
+        files = figures.render(n, out, theory=theory, solid=solid, **kw)
         made += files
         timings.append((n, files, time.perf_counter() - t))
         log(f"figure {n}: {', '.join(p.name for p in files)} ({timings[-1][2]:.1f} s)")

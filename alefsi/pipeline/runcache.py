@@ -166,10 +166,11 @@ class RunCache:
         path, prof = folder / "sweep.csv", folder / "sweep_profiles.npz"
         if not path.exists() or (profiles and not prof.exists()):   # caches older than the profiles
             self.say(f"perturbation FEM on {len(Wos) * len(gammas)} cases -> {folder}")
-            sweeps.write(sweeps.sweep(Wos, gammas, method="perturbation", numerics=num, beta=beta,
-                                      eps=eps, log=self.say, jobs=self.jobs), folder)
+            sweeps.sweep(Wos, gammas, method="perturbation", numerics=num, beta=beta, eps=eps,
+                         log=self.say, jobs=self.jobs, out=folder, overwrite=True,
+                         resume=(folder / sweeps.SWEEP_INPUT).exists())
         with open(path) as fh:
-            rows = [{k: float(v) for k, v in r.items() if k in sweeps.COLUMNS}
+            rows = [{k: float(v) for k, v in r.items() if k in sweeps.NUMERIC_COLUMNS}
                     for r in csv.DictReader(fh)]
         if profiles:
             try:

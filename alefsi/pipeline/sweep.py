@@ -1,32 +1,56 @@
-"""Sweeps over (Wo, gamma) in one process: `alefsi sweep` (issue 12).
+"""Sweeps over (Wo, gamma): `alefsi sweep` (issue 12), resumable (issue 21).
 
-With method="perturbation" one PerturbationSolver per mesh (a mesh per gamma at fixed eps rule and
-beta: l = 1/eps_f(gamma)) is built and its compiled forms, factorisation structure and sampling
-operators are reused for every Wo; method="time" runs the time-domain model case by case.  Writes
-DIR/sweep.csv (one row per case), DIR/sweep_profiles.npz (per case the streaming pressure profile
-<P>/beta(Z) at the stations: arrays Wo, gamma, Z, P1 with one row of P1 per case, in the CSV's order)
-and the model-validity map DIR/sweep_map.png/.pdf: the RMS difference between the lubrication theory
-and the FEM of <P1> and of the first harmonic P0 over (Wo, gamma), the paper's 12 simulated cases
-marked.
+With a frequency-domain method (perturbation) one solver per mesh (a mesh per gamma at fixed eps
+rule and beta: l = 1/eps_f(gamma)) is built and its compiled forms, factorisation structure and
+sampling operators are reused for every Wo; method="time" runs the time-domain model case by case.
+
+A sweep folder DIR holds
+    sweep.json           the inputs (grid, method, numerics, beta, eps, control), written first
+    sweep.csv            one row per finished case, in the grid's order (gamma outer, Wo inner),
+                         rewritten atomically as cases finish (an interrupted sweep keeps its rows)
+    sweep_profiles.npz   per finished case the streaming pressure profile <P>/beta(Z) at the stations
+                         (arrays Wo, gamma, Z, P1 with one row of P1 per case, in the CSV's order)
+    sweep_map.png/.pdf   when complete: the RMS difference between the lubrication theory and the
+                         FEM of <P1> and of the first harmonic P0 over (Wo, gamma), the paper's 12
+                         simulated cases marked
+and is locked while a process writes it (alefsi.output.lock).  A folder that holds a sweep is
+replaced only with overwrite=True; resume=True computes only the cases its sweep.csv lacks.
 """
 from __future__ import annotations
 
 import csv
+import io
+import json
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from alefsi.config.case import Case
+from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
-from alefsi.errors import InputError
+from alefsi.errors import InputError, RunExistsError
+from alefsi.output.lock import FolderLock
+from alefsi.output.provenance import provenance
+from alefsi.output.rundir import json_default, write_bytes_atomic, write_json_atomic, write_npz_atomic
 
-from . import methods
+from . import executors, methods
 
-__all__ = ["sweep", "write", "COLUMNS"]
+__all__ = ["sweep", "write", "read_inputs", "COLUMNS", "NUMERIC_COLUMNS", "SWEEP_INPUT"]
 
-COLUMNS = ("Wo", "gamma", "beta", "eps", "cells", "wall_s", "rmse_P0", "rmse_P1", "max_P1_sim",
-           "max_P1_theory", "Q1_sim", "Q1_theory")
+NUMERIC_COLUMNS = ("Wo", "gamma", "beta", "eps", "cells", "wall_s", "rmse_P0", "rmse_P1",
+                   "max_P1_sim", "max_P1_theory", "Q1_sim", "Q1_theory")
+COLUMNS = NUMERIC_COLUMNS + ("validity", "validity_reasons")
+SWEEP_INPUT = "sweep.json"
+WRITE_EVERY_S = 2.0          # rewrite the partial files at most this often (and at the end)
+
+
+@dataclass
+class Group:
+    """The cases of one mesh: [(index in the grid, Wo, gamma)]."""
+    cases: list
+    spec: dict               # method, numerics (dict), beta, eps, control
 
 
 def _case(Wo, gamma, beta, eps, control="pressure"):
@@ -38,95 +62,196 @@ def _case(Wo, gamma, beta, eps, control="pressure"):
 def _row(case, result, wall, cells) -> dict:
     s, g = result.summary, case.groups
     th = s["rmse"]["theory"]
+    v = s.get("validity", {})
     return {"Wo": g.Wo, "gamma": g.gamma, "beta": g.beta, "eps": g.eps_f, "cells": cells,
             "wall_s": wall, "rmse_P0": s["rmse"]["rmse_P0a_harmonic"], "rmse_P1": s["rmse"]["rmse_P1"],
             "max_P1_sim": float(np.max(result.P1_sim)), "max_P1_theory": float(np.max(th["P1"])),
             "Q1_sim": float(s["Q1_in_sim"]), "Q1_theory": float(th["Q1"]),
+            "validity": v.get("verdict", ""), "validity_reasons": "; ".join(v.get("codes", [])),
             "Z_profile": np.asarray(result.Z, dtype=float), "P1_profile": np.asarray(result.P1_sim, dtype=float)}
+
+
+def run_group(group: Group, on_row) -> None:
+    """The cases of one mesh in this process (a frequency-domain method builds one solver and
+    reuses it); on_row(index, row) after each.  A top-level function: pool workers run it."""
+    sp = group.spec
+    num = Numerics.from_dict(sp["numerics"])
+    solver = None
+    for index, Wo, g in group.cases:
+        case = _case(Wo, g, sp["beta"], sp["eps"], sp["control"])
+        t = time.perf_counter()
+        solver = methods.reusable(sp["method"], case, num, solver)
+        kw = {"solver": solver} if solver is not None else {}
+        result = methods.run(sp["method"], case, num, quiet=True, **kw)
+        on_row(index, _row(case, result, time.perf_counter() - t, result.summary["mesh"]["cells"]))
 
 
 def _progress(k, n, row, t0) -> str:
     elapsed = time.perf_counter() - t0
     left = elapsed / k * (n - k)
+    verdict = f"; {row['validity']}" if row.get("validity") and row["validity"] != "ok" else ""
     return (f"[sweep] {k}/{n} ({100 * k // n}%) Wo={row['Wo']:g} gamma={row['gamma']:g}: "
-            f"rmse_P1 {row['rmse_P1']:.4f} rmse_P0 {row['rmse_P0']:.4f} ({row['wall_s']:.1f} s); "
+            f"rmse_P1 {row['rmse_P1']:.4f} rmse_P0 {row['rmse_P0']:.4f} ({row['wall_s']:.1f} s){verdict}; "
             f"elapsed {elapsed:.0f} s, about {left:.0f} s left")
 
 
+def _grid(Wos, gammas) -> list:
+    return [(float(w), float(g)) for g in dict.fromkeys(float(g) for g in gammas) for w in Wos]
+
+
+def _inputs(Wos, gammas, method, num, beta, eps, control) -> dict:
+    return {"format": 1, "Wo": [float(w) for w in Wos], "gamma": list(dict.fromkeys(float(g) for g in gammas)),
+            "method": method, "numerics": num.as_dict(), "beta": beta, "eps": eps, "control": control}
+
+
+def read_inputs(folder) -> dict:
+    """The inputs of the sweep in `folder` (its sweep.json); InputError when there is none."""
+    path = Path(folder) / SWEEP_INPUT
+    try:
+        d = json.loads(path.read_text())
+        Numerics.from_dict(d["numerics"])
+        for k in ("Wo", "gamma", "method", "beta", "eps", "control"):
+            d[k]
+    except FileNotFoundError:
+        raise InputError(f"{path} not found: not a sweep folder written by `alefsi sweep` (or written "
+                         f"before sweeps could be resumed)") from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InputError(f"{path} is unreadable: {exc}") from None
+    return d
+
+
+def _done_rows(folder, grid) -> dict:
+    """index -> row of the cases an earlier run of the sweep finished (sweep.csv + profiles)."""
+    path = Path(folder) / "sweep.csv"
+    if not path.exists():
+        return {}
+    with open(path) as fh:
+        rows = list(csv.DictReader(fh))
+    prof = {}
+    try:
+        with np.load(Path(folder) / "sweep_profiles.npz") as z:
+            prof = {(float(w), float(g)): p for w, g, p in zip(z["Wo"], z["gamma"], z["P1"])}
+            Z = z["Z"]
+    except (OSError, ValueError, KeyError):
+        Z = None
+    where = {c: i for i, c in enumerate(grid)}
+    done = {}
+    for r in rows:
+        try:
+            row = {k: float(r[k]) for k in NUMERIC_COLUMNS}
+        except (KeyError, ValueError):
+            raise InputError(f"{path} is damaged: start the sweep again with --overwrite") from None
+        row["validity"], row["validity_reasons"] = r.get("validity", ""), r.get("validity_reasons", "")
+        key = min(where, key=lambda c: abs(c[0] - row["Wo"]) + abs(c[1] - row["gamma"]))
+        if abs(key[0] - row["Wo"]) > 1e-9 * key[0] or abs(key[1] - row["gamma"]) > 1e-9 * key[1]:
+            continue
+        if key in prof and Z is not None:
+            row["Z_profile"], row["P1_profile"] = Z, prof[key]
+        done[where[key]] = row
+    return done
+
+
 def sweep(Wos, gammas, *, method="perturbation", numerics=None, beta=0.0034, eps=None, out=None,
-          log=print, control="pressure", jobs: int = 1) -> list:
+          log=print, control="pressure", jobs: int = 1, resume: bool = False,
+          overwrite: bool = False) -> list:
     """Every (Wo, gamma) of the grid, gamma outer and Wo inner; rows as dicts (COLUMNS + the profile
     arrays Z_profile, P1_profile).  log(msg) receives one progress line per case (count, percentage,
-    elapsed, estimated time left).  jobs > 1 (perturbation method): the gamma values (one mesh
-    each) are shared among `jobs` processes; the rows are the serial sweep's, in its order."""
+    elapsed, estimated time left).  jobs > 1: the gamma values (one mesh each) are shared among
+    `jobs` processes; the rows are the serial sweep's, in its order.  out: the sweep folder (module
+    docstring; resume / overwrite)."""
     num = preset("fast") if numerics is None else numerics
     if method not in methods.METHODS:
         raise InputError(f"method must be one of {sorted(methods.METHODS)} (got {method!r})")
     if jobs < 1:
         raise InputError(f"jobs must be >= 1 (got {jobs})")
-    gammas = list(dict.fromkeys(float(g) for g in gammas))
-    if jobs > 1 and method == "perturbation" and len(gammas) > 1:
-        rows = _sweep_parallel(Wos, gammas, num, beta, eps, control, jobs, log)
-    else:
-        rows = _sweep_serial(Wos, gammas, num, beta, eps, control, method, log)
-    if out is not None:
+    grid = _grid(Wos, gammas)
+    if len(set(grid)) != len(grid):
+        raise InputError("the sweep's grid repeats a (Wo, gamma) case: give each value once")
+    inputs = _inputs(Wos, gammas, method, num, beta, eps, control)
+    if out is None:
+        return _compute(grid, inputs, {}, None, jobs, log)
+    out = Path(out)
+    with FolderLock(out, "sweep folder"):
+        done = _prepare(out, inputs, grid, resume, overwrite)
+        if done:
+            log(f"[sweep] {len(done)} of {len(grid)} cases done before; computing the other "
+                f"{len(grid) - len(done)}")
+        rows = _compute(grid, inputs, done, out, jobs, log)
         write(rows, out)
     return rows
 
 
-def _sweep_group(Wos, j, gamma, num, beta, eps, control, queue) -> int:
-    """The j-th gamma (one mesh) in a worker process; every row goes to `queue` as it is done, as
-    (its index in the serial sweep's order, row)."""
-    rows = _sweep_serial(Wos, [gamma], num, beta, eps, control, "perturbation", lambda m: None,
-                         on_row=lambda k, row: queue.put((j * len(Wos) + k, row)))
-    return len(rows)
+def _prepare(out: Path, inputs: dict, grid, resume: bool, overwrite: bool) -> dict:
+    """Check the folder and write sweep.json; the rows done before (resume)."""
+    has = (out / SWEEP_INPUT).exists() or (out / "sweep.csv").exists()
+    if resume:
+        old = read_inputs(out)
+        if {k: v for k, v in old.items() if k != "provenance"} != \
+                json.loads(json.dumps(inputs, default=json_default)):
+            raise InputError(f"{out}: resume=True with other inputs than its {SWEEP_INPUT}")
+        return _done_rows(out, grid)
+    if has and not overwrite:
+        n = len(_done_rows(out, grid)) if (out / SWEEP_INPUT).exists() else None
+        what = f" ({n} of {len(grid)} cases done)" if n is not None else ""
+        raise RunExistsError(f"{out} holds a sweep{what}: continue it with `alefsi sweep --resume "
+                             f"{out}`, choose another --out, or give --overwrite to replace it")
+    for name in ("sweep.csv", "sweep_profiles.npz", "sweep_map.png", "sweep_map.pdf"):
+        (out / name).unlink(missing_ok=True)
+    write_json_atomic(out / SWEEP_INPUT, {**inputs, "provenance": provenance()})
+    return {}
 
 
-def _sweep_parallel(Wos, gammas, num, beta, eps, control, jobs, log) -> list:
-    """The gamma groups on a pool of spawned processes; rows collected from a queue as they finish
-    (progress lines in the parent), a worker's failure raised here."""
-    import multiprocessing as mp
-    import queue as _queue
-    from concurrent.futures import ProcessPoolExecutor
-    ctx = mp.get_context("spawn")
-    n, got, t0 = len(Wos) * len(gammas), [], time.perf_counter()
-    with ctx.Manager() as manager, ProcessPoolExecutor(max_workers=min(jobs, len(gammas)),
-                                                       mp_context=ctx) as pool:
-        q = manager.Queue()
-        futs = [pool.submit(_sweep_group, Wos, j, g, num, beta, eps, control, q)
-                for j, g in enumerate(gammas)]
-        while len(got) < n:
-            try:
-                got.append(q.get(timeout=0.5))
-                log(_progress(len(got), n, got[-1][1], t0))
-            except _queue.Empty:
-                for f in futs:
-                    if f.done() and f.exception() is not None:
-                        raise f.exception()
-                if all(f.done() for f in futs) and q.empty():
-                    raise RuntimeError(f"sweep workers ended after {len(got)} of {n} cases")
-    return [row for _, row in sorted(got, key=lambda x: x[0])]
+def _groups(grid, todo, inputs) -> list:
+    spec = {k: inputs[k] for k in ("method", "numerics", "beta", "eps", "control")}
+    by_gamma = {}
+    for i in todo:
+        by_gamma.setdefault(grid[i][1], []).append((i, *grid[i]))
+    return [Group(cases=c, spec=spec) for c in by_gamma.values()]
 
 
-def _sweep_serial(Wos, gammas, num, beta, eps, control, method, log, on_row=None) -> list:
-    """The grid in this process (a frequency-domain method builds one solver per mesh and reuses
-    it); on_row(k, row) after case k."""
-    cases = [(float(w), float(g)) for g in gammas for w in Wos]
-    rows, t0 = [], time.perf_counter()
-    solver = None
-    for k, (Wo, g) in enumerate(cases, 1):
-        case = _case(Wo, g, beta, eps, control)
-        t = time.perf_counter()
-        solver = methods.reusable(method, case, num, solver)    # one per mesh (frequency domain)
-        kw = {"solver": solver} if solver is not None else {}
-        result = methods.run(method, case, num, quiet=True, **kw)
-        cells = result.summary["mesh"]["cells"]
-        wall = time.perf_counter() - t
-        rows.append(_row(case, result, wall, cells))
-        if on_row is not None:
-            on_row(k - 1, rows[-1])
-        log(_progress(k, len(cases), rows[-1], t0))
-    return rows
+def _compute(grid, inputs, done: dict, out, jobs: int, log) -> list:
+    """The missing rows (one group per mesh), the partial files rewritten as they arrive; on an
+    interruption (Ctrl-C, a failure) the finished rows are written before the error goes on."""
+    rows = dict(done)
+    todo = [i for i in range(len(grid)) if i not in rows]
+    t0, n, k = time.perf_counter(), len(todo), [0]
+    last = [time.monotonic()]
+
+    def on_row(index, row):
+        rows[index] = row
+        k[0] += 1
+        log(_progress(k[0], n, row, t0))
+        if out is not None and time.monotonic() - last[0] >= WRITE_EVERY_S:
+            _write_rows([rows[i] for i in sorted(rows)], out)
+            last[0] = time.monotonic()
+
+    groups = _groups(grid, todo, inputs)
+    try:
+        if jobs > 1 and len(groups) > 1:
+            executors.run_pool(groups, run_group, on_row, jobs)
+        else:
+            executors.run_local(groups, run_group, on_row)
+    finally:
+        if out is not None and len(rows) > len(done):
+            _write_rows([rows[i] for i in sorted(rows)], out)
+    return [rows[i] for i in sorted(rows)]
+
+
+def _write_rows(rows, out: Path) -> list:
+    """sweep.csv and sweep_profiles.npz (when the rows carry profiles), atomically."""
+    buf = io.StringIO(newline="")
+    w = csv.DictWriter(buf, fieldnames=COLUMNS)
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (f"{r[k]:.10g}" if isinstance(r.get(k), float) else r.get(k, "")) for k in COLUMNS})
+    path = out / "sweep.csv"
+    write_bytes_atomic(path, buf.getvalue().encode())
+    paths = [path]
+    if rows and all("P1_profile" in r for r in rows):
+        paths.append(out / "sweep_profiles.npz")
+        write_npz_atomic(paths[-1], Wo=[r["Wo"] for r in rows], gamma=[r["gamma"] for r in rows],
+                         Z=rows[0]["Z_profile"], P1=np.vstack([r["P1_profile"] for r in rows]))
+    return paths
 
 
 def write(rows, out) -> list:
@@ -134,16 +259,6 @@ def write(rows, out) -> list:
     DIR/sweep_map.png, .pdf; returns the paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    path = out / "sweep.csv"
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=COLUMNS)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (f"{r[k]:.10g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
-    paths = [path]
-    if rows and all("P1_profile" in r for r in rows):
-        paths.append(out / "sweep_profiles.npz")
-        np.savez(paths[-1], Wo=[r["Wo"] for r in rows], gamma=[r["gamma"] for r in rows],
-                 Z=rows[0]["Z_profile"], P1=np.vstack([r["P1_profile"] for r in rows]))
+    paths = _write_rows(rows, out)
     from alefsi.figures.sweep_map import plot_map  # matplotlib: only when drawn
     return [*paths, *plot_map(rows, out / "sweep_map")]

@@ -28,7 +28,7 @@ import numpy as np
 from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
-from alefsi.config.validate import resolution_warnings
+from alefsi.config.validate import Check
 from alefsi.errors import CheckpointError, InputError, SolverError
 from alefsi.fem.parallel import check_mpi
 from alefsi.fem.snapshot import vertex_fields
@@ -149,10 +149,7 @@ class TimeDomainRun:
     def __init__(self, case: Case, num: Numerics, writer: RunWriter, resume: bool):
         self.case, self.num, self.writer = case, num, writer
         self.t_start = time.time()
-        self.warnings = resolution_warnings(case, num)          # before any mesh is built
-        for msg in self.warnings:
-            writer.log(f"[alefsi] warning: {msg}")
-        writer.start(resume)
+        writer.start(resume)                        # checks, the lock, run.log, warnings, run.json
         self.solver = solver = FSISolver(case, num)
         self.sampler = solver.channel.sampler(solver.layout, num.n_stations)
         self.layout = None
@@ -327,15 +324,16 @@ class TimeDomainRun:
         num, s = self.num, self.series
         spc = num.steps_per_cycle
         c = n // spc
-        change = float("nan")
+        change, text = float("nan"), "n/a (first cycle)"
         if c >= 2:
             change = float(np.max(np.abs(s.P[n - spc:n].mean(0) - s.P[n - 2 * spc:n - spc].mean(0))))
             self.book.cycle_change.append(change)
+            text = f"{change:.3e}"
         sl = slice(n - spc, n)
         self.writer.log(f"  cycle {c}/{num.cycles} step {n} t={n * num.dt:.4f}: coupling its mean "
                         f"{s.coupling_its[sl].mean():.2f} max {s.coupling_its[sl].max()}, newton fs "
                         f"{s.newton_fs[sl].sum()} mesh {s.newton_mesh[sl].sum()}; max|d<P>/p0| "
-                        f"{change:.3e}; {self._eta(n)}")
+                        f"{text}; {self._eta(n)}")
         if num.stop_tol is not None and c >= 2 and change < num.stop_tol:
             self.writer.log(f"  stop: cycle-averaged pressure changed by {change:.3e} < stop_tol "
                             f"{num.stop_tol:g}")
@@ -362,16 +360,15 @@ class TimeDomainRun:
         self.writer.log(f"  checkpoint step {n}")
 
     # ------------------------------------------------------------------ reductions and outputs
-    def _not_periodic_warning(self, N: int, stopped_early: bool) -> list:
+    def _check_periodic(self, N: int, stopped_early: bool) -> None:
         num = self.num
         if num.stop_tol is None or stopped_early:
-            return []
+            return
         last = self.book.cycle_change[-1] if self.book.cycle_change else float("nan")
-        msg = (f"not periodic yet: the cycle-averaged pressure still changed by {last:.3e} p0 in "
-               f"the last cycle (stop_tol {num.stop_tol:g}) after {N // num.steps_per_cycle} cycles; "
-               f"the streaming results carry that transient (raise cycles)")
-        self.writer.log(f"[alefsi] warning: {msg}")
-        return [msg]
+        self.writer.add_check(Check("periodic", "caution", (
+            f"not periodic yet: the cycle-averaged pressure still changed by {last:.3e} p0 in the "
+            f"last cycle (stop_tol {num.stop_tol:g}) after {N // num.steps_per_cycle} cycles; the "
+            f"streaming results carry that transient (raise cycles)")))
 
     def _finish(self, N: int, stopped_early: bool, wall_loop: float) -> RunResult:
         case, num, solver, book = self.case, self.num, self.solver, self.book
@@ -381,7 +378,7 @@ class TimeDomainRun:
         if N < spc:
             raise SolverError("fewer steps than one cycle: no reductions possible", N,
                               times[-1] if N else 0.0)
-        warnings = list(self.warnings) + self._not_periodic_warning(N, stopped_early)
+        self._check_periodic(N, stopped_early)
         result = reduce_series(z, times, self.sampler.Z, spc, case.beta)
         wall = time.time() - self.t_start
         run = {"cycles_completed": N // spc, "stopped_early": stopped_early,
@@ -391,7 +388,7 @@ class TimeDomainRun:
         extras = time_extras(run, z, num, {"factorizations": solver.factorizations,
                                            "residual_scale": solver.r_scale,
                                            "residual_roundoff_floor": solver.r_floor})
-        self.writer.summary(result, mesh=solver.sizes, steps=N, warnings=warnings, wall_time_s=wall,
+        self.writer.summary(result, mesh=solver.sizes, steps=N, wall_time_s=wall,
                             setup_time_s=self.t_setup, extras=extras)
         snap = vertex_fields(solver.cm, solver.vp, solver.uhat, solver.par)      # collective
         if snap is not None:
