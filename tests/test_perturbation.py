@@ -190,7 +190,7 @@ def test_a_sweep_on_two_processes_is_the_serial_sweep():
     """--jobs 2 shares the gamma values (meshes) between two spawned processes: the rows, their
     order and the profiles are the serial sweep's (the same operations per mesh; to round-off, not
     bit for bit: a CI run differed in the 15th digit, the theory's numbers as much as the FEM's)."""
-    from alefsi.pipeline.sweep import COLUMNS, sweep
+    from alefsi.pipeline.sweep import NUMERIC_COLUMNS, sweep
     num = preset("tiny")
     lines = []
     serial = sweep([1.0, 2.0], [0.5, 1.5], numerics=num, log=lambda m: None)
@@ -198,8 +198,9 @@ def test_a_sweep_on_two_processes_is_the_serial_sweep():
     assert [(r["gamma"], r["Wo"]) for r in two] == [pytest.approx(x, rel=1e-12) for x in
                                                     [(0.5, 1.0), (0.5, 2.0), (1.5, 1.0), (1.5, 2.0)]]
     for a, b in zip(serial, two):
-        assert {k: pytest.approx(a[k], rel=1e-12) for k in COLUMNS if k != "wall_s"} == \
-            {k: b[k] for k in COLUMNS if k != "wall_s"}
+        assert {k: pytest.approx(a[k], rel=1e-12) for k in NUMERIC_COLUMNS if k != "wall_s"} == \
+            {k: b[k] for k in NUMERIC_COLUMNS if k != "wall_s"}
+        assert (a["validity"], a["validity_reasons"]) == (b["validity"], b["validity_reasons"])
         assert np.allclose(a["P1_profile"], b["P1_profile"], rtol=0,
                            atol=1e-12 * np.abs(a["P1_profile"]).max())
     assert len(lines) == 4 and lines[-1].startswith("[sweep] 4/4 (100%)")

@@ -10,6 +10,7 @@
   absent, e.g. inside the image): every embedded figure decodes at the PNG's own size, and a
   screenshot of the page shows the table's text and the figures' colours."""
 import base64
+import csv
 import html
 import json
 import re
@@ -92,7 +93,9 @@ def _fake_cached_run(out, rmse):
     """The cached run `reproduce --quick` uses (Wo = 2, gamma = 1, preset fast), with given RMSEs."""
     d = RunCache(out / "runs", preset="fast").run_dir(2.0, 1.0)
     d.mkdir(parents=True, exist_ok=True)
-    s = {"Z": [0.0, 1.0], "rmse": rmse, "steps": 150, "wall_time_s": 21.5, "warnings": [],
+    Z = np.linspace(0.0, 1.0, 21)             # Fig. 11 draws this run's <P>/beta on its theory curve
+    s = {"Z": Z.tolist(), "P1_sim": (0.4 * np.sin(np.pi * Z)).tolist(), "rmse": rmse, "steps": 150,
+         "wall_time_s": 21.5, "warnings": [],
          "case": {"dimensionless": {"Wo": 2.0, "gamma": 1.0, "beta": 0.0034}},
          "numerics": {"mesh": "structured", "scheme": "bdf2", "newton": "reuse-lu"},
          "mesh": {"cells": 10240}}
@@ -129,7 +132,11 @@ def test_report_is_valid_self_contained_html_with_every_figure(quick):
     assert p.errors == [] and p.doctype
     assert not re.search(r'(src|href)="(https?:|//)', text)                # nothing external
     pngs = sorted(out.glob("fig*.png"))
-    assert [f.name for f in pngs] == ["fig02.png", "fig03.png", "fig13.png"]  # --quick: theory figures
+    # --quick: the theory figures, and Fig. 11 for its one simulation (theory curve + symbols)
+    assert [f.name for f in pngs] == ["fig02.png", "fig03.png", "fig11.png", "fig13.png"]
+    with open(out / "fig11.csv") as fh:
+        series = {row["series"] for row in csv.DictReader(fh)}
+    assert "<P>/beta simulation Wo=2 gamma=1" in series and "<P1> theory Wo=2 gamma=1" in series
     embedded = [base64.b64decode(i["src"].split(",", 1)[1]) for i in p.images
                 if i.get("src", "").startswith("data:image/png;base64,")]
     assert len(embedded) == len(pngs) == len(p.images)
@@ -201,7 +208,7 @@ def test_a_browser_decodes_every_figure_at_its_size(quick, tmp_path):
     for f in sorted(out.glob("fig*.png")):
         head = f.read_bytes()[:24]                              # PNG: IHDR width, height at 16..24
         want.append(list(struct.unpack(">II", head[16:24])))
-    assert len(want) == 3 and seen == want
+    assert len(want) == 4 and seen == want          # figures 2, 3, 11 (one case) and 13
 
 
 @needs_browser

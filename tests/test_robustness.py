@@ -232,4 +232,4 @@ def test_run_that_misses_stop_tol_says_so():
     msg = [w for w in res.summary["warnings"] if w.startswith("not periodic yet")]
     assert len(msg) == 1 and f"{res.summary['cycle_change_P'][-1]:.3e}" in msg[0]
     ok = alefsi.simulate(CASE, preset("tiny"), quiet=True, compare=False)      # no stop_tol: no claim
-    assert not any(w.startswith("not periodic") for w in ok.summary["warnings"])
+    assert not any(w.startswith("not periodic yet") for w in ok.summary["warnings"])

@@ -63,6 +63,9 @@ def _new(args) -> dict:
         open_unit("--eps", v["eps"])
     if v["control"] == "flow" and v["method"] != "perturbation":
         raise CLIError("--control flow needs --method perturbation")
+    if args.jobs > 1 and v["method"] == "time":
+        raise CLIError("--jobs needs a frequency-domain method (time-domain sweeps run one case at a "
+                       "time)")
     return dict(Wos=Wos, gammas=gammas, method=v["method"], numerics=preset(v["preset"]),
                 beta=v["beta"], eps=v["eps"], control=v["control"], out=output_dir(args.out, "--out"))
 

@@ -50,9 +50,10 @@ def result_checks(method: str, case, result, rmse: dict, backflow_P1=None) -> li
     if method == "time":
         gap = abs(q_in - q_out)
         if gap > FLUX_ABS and gap > FLUX_REL * max(abs(q_in), abs(q_out)):
-            out.append(Check("flux", "caution", f"not periodic: the mean flux <Q>/beta is {q_in:.4g} "
-                             f"through the inlet and {q_out:.4g} through the outlet (a periodic state "
-                             f"has one value): the streaming results carry the transient (more cycles)"))
+            out.append(Check("flux", "caution", f"the mean flux <Q>/beta is {q_in:.4g} through the "
+                             f"inlet and {q_out:.4g} through the outlet: a periodic state has one value, "
+                             f"so the run is not periodic yet and its streaming results carry the "
+                             f"transient (more cycles)"))
     th = rmse.get("theory", {}) if isinstance(rmse, dict) else {}
     if "rmse_P1" in rmse and "P1" in th:
         p1max = float(np.max(np.abs(th["P1"])))
