@@ -255,6 +255,29 @@ CASES = [
     _b("a7", "archive {trunc_summary}", 2, "a truncated summary.json"),
     _b("a8", "archive {empty_summary}", 2, "summary.json without arrays"),
     _b("a9", "archive {file}", 2, "a file instead of a run folder"),
+    # ------------------------------------------------------------------ issue 21: trust
+    _b("u1", "sweep --Wo 0.5:0.5:4 --gamma 1 --out {new}", 2, "MATLAB's start:step:stop range"),
+    _b("u2", "theory streaming --Wo 1,1,2 --gamma 1", 2, "a list with a repeated value"),
+    _b("u3", "simulate --Wo 2 --gam 1 --out {new}", 2, "an abbreviated flag (no prefix matching)"),
+    Bad("u4", ("simulate", "--Wo", "2", "--gamma", "1", "--out", ""), 2, "--out ''"),
+    _b("u5", "theory streaming --Wo 1,2 --gamma 1 --out {file}", 2, "theory --out an existing file"),
+    _b("u6", "sweep --Wo 1 --gamma 1 --out {sweep_done}", 2, "sweep --out a folder with a sweep"),
+    _b("u7", "sweep --resume {dir}", 2, "sweep --resume a folder without sweep.json"),
+    _b("u8", "sweep --resume {sweep_done} --Wo 1", 2, "sweep --resume with grid flags"),
+    _b("u9", "simulate --Wo 2 --gamma 1 --overwrite --out {locked}", 2,
+       "a run folder another live process writes"),
+    _b("u10", "simulate --resume {locked}", 2, "--resume a run that is still running"),
+    _b("u11", "sweep --Wo 1 --gamma 1 --overwrite --out {locked}", 2, "a locked sweep folder"),
+    _b("u12", "simulate --method perturbation --h0 60e-6 --b0 120e-6 --l 3e-3 --E 1.2 --nu 0.45 "
+              "--rho-f 1000 --mu-f 1e-3 --omega 314.159 --p0 2000 --out {new}", 2,
+       "--E in MPa by mistake: beta = 879"),
+    _b("u13", "theory params --h0 60e-6 --b0 120e-6 --l 3e-3 --E 1.2 --nu 0.45 --rho-f 1000 "
+              "--mu-f 1e-3 --omega 314.159 --p0 2000", 0, "theory params of that device (warning)"),
+    _b("u14", "theory streaming --h0 60e-6 --b0 120e-6 --l 240e-6 --E 1.2e6 --nu 0.45 --rho-f 1000 "
+              "--mu-f 1e-3 --omega 314.159 --p0 2000", 0, "a stubby device, eps_f 0.25 (warning)"),
+    _b("u15", "theory streaming --Wo 2 --gamma 1 --h0 60e-6", 2, "groups and a device at once"),
+    _b("u16", "compare {published} --case 2 1 --steps-per-cycle 40 --against {published} "
+              "--against-case 3 0.5", 0, "two published-layout folders of different cases (note)"),
 ]
 
 
@@ -308,6 +331,7 @@ def _published(d: Path, n=41, n_st=51, spc=40, first=159) -> None:
 
 def make_fixtures(root: Path) -> dict:
     """Every {placeholder} of CASES as a path under root."""
+    from alefsi.case import preset
     from alefsi.data.archive import write_bundle
     root = Path(root)
     fx = {"root": root, "file": root / "a_file.txt", "dir": root / "a_dir",
@@ -339,6 +363,15 @@ def make_fixtures(root: Path) -> dict:
         fx[name].mkdir()
         s = (fx["finished"] / "summary.json").read_text()
         (fx[name] / "summary.json").write_text(content if content is not None else s[: len(s) // 3])
+    fx["sweep_done"] = root / "sweep_done"          # a sweep folder (its inputs and one row)
+    fx["sweep_done"].mkdir()
+    (fx["sweep_done"] / "sweep.json").write_text(json.dumps({
+        "format": 1, "Wo": [1.0], "gamma": [1.0], "method": "perturbation",
+        "numerics": preset("tiny").as_dict(), "beta": 0.0034, "eps": None, "control": "pressure"}))
+    (fx["sweep_done"] / "sweep.csv").write_text("Wo,gamma\n1,1\n")
+    fx["locked"] = root / "locked"                  # held by this (live) process
+    from alefsi.output.lock import FolderLock
+    fx["_lock"] = FolderLock(fx["locked"], "run folder").acquire()
     fx["logdir"] = root / "logdir"
     (fx["logdir"] / "run.log").mkdir(parents=True)
     _published_fixtures(root, fx)

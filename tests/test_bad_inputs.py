@@ -37,8 +37,13 @@ SUBSET = [
     ("c15", "qin000170.csv"), ("c17", "z looks scaled"), ("c18", "--resume"),
     ("c19", "summary.json"), ("c21", "--against"), ("c23", "--plot"), ("c25", "--steps-per-cycle"),
     ("a4", "--out"), ("a5", "--out"), ("a6", "--overwrite"), ("a7", "summary.json"),
+    # issue 21
+    ("u1", "start:stop:count"), ("u2", "repeated"), ("u3", "--gam"), ("u4", "--out is empty"),
+    ("u5", "--overwrite"), ("u6", "--resume"), ("u7", "sweep.json"), ("u8", "--Wo"),
+    ("u9", "being written by process"), ("u10", "being written by process"),
+    ("u11", "being written by process"), ("u12", "beta"), ("u15", "--Wo"),
 ]
-THROUGH_THE_COMMAND = ["g1", "n4", "o4", "c9", "a4"]
+THROUGH_THE_COMMAND = ["g1", "n4", "o4", "c9", "a4", "u10", "u12"]
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ from alefsi.config.numerics import Numerics
 from alefsi.config.presets import PRESETS, preset
 from alefsi.errors import CLIError
 from alefsi.pipeline.methods import METHODS
-from alefsi.pipeline.sweep import SWEEP_INPUT, read_inputs, sweep
+from alefsi.pipeline.sweep import SWEEP_INPUT, count_rows, read_inputs, sweep
 
 from .inputs import RANGE_HELP, finite_positive, jobs_count, open_unit, output_dir, parse_range
 
@@ -94,7 +94,7 @@ def _cmd_sweep(args):
         rows = sweep(**kw, log=(lambda m: None) if args.quiet else print, jobs=args.jobs,
                      resume=args.resume is not None, overwrite=args.overwrite)
     except KeyboardInterrupt:
-        done = _count_rows(out)
+        done = count_rows(out) or 0
         print(f"alefsi: sweep interrupted: {done} of {n} cases are in {out}/sweep.csv; continue "
               f"with `alefsi sweep --resume {out}`", file=sys.stderr)
         return 130
@@ -107,8 +107,3 @@ def _cmd_sweep(args):
     return 0
 
 
-def _count_rows(out) -> int:
-    try:
-        return max(0, len((Path(out) / "sweep.csv").read_text().splitlines()) - 1)
-    except OSError:
-        return 0

@@ -37,7 +37,7 @@ from alefsi.output.rundir import json_default, write_bytes_atomic, write_json_at
 
 from . import executors, methods
 
-__all__ = ["sweep", "write", "read_inputs", "COLUMNS", "NUMERIC_COLUMNS", "SWEEP_INPUT"]
+__all__ = ["sweep", "write", "read_inputs", "count_rows", "COLUMNS", "NUMERIC_COLUMNS", "SWEEP_INPUT"]
 
 NUMERIC_COLUMNS = ("Wo", "gamma", "beta", "eps", "cells", "wall_s", "rmse_P0", "rmse_P1",
                    "max_P1_sim", "max_P1_theory", "Q1_sim", "Q1_theory")
@@ -191,14 +191,23 @@ def _prepare(out: Path, inputs: dict, grid, resume: bool, overwrite: bool) -> di
             raise InputError(f"{out}: resume=True with other inputs than its {SWEEP_INPUT}")
         return _done_rows(out, grid)
     if has and not overwrite:
-        n = len(_done_rows(out, grid)) if (out / SWEEP_INPUT).exists() else None
-        what = f" ({n} of {len(grid)} cases done)" if n is not None else ""
+        n = count_rows(out)
+        what = f" ({n} cases done)" if n is not None else ""
         raise RunExistsError(f"{out} holds a sweep{what}: continue it with `alefsi sweep --resume "
                              f"{out}`, choose another --out, or give --overwrite to replace it")
     for name in ("sweep.csv", "sweep_profiles.npz", "sweep_map.png", "sweep_map.pdf"):
         (out / name).unlink(missing_ok=True)
     write_json_atomic(out / SWEEP_INPUT, {**inputs, "provenance": provenance()})
     return {}
+
+
+def count_rows(out: Path):
+    """The rows of DIR/sweep.csv (None without one), read as lines: a message must not fail on a
+    damaged file."""
+    try:
+        return max(0, len((out / "sweep.csv").read_text().splitlines()) - 1)
+    except OSError:
+        return None
 
 
 def _groups(grid, todo, inputs) -> list:
