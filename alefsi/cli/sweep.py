@@ -8,6 +8,7 @@ from pathlib import Path
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import PRESETS, preset
 from alefsi.errors import CLIError
+from alefsi.pipeline.executors import ENGINES
 from alefsi.pipeline.methods import METHODS
 from alefsi.pipeline.sweep import SWEEP_INPUT, count_rows, read_inputs, sweep
 
@@ -43,6 +44,10 @@ def add_sweep_parser(sub):
                    help="replace the sweep in --out (never done without this flag)")
     p.add_argument("--jobs", type=int, default=1,
                    help="processes: the gamma values (one mesh each) are shared among them")
+    p.add_argument("--engine", choices=list(ENGINES), default="local",
+                   help="local (default: this process, or --jobs spawned processes) or mpi (under "
+                        "`mpiexec -n N`: rank 0 schedules, N-1 ranks compute, on one machine or across "
+                        "nodes; docs/cluster.md)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_sweep)
     return p
@@ -88,22 +93,31 @@ def _resumed(args) -> dict:
 def _cmd_sweep(args):
     kw = _resumed(args) if args.resume is not None else _new(args)
     jobs_count(args.jobs)
+    if args.engine == "mpi" and args.jobs > 1:
+        raise CLIError("--jobs is for --engine local: under --engine mpi the ranks of mpiexec -n N compute")
     out = kw["out"]
     n = len(kw["Wos"]) * len(dict.fromkeys(float(g) for g in kw["gammas"]))
     try:
         rows = sweep(**kw, log=(lambda m: None) if args.quiet else print, jobs=args.jobs,
-                     resume=args.resume is not None, overwrite=args.overwrite)
+                     resume=args.resume is not None, overwrite=args.overwrite, engine=args.engine)
     except KeyboardInterrupt:
         done = count_rows(out) or 0
         print(f"alefsi: sweep interrupted: {done} of {n} cases are in {out}/sweep.csv; continue "
               f"with `alefsi sweep --resume {out}`", file=sys.stderr)
         return 130
-    bad = [r for r in rows if r.get("validity") not in ("", "ok")]
+    if rows is None:                               # an MPI worker rank: rank 0 reports
+        return 0
+    failed = [r for r in rows if r.get("validity") == "failed"]
+    for r in failed:
+        print(f"alefsi: case Wo={r['Wo']:g} gamma={r['gamma']:g} failed: {r['validity_reasons']}",
+              file=sys.stderr)
+    bad = [r for r in rows if r.get("validity") not in ("", "ok", "failed")]
     if bad:
         print(f"alefsi: warning: {len(bad)} of {len(rows)} cases are outside the theory's range or "
               f"not converged (column 'validity' of {out}/sweep.csv; docs/validity.md)",
               file=sys.stderr)
-    print(f"sweep: {len(rows)} cases -> {out}/sweep.csv, {out}/sweep_map.png")
-    return 0
+    print(f"sweep: {len(rows)} cases -> {out}/sweep.csv, {out}/sweep_map.png"
+          + (f" ({len(failed)} failed: their rows say why)" if failed else ""))
+    return 1 if failed else 0
 
 

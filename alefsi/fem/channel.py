@@ -80,11 +80,12 @@ class BoundaryConditions:
 
 
 class ChannelProblem:
-    """Mesh, markers, spaces, boundary conditions and sampling of one case (module docstring)."""
+    """Mesh, markers, spaces, boundary conditions and sampling of one case (module docstring), on
+    the communicator `comm` (default every rank of the job; MPI.comm_self for a case of its own)."""
 
-    def __init__(self, case, numerics, cm=None):
+    def __init__(self, case, numerics, cm=None, comm=None):
         self.case, self.num = case, numerics
-        self.cm = build_mesh(case, numerics) if cm is None else cm
+        self.cm = build_mesh(case, numerics, comm) if cm is None else cm
         self.par = Par(self.cm.mesh.mpi_comm())
         self.tol = 1e-8 * (case.h0 + case.b0)       # vertex tolerance of the sub-domains
 
@@ -113,12 +114,14 @@ class ChannelProblem:
     def solid_interior(self):
         """Solid vertices off the interface (y > h0)."""
         import dolfin
-        return dolfin.CompiledSubDomain("x[1] > h0 + tol", h0=self.case.h0, tol=self.tol)
+        return dolfin.CompiledSubDomain("x[1] > h0 + tol", h0=self.case.h0, tol=self.tol,
+                                        mpi_comm=self.cm.mesh.mpi_comm())   # its JIT is collective
 
     def solid_closure(self):
         """Solid vertices, interface included (y >= h0)."""
         import dolfin
-        return dolfin.CompiledSubDomain("x[1] > h0 - tol", h0=self.case.h0, tol=self.tol)
+        return dolfin.CompiledSubDomain("x[1] > h0 - tol", h0=self.case.h0, tol=self.tol,
+                                        mpi_comm=self.cm.mesh.mpi_comm())
 
     # ------------------------------------------------------------------ boundary conditions
     def conditions(self, layout: Layout, p_in, us_target=None) -> BoundaryConditions:

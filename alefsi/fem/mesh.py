@@ -36,12 +36,12 @@ class ChannelMesh:
     kind: str
 
 
-def _structured(case, numerics):
+def _structured(case, numerics, comm):
     import dolfin
     nz, nyf, nys = numerics.nz, numerics.ny_fluid, numerics.ny_solid
     ny = nyf + nys
-    mesh = dolfin.RectangleMesh(dolfin.Point(0.0, 0.0), dolfin.Point(case.length, float(ny)), nz, ny,
-                                "right")
+    mesh = dolfin.RectangleMesh(comm, dolfin.Point(0.0, 0.0), dolfin.Point(case.length, float(ny)), nz,
+                                ny, "right")
     xy = mesh.coordinates()
     eta = xy[:, 1]                      # row index as a float, 0..ny
     yf = grade(np.clip(eta / nyf, 0.0, 1.0), numerics.grade_y) * case.h0
@@ -89,13 +89,13 @@ def generate_mshr(l, h0, b0, unit, resolution):
     return mesh
 
 
-def _mshr(case, numerics):
-    """The mshr mesh; under MPI generated once by a serial process, written to XDMF (a cache keyed
-    by the geometry) and read back distributed (mshr cannot distribute a mesh with subdomains)."""
+def _mshr(case, numerics, comm):
+    """The mshr mesh; in an MPI job generated once by a serial process, written to XDMF (a cache
+    keyed by the geometry; written atomically, so ranks of independent cases may share it) and read
+    back on `comm` (mshr cannot distribute a mesh with subdomains, nor run inside an MPI job)."""
     import dolfin
     geom = (*mshr_geometry(case, numerics), numerics.resolution)
-    comm = dolfin.MPI.comm_world
-    if dolfin.MPI.size(comm) == 1:
+    if dolfin.MPI.size(dolfin.MPI.comm_world) == 1:
         return generate_mshr(*geom)
     path = _mshr_cache(geom)
     if dolfin.MPI.rank(comm) == 0 and not path.exists():
@@ -149,10 +149,14 @@ def _write_mshr(path, l, h0, b0, unit, resolution) -> None:
     os.replace(str(tmp) + ".xdmf", path)
 
 
-def build_mesh(case, numerics) -> ChannelMesh:
-    """Mesh of the reference domain with cell and facet markers (raises if not conforming at y=h0)."""
+def build_mesh(case, numerics, comm=None) -> ChannelMesh:
+    """Mesh of the reference domain with cell and facet markers (raises if not conforming at y=h0);
+    on `comm` (default: MPI.comm_world, every rank of the job; MPI.comm_self: this rank alone, a case
+    among independent ones)."""
     import dolfin
-    mesh = _structured(case, numerics) if numerics.mesh == "structured" else _mshr(case, numerics)
+    comm = dolfin.MPI.comm_world if comm is None else comm
+    mesh = _structured(case, numerics, comm) if numerics.mesh == "structured" else \
+        _mshr(case, numerics, comm)
     par = Par(mesh.mpi_comm())                  # under MPI a rank may hold no facet of a boundary
     h0, b0, l = case.h0, case.b0, case.length
     tol = 1e-8 * max(l, h0 + b0)

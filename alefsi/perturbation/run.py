@@ -27,7 +27,7 @@ NOTE = ("order-beta solution: first harmonic and cycle mean (no second harmonic)
 
 def simulate_perturbation(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,
                           compare: bool = True, solver: PerturbationSolver = None,
-                          theory: str = "paper", overwrite: bool = False):
+                          theory: str = "paper", overwrite: bool = False, comm=None):
     """One case by the perturbation method -> alefsi.output.results.RunResult (module docstring).
     `solver`: a PerturbationSolver of the same mesh to reuse (sweeps); out: the run folder (None
     writes nothing; a finished run there is replaced only with overwrite=True)."""
@@ -37,7 +37,7 @@ def simulate_perturbation(case: Case, numerics: Numerics = None, out=None, quiet
     writer = RunWriter(out, case, num, "perturbation", quiet=quiet, compare=compare, theory=theory)
     try:
         writer.start()
-        return _run(case, num, solver, writer)
+        return _run(case, num, solver, writer, comm)
     except BaseException as exc:
         writer.fail(exc)
         raise
@@ -79,10 +79,10 @@ def _snapshot(solver: PerturbationSolver, pert: Perturbation, t) -> dict:
     return snap
 
 
-def _run(case, num, solver, writer):
+def _run(case, num, solver, writer, comm=None):
     t0 = time.perf_counter()
     if solver is None:
-        solver = PerturbationSolver(case, num)
+        solver = PerturbationSolver(case, num, comm=comm)
     else:
         solver.set_case(case)
     t_setup = time.perf_counter() - t0

@@ -100,14 +100,16 @@ class PerturbationSolver:
     """Mesh, space, forms, conditions and the two linear solves of one mesh; `set_case` changes the
     material constants and the load without recompiling (a sweep over Wo at fixed gamma and eps)."""
 
-    def __init__(self, case: Case, numerics: Numerics, channel: ChannelProblem = None):
+    def __init__(self, case: Case, numerics: Numerics, channel: ChannelProblem = None, comm=None):
         import dolfin
-        if dolfin.MPI.size(dolfin.MPI.comm_world) > 1:
-            raise InputError("the perturbation method is serial: run it without mpirun")
+        comm = dolfin.MPI.comm_world if comm is None else comm
+        if dolfin.MPI.size(comm) > 1:
+            raise InputError("the perturbation method is serial: run it without mpirun, or many "
+                             "cases at once with `mpiexec -n N alefsi sweep --engine mpi`")
         dolfin.set_log_level(dolfin.LogLevel.WARNING)
         self.num = numerics
         self.fcp = {"quadrature_degree": numerics.quadrature_degree, "optimize": True}
-        self.channel = ChannelProblem(case, numerics) if channel is None else channel
+        self.channel = ChannelProblem(case, numerics, comm=comm) if channel is None else channel
         self.cm, self.par = self.channel.cm, self.channel.par
         self.M, self.layout = self.channel.monolithic()
         self.w, self.wdot = dolfin.Function(self.M), dolfin.Function(self.M)
@@ -226,7 +228,8 @@ class PerturbationSolver:
         if not hasattr(self, "_tensors"):
             # assembled into the same two matrices every time: a matrix read by getValuesCSR is
             # never freed (petsc4py 3.18), so fresh ones grew a sweep by ~11 MB each
-            self._tensors = (dolfin.PETScMatrix(), dolfin.PETScMatrix())
+            comm = self.cm.mesh.mpi_comm()     # PETSc's default is the whole job (a collective)
+            self._tensors = (dolfin.PETScMatrix(comm), dolfin.PETScMatrix(comm))
         A = _csr(dolfin.assemble(self.A_form, tensor=self._tensors[0]))
         B = _csr(dolfin.assemble(self.B_form, tensor=self._tensors[1]))
         b = self._residual(np.zeros(n), np.zeros(n), self.case.p0)

@@ -1,10 +1,15 @@
-"""Where the cases of a sweep run: in this process, or on a pool of spawned processes (`--jobs N`).
+"""Where the cases of a sweep run: in this process, on a pool of spawned processes (`--jobs N`), or
+on the ranks of an MPI job (`mpiexec -n N ... --engine mpi`: rank 0 schedules, N - 1 ranks compute,
+on a cluster across nodes).
 
 A sweep is split into groups, one per mesh (a gamma at the sweep's eps rule): a group runs in one
 process, which builds its solver once and reuses it for the group's cases.  An executor runs the
 groups and hands every finished row to `on_row(index, row)` in the calling process as it arrives
-(rows of one group in order; groups in any order).  dolfin initialises MPI on import, so a pool never
-forks after that: its processes are spawned.
+(local and pool: row by row; MPI: a group's rows when it is done; groups in any order).  dolfin
+initialises MPI on import, so a pool never forks after that: its processes are spawned.  Under MPI
+every dolfin object of a case lives on the computing rank's MPI.comm_self (the group's spec says
+comm="self"), and the engine is mpi4py.futures (MPICommExecutor), part of mpi4py: no service of our
+own.
 """
 from __future__ import annotations
 
@@ -12,7 +17,11 @@ import multiprocessing as mp
 import queue as _queue
 from concurrent.futures import ProcessPoolExecutor
 
-__all__ = ["run_local", "run_pool"]
+from alefsi.errors import InputError
+
+__all__ = ["run_local", "run_pool", "run_mpi", "mpi_root", "ENGINES"]
+
+ENGINES = ("local", "mpi")
 
 
 def run_local(groups, work, on_row) -> None:
@@ -53,4 +62,43 @@ def run_pool(groups, work, on_row, jobs: int) -> None:
                     raise RuntimeError(f"sweep workers ended after {got} of {expected} cases")
                 continue
             got += 1
+            on_row(index, row)
+
+
+def _collect(work, group) -> list:
+    """A group on an MPI worker rank: its rows, returned together."""
+    rows = []
+    work(group, lambda index, row: rows.append((index, row)))
+    return rows
+
+
+def mpi_root(body):
+    """Run `body(pool)` on rank 0 of MPI.COMM_WORLD with the job's other ranks as workers
+    (mpi4py.futures.MPICommExecutor); the workers serve tasks until rank 0 is done and then return
+    None (rank 0 returns body's value).  Every rank of the job must call it."""
+    import dolfin
+    from mpi4py import MPI
+    from mpi4py.futures import MPICommExecutor
+    comm = MPI.COMM_WORLD
+    if comm.Get_size() < 2:
+        raise InputError("--engine mpi needs at least 2 MPI ranks (1 schedules, the others compute): "
+                         "start it with mpiexec -n N")
+    # PETSc's initialisation is collective over the whole job: every rank now, before a worker's
+    # first PETSc object would wait for the others forever; so is petsc4py's clean-up at exit,
+    # which runs only where petsc4py was imported: every rank imports it
+    dolfin.cpp.common.SubSystemsManager.init_petsc()
+    from petsc4py import PETSc  # noqa: F401
+    with MPICommExecutor(comm, root=0) as pool:
+        if pool is None:
+            return None
+        return body(pool)
+
+
+def run_mpi(groups, work, on_row, pool) -> None:
+    """The groups on an MPICommExecutor `pool` (see mpi_root); a group's rows reach on_row when the
+    group is done, groups in the order they finish."""
+    from concurrent.futures import as_completed
+    futs = [pool.submit(_collect, work, g) for g in groups]
+    for f in as_completed(futs):
+        for index, row in f.result():
             on_row(index, row)

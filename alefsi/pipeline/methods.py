@@ -34,7 +34,7 @@ def run(method: str, case, numerics, **kw):
     return entry(method)(case, numerics, **kw)
 
 
-def reusable(method: str, case, numerics, previous=None):
+def reusable(method: str, case, numerics, previous=None, comm=None):
     """A solver of `method` that later cases on the same mesh reuse (its compiled forms, spaces and
     sampling operators): `previous` when it has the mesh of `case`, else a new one; None for the time
     domain (a run builds its own)."""
@@ -42,5 +42,5 @@ def reusable(method: str, case, numerics, previous=None):
         from alefsi.perturbation.solver import PerturbationSolver
         if previous is not None and previous.same_mesh(case):
             return previous
-        return PerturbationSolver(case, numerics)
+        return PerturbationSolver(case, numerics, comm=comm)
     return None

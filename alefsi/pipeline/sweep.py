@@ -71,19 +71,40 @@ def _row(case, result, wall, cells) -> dict:
             "Z_profile": np.asarray(result.Z, dtype=float), "P1_profile": np.asarray(result.P1_sim, dtype=float)}
 
 
+def _failed_row(Wo, gamma, spec, num, exc) -> dict:
+    """The row of a case that failed: NaN numbers, validity "failed" and the reason."""
+    row = {k: float("nan") for k in NUMERIC_COLUMNS}
+    row.update(Wo=float(Wo), gamma=float(gamma), beta=spec["beta"], validity="failed",
+               validity_reasons=f"{type(exc).__name__}: {exc}"[:500],
+               Z_profile=np.linspace(0.0, 1.0, num.n_stations),
+               P1_profile=np.full(num.n_stations, np.nan))
+    return row
+
+
 def run_group(group: Group, on_row) -> None:
     """The cases of one mesh in this process (a frequency-domain method builds one solver and
-    reuses it); on_row(index, row) after each.  A top-level function: pool workers run it."""
+    reuses it); on_row(index, row) after each.  A case that fails gives a row that says so and the
+    others go on.  A top-level function: pool and MPI workers run it (spec["comm"] == "self": every
+    dolfin object on this rank's MPI.comm_self)."""
     sp = group.spec
     num = Numerics.from_dict(sp["numerics"])
+    comm = None
+    if sp.get("comm") == "self":
+        import dolfin
+        comm = dolfin.MPI.comm_self
     solver = None
     for index, Wo, g in group.cases:
-        case = _case(Wo, g, sp["beta"], sp["eps"], sp["control"])
         t = time.perf_counter()
-        solver = methods.reusable(sp["method"], case, num, solver)
-        kw = {"solver": solver} if solver is not None else {}
-        result = methods.run(sp["method"], case, num, quiet=True, **kw)
-        on_row(index, _row(case, result, time.perf_counter() - t, result.summary["mesh"]["cells"]))
+        try:
+            case = _case(Wo, g, sp["beta"], sp["eps"], sp["control"])
+            solver = methods.reusable(sp["method"], case, num, solver, comm=comm)
+            kw = {"solver": solver} if solver is not None else {}
+            result = methods.run(sp["method"], case, num, quiet=True, comm=comm, **kw)
+            row = _row(case, result, time.perf_counter() - t, result.summary["mesh"]["cells"])
+        except Exception as exc:                 # this case only: the others go on
+            solver = None                        # its state may be spoiled
+            row = _failed_row(Wo, g, sp, num, exc)
+        on_row(index, row)
 
 
 def _progress(k, n, row, t0) -> str:
@@ -153,12 +174,23 @@ def _done_rows(folder, grid) -> dict:
 
 def sweep(Wos, gammas, *, method="perturbation", numerics=None, beta=0.0034, eps=None, out=None,
           log=print, control="pressure", jobs: int = 1, resume: bool = False,
-          overwrite: bool = False) -> list:
+          overwrite: bool = False, engine: str = "local") -> list:
     """Every (Wo, gamma) of the grid, gamma outer and Wo inner; rows as dicts (COLUMNS + the profile
     arrays Z_profile, P1_profile).  log(msg) receives one progress line per case (count, percentage,
     elapsed, estimated time left).  jobs > 1: the gamma values (one mesh each) are shared among
-    `jobs` processes; the rows are the serial sweep's, in its order.  out: the sweep folder (module
-    docstring; resume / overwrite)."""
+    `jobs` processes; the rows are the serial sweep's, in its order.  engine="mpi": under mpiexec,
+    rank 0 schedules the meshes' groups on the other ranks (every rank calls sweep; the workers get
+    None).  out: the sweep folder (module docstring; resume / overwrite)."""
+    if engine == "mpi":
+        return executors.mpi_root(lambda pool: _sweep(Wos, gammas, method, numerics, beta, eps, out,
+                                                       log, control, jobs, resume, overwrite, pool))
+    if engine != "local":
+        raise InputError(f"engine must be one of {executors.ENGINES} (got {engine!r})")
+    return _sweep(Wos, gammas, method, numerics, beta, eps, out, log, control, jobs, resume, overwrite)
+
+
+def _sweep(Wos, gammas, method, numerics, beta, eps, out, log, control, jobs, resume, overwrite,
+           pool=None) -> list:
     num = preset("fast") if numerics is None else numerics
     if method not in methods.METHODS:
         raise InputError(f"method must be one of {sorted(methods.METHODS)} (got {method!r})")
@@ -169,14 +201,14 @@ def sweep(Wos, gammas, *, method="perturbation", numerics=None, beta=0.0034, eps
         raise InputError("the sweep's grid repeats a (Wo, gamma) case: give each value once")
     inputs = _inputs(Wos, gammas, method, num, beta, eps, control)
     if out is None:
-        return _compute(grid, inputs, {}, None, jobs, log)
+        return _compute(grid, inputs, {}, None, jobs, log, pool)
     out = Path(out)
     with FolderLock(out, "sweep folder"):
         done = _prepare(out, inputs, grid, resume, overwrite)
         if done:
             log(f"[sweep] {len(done)} of {len(grid)} cases done before; computing the other "
                 f"{len(grid) - len(done)}")
-        rows = _compute(grid, inputs, done, out, jobs, log)
+        rows = _compute(grid, inputs, done, out, jobs, log, pool)
         write(rows, out)
     return rows
 
@@ -210,15 +242,16 @@ def count_rows(out: Path):
         return None
 
 
-def _groups(grid, todo, inputs) -> list:
+def _groups(grid, todo, inputs, comm=None) -> list:
     spec = {k: inputs[k] for k in ("method", "numerics", "beta", "eps", "control")}
+    spec["comm"] = comm
     by_gamma = {}
     for i in todo:
         by_gamma.setdefault(grid[i][1], []).append((i, *grid[i]))
     return [Group(cases=c, spec=spec) for c in by_gamma.values()]
 
 
-def _compute(grid, inputs, done: dict, out, jobs: int, log) -> list:
+def _compute(grid, inputs, done: dict, out, jobs: int, log, pool=None) -> list:
     """The missing rows (one group per mesh), the partial files rewritten as they arrive; on an
     interruption (Ctrl-C, a failure) the finished rows are written before the error goes on."""
     rows = dict(done)
@@ -234,9 +267,11 @@ def _compute(grid, inputs, done: dict, out, jobs: int, log) -> list:
             _write_rows([rows[i] for i in sorted(rows)], out)
             last[0] = time.monotonic()
 
-    groups = _groups(grid, todo, inputs)
+    groups = _groups(grid, todo, inputs, comm="self" if pool is not None else None)
     try:
-        if jobs > 1 and len(groups) > 1:
+        if pool is not None:
+            executors.run_mpi(groups, run_group, on_row, pool)
+        elif jobs > 1 and len(groups) > 1:
             executors.run_pool(groups, run_group, on_row, jobs)
         else:
             executors.run_local(groups, run_group, on_row)

@@ -48,7 +48,7 @@ __all__ = ["simulate", "resume"]
 
 def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,
              compare: bool = True, resume: bool = False, overwrite: bool = False,
-             theory: str = "paper") -> RunResult:
+             theory: str = "paper", comm=None) -> RunResult:
     """Run the ALE-FSI model for `case` with `numerics` (default: preset 'fast', as the CLI).
 
     out: run directory (run.json, summary.json, series.npz, snapshot_T0.npz, run.log, checkpoint.npz
@@ -59,6 +59,8 @@ def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = Fals
          its run.json; `alefsi.resume(out)` reads them for you).
     overwrite: a new run into a folder holding a finished run or a resumable checkpoint raises
          RunExistsError unless overwrite=True (then their files are removed first).
+    comm: the MPI communicator of the run (default every rank of the job; MPI.comm_self: a case of
+         its own among independent ones, alefsi.pipeline.executors).
     Any failure of the run is also written to out/run.log (with the traceback of an unexpected one)."""
     import dolfin
     if not isinstance(case, Case):
@@ -72,14 +74,15 @@ def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = Fals
         raise InputError("flow-rate control is solved by the frequency-domain methods only (--method "
                          "perturbation); the time-domain model imposes the inlet pressure")
     dolfin.set_log_level(dolfin.LogLevel.WARNING)
-    check_mpi(num, dolfin.MPI.size(dolfin.MPI.comm_world), resume)
-    root = dolfin.MPI.rank(dolfin.MPI.comm_world) == 0
+    comm = dolfin.MPI.comm_world if comm is None else comm
+    check_mpi(num, dolfin.MPI.size(comm), resume)
+    root = dolfin.MPI.rank(comm) == 0
     # under MPI only rank 0 writes and prints; all ranks compute the same reduced outputs
     if out is not None and root and not resume:
         refuse_to_overwrite(out, overwrite)
     writer = RunWriter(out, case, num, "time", quiet=quiet, root=root, compare=compare, theory=theory)
     try:
-        return TimeDomainRun(case, num, writer, resume).run()
+        return TimeDomainRun(case, num, writer, resume, comm).run()
     except BaseException as exc:
         writer.fail(exc)
         raise
@@ -146,11 +149,11 @@ class TimeDomainRun:
     """One time-domain run, set up completely by the constructor (solver, sampler, series, the
     initial or resumed state), then `run()`: the loop and the outputs."""
 
-    def __init__(self, case: Case, num: Numerics, writer: RunWriter, resume: bool):
+    def __init__(self, case: Case, num: Numerics, writer: RunWriter, resume: bool, comm=None):
         self.case, self.num, self.writer = case, num, writer
         self.t_start = time.time()
         writer.start(resume)                        # checks, the lock, run.log, warnings, run.json
-        self.solver = solver = FSISolver(case, num)
+        self.solver = solver = FSISolver(case, num, comm=comm)
         self.sampler = solver.channel.sampler(solver.layout, num.n_stations)
         self.layout = None
         if num.write_published_layout:

@@ -57,7 +57,8 @@ class Newton:
             h = dolfin.DirichletBC(bc)
             h.homogenize()
             self.bcs_hom.append(h)
-        self.b = dolfin.PETScVector()
+        self.comm = u.function_space().mesh().mpi_comm()     # the run's (MPI.comm_self for a case
+        self.b = dolfin.PETScVector(self.comm)                # of its own: PETSc's default is world)
         # compiled once: dolfin.assemble(ufl_form) would re-wrap (and look up the JIT cache) per call
         self.F_form = dolfin.Form(F, form_compiler_parameters=self.fcp)
 
@@ -163,9 +164,9 @@ class ReusedLUNewton(Newton):
         # dolfin's convergence test (the published scripts'): relative to the first residual of the
         # solve taken BEFORE the Dirichlet values are set (their rows hold x - g, weighted)
         self.mismatch_weights = list(mismatch_weights) if mismatch_weights is not None else None
-        self.A = dolfin.PETScMatrix()
-        self.du = dolfin.PETScVector()
-        self.lu = dolfin.PETScLUSolver(u.function_space().mesh().mpi_comm(), lu_method)
+        self.A = dolfin.PETScMatrix(self.comm)
+        self.du = dolfin.PETScVector(self.comm)
+        self.lu = dolfin.PETScLUSolver(self.comm, lu_method)
         self.fresh = False          # factors exist
         self.factorizations = 0
         self.n_iterations = 0

@@ -40,11 +40,11 @@ def _newton_step(newton, what: str, n: int, t: float, history, **kw) -> int:
 class FSISolver:
     """Spaces, time levels, forms, boundary conditions and Newton solvers of one case."""
 
-    def __init__(self, case: Case, numerics: Numerics, channel: ChannelProblem = None):
+    def __init__(self, case: Case, numerics: Numerics, channel: ChannelProblem = None, comm=None):
         import dolfin
         self.case, self.num = case, numerics
         self.fcp = {"quadrature_degree": numerics.quadrature_degree, "optimize": True}
-        self.channel = ch = ChannelProblem(case, numerics) if channel is None else channel
+        self.channel = ch = ChannelProblem(case, numerics, comm=comm) if channel is None else channel
         self.cm, self.par = ch.cm, ch.par
         self.W, self.Vm, self.layout = ch.quasi_direct()
         self.levels = TimeLevels(self.W, self.Vm, self.cm.mesh, self.par)
