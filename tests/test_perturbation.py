@@ -141,6 +141,31 @@ def test_the_outlet_backflow_term_shifts_the_mean_outlet_pressure():
     assert on.summary["Q1_in_sim"] > 1.08 / 16
 
 
+def test_the_traction_end_layer_offsets_the_mean_pressure():
+    """Issue 21: the paper's traction end condition (symmetric viscous stress, zero shear traction on
+    inlet and outlet) is not satisfied by developed flow; its end layer changes the momentum flux
+    rho int v_z^2 dy, which offsets the mean pressure of the whole channel by ~ -0.0153 N,
+    N = (Wo^2/gamma)|Q0a|^2 (here 6.9: the estimate -0.105), leaving <Q1> alone.  Measured here
+    (nz = 80, 16 fluid rows, no backflow term): interior offset -0.103, rmse 0.106 with the traction
+    condition; rmse 0.0093 with --end-bc do-nothing (-p n + mu grad v n), whose natural condition
+    developed flow satisfies."""
+    from alefsi.config.validate import END_LAYER_K, dynamic_pressure_numbers
+    case = Case.from_dimensionless(1.0, 1e-3, beta=1e-3, eps_f=0.05, eps_s=0.05)
+    num = Numerics(mesh="structured", nz=80, ny_fluid=16, ny_solid=4, n_stations=41, backflow=False)
+    assert -END_LAYER_K * max(dynamic_pressure_numbers(case.groups)) == pytest.approx(-0.105, abs=0.002)
+    out = {}
+    for end in ("traction", "do-nothing"):
+        r = simulate_perturbation(case, num.with_(end_bc=end), quiet=True)
+        D = r.P1_sim - np.asarray(r.summary["rmse"]["theory"]["P1"])
+        out[end] = (float(np.mean(D[10:31])), r.summary["rmse"]["rmse_P1"], r.summary["Q1_in_sim"],
+                    r.summary["validity"])
+    tr, dn = out["traction"], out["do-nothing"]
+    assert -0.13 < tr[0] < -0.08 and tr[1] > 0.08
+    assert tr[3]["verdict"] == "outside" and "end_layer" in tr[3]["codes"]
+    assert abs(dn[0]) < 0.015 and dn[1] < 0.015 and "end_layer" not in dn[3]["codes"]
+    assert tr[2] == pytest.approx(dn[2], rel=0.01)                 # the mean flux is not the effect
+
+
 def test_flow_rate_control_against_appendix_b():
     """Flow control (Appendix B): the inlet pressure is the unknown that gives the inlet flow rate
     q0 cos T and a zero mean flux; the FEM follows the theory's flow-control P0a (eq:

@@ -29,7 +29,7 @@ TOL = 1e-4
 # solid target, no published layout; mshr_units only acts on mshr meshes).
 ADDED_LATER = {"checkpoint_every", "max_retries", "grade_z", "grade_y", "mshr_units", "mesh_bc",
                "mesh_predictor", "coupling_test", "newton_atol_si", "solid_target",
-               "write_published_layout", "backflow"}
+               "write_published_layout", "backflow", "end_bc"}
 
 
 def test_tiny_run_matches_archived_bundle(tmp_path):

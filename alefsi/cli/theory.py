@@ -118,7 +118,7 @@ def _theory_warnings(args, Wo, gamma, theta, vartheta, n_stations=None):
 
 def _device_warnings(pc) -> None:
     """The model's range for a device (alefsi.config.validate.model_checks), on stderr."""
-    for c in model_checks(pc.dimensionless(), backflow=False):      # the FEM's outlet term: not here
+    for c in model_checks(pc.dimensionless(), backflow=False, end_bc=None):   # the theory alone
         print(f"alefsi: warning: {c.message}", file=sys.stderr)
 
 

@@ -185,6 +185,10 @@ class Numerics:
     backflow: bool = _f(True, "bool", "the outlet backflow stabilisation of eq:weak fluid (the "
                         "paper's); without it the FEM's mean outlet pressure loses an O(rho <v^2>) "
                         "term the theory does not have (docs/perturbation.md)")
+    end_bc: str = _f("traction", "choice", "natural condition on inlet and outlet: traction (the "
+                     "paper's, symmetric viscous stress: its end layer shifts <P>/beta by ~ -0.0153 "
+                     "(Wo^2/gamma)|Q0a|^2) or do-nothing (-p n + mu grad v n, which developed flow "
+                     "satisfies; docs/validity.md)", choices=("traction", "do-nothing"))
 
     def __post_init__(self):
         for f in fields(self):

@@ -26,7 +26,7 @@ import numpy as np
 
 import theory
 
-__all__ = ["Check", "verdict", "model_checks", "resolution_checks", "pre_run_checks",
+__all__ = ["Check", "verdict", "model_checks", "theory_P1_max", "dynamic_pressure_numbers", "resolution_checks", "pre_run_checks",
            "resolution_warnings", "theory_range_warnings", "SEVERITIES",
            "BETA_MAX_THEORY", "MIN_CELLS_STOKES", "MIN_CELLS_WAVE", "MIN_STEPS_PER_CYCLE",
            "EPS_WO2_MAX", "MIN_STATIONS_WAVE"]
@@ -41,8 +41,12 @@ MIN_STATIONS_WAVE = 4.0
 # the model's range (docs/validity.md: every threshold with the measurements behind it)
 BETA_CLOSED = 1.0            # beta = C_W p0/h0 >= 1: the foundation model closes the channel
 EPS_WO2_OUTSIDE = 1.0        # stress grid: rmse(<P>/beta) 0.07-0.5 beyond eps_f Wo^2 = 1
-C_BACKFLOW = 0.002           # rms of the outlet backflow term's part of <P>/beta ~ C Wo^2/gamma
-BACKFLOW_CAUTION, BACKFLOW_OUTSIDE = 0.1, 0.5      # that part / max|<P1>| of the theory
+# the mean pressures the model's end conditions make, in <P>/beta, against the theory's max|<P1>|;
+# N = (Wo^2/gamma)|Q0a|^2: the primary flow's dynamic pressure rho q^2/h0^2 in units of beta p_c
+END_LAYER_K = 0.0153         # traction end layer: -K N (Taylor-Hood Stokes end problem: 0.01520-0.01525)
+BACKFLOW_K = 0.36            # outlet backflow term: a mean outlet pressure -K N_out (measured 0.32-0.38)
+SUPG_K = 0.8 / 144           # P1 SUPG without its viscous residual: -K (Wo^2/gamma)(dy/h0)^2 max|P0a'|^2
+TERM_CAUTION, TERM_OUTSIDE = 0.1, 0.5                # |estimate| / max|<P1>|
 SLENDER_CAUTION, SLENDER_OUTSIDE = 0.05, 0.1       # eps_f = h0/l, eps_s = b0/l
 NU_CAUTION, NU_OUTSIDE = 0.47, 0.49                # the foundation model's U_Z ~ 1/(1 - 2 nu)
 
@@ -64,11 +68,39 @@ def verdict(checks) -> dict:
             "checks": [asdict(c) for c in checks]}
 
 
-def model_checks(d, backflow: bool = True, P1_max: float = None) -> list:
+def theory_P1_max(d) -> float:
+    """max |<P1>| of the theory for the groups d: the scale of the streaming signal."""
+    return float(np.max(np.abs(theory.streaming(d.Wo, d.gamma, d.theta, d.vartheta, control=d.control,
+                                                nz=101).P1)))
+
+
+def dynamic_pressure_numbers(d) -> tuple:
+    """(N_in, N_out) = (Wo^2/gamma) |Q0a|^2 at Z = 0 and Z = 1: the primary flow's dynamic pressure
+    rho q^2/h0^2 at the ends in units of beta p_c (rho v_c^2/(beta p_c) = Wo^2/gamma)."""
+    pr = theory.primary_profile(d.Wo, d.gamma, d.theta, d.vartheta, d.control)
+    f0 = complex(np.asarray(pr.f0))
+    q = np.abs(-f0 * np.asarray(pr.dP(np.array([0.0, 1.0]))).ravel())     # Q0a = -f0 P0a'
+    w2g = d.Wo ** 2 / d.gamma
+    return float(w2g * q[0] ** 2), float(w2g * q[1] ** 2)
+
+
+def _term_check(code, estimate, P1_max, text, fix) -> list:
+    """A term of the model the theory lacks, estimated in <P>/beta: caution above TERM_CAUTION of
+    the theory's max|<P1>|, outside above TERM_OUTSIDE."""
+    r = abs(estimate) / max(P1_max, 1e-300)
+    if r <= TERM_CAUTION:
+        return []
+    sev = "outside" if r > TERM_OUTSIDE else "caution"
+    return [Check(code, sev, f"{text}: {100 * r:.0f} % of the theory's max |<P1>| = {P1_max:.3g}, "
+                             f"so the comparison with the theory is "
+                             f"{'meaningless' if sev == 'outside' else 'affected'}; {fix}")]
+
+
+def model_checks(d, backflow: bool = True, P1_max: float = None, end_bc: str = "traction") -> list:
     """Where the model (the FEM and the lubrication theory it is compared with) leaves the range in
-    which the theory describes it, for the Dimensionless groups d (docs/validity.md).  backflow:
-    whether the FEM has the outlet backflow term; P1_max: max|<P1>| of the theory (computed when
-    None).  [Check], empty inside the range."""
+    which the theory describes it, for the Dimensionless groups d (docs/validity.md).  backflow,
+    end_bc: the FEM's outlet backflow term and end condition (None for the theory alone);
+    P1_max: max|<P1>| of the theory (computed when None).  [Check], empty inside the range."""
     out = []
     if d.beta >= BETA_CLOSED:
         out.append(Check("beta", "failed", f"beta = C_W p0/h0 = {d.beta:.3g} >= 1: the wall would "
@@ -84,16 +116,21 @@ def model_checks(d, backflow: bool = True, P1_max: float = None) -> list:
                          f"{EPS_WO2_MAX:g}: the lubrication theory assumes it small (the stress grid "
                          f"measured rmse(<P>/beta) 0.016 at 0.28, 0.059 at 0.56)"))
     if P1_max is None:
-        P1_max = float(np.max(np.abs(theory.streaming(d.Wo, d.gamma, d.theta, d.vartheta,
-                                                      control=d.control, nz=101).P1)))
-    share = C_BACKFLOW * d.Wo ** 2 / d.gamma / max(P1_max, 1e-12)
-    if backflow and share > BACKFLOW_CAUTION:
-        sev = "outside" if share > BACKFLOW_OUTSIDE else "caution"
-        out.append(Check("backflow", sev, f"Wo^2/gamma = {d.Wo ** 2 / d.gamma:.3g}: the outlet "
-                         f"backflow term adds a mean outlet pressure ~ rho <v^2> that the theory does "
-                         f"not have, estimated {C_BACKFLOW:g} Wo^2/gamma = {share * P1_max:.3g} in "
-                         f"<P>/beta ({100 * share:.0f} % of the theory's max |<P1>| = {P1_max:.3g}); "
-                         f"--no-backflow removes it"))
+        P1_max = theory_P1_max(d)
+    n_in, n_out = dynamic_pressure_numbers(d)
+    w2g = d.Wo ** 2 / d.gamma
+    terms = []
+    if end_bc == "traction":
+        terms.append(("end_layer", -END_LAYER_K * max(n_in, n_out), max(n_in, n_out),
+                      "the traction end condition's end layer (zero shear traction on inlet and outlet, "
+                      "which developed flow does not satisfy)", "--end-bc do-nothing removes it"))
+    if backflow:
+        terms.append(("backflow", -BACKFLOW_K * n_out, n_out,
+                      "the outlet backflow term's mean outlet pressure ~ rho <v^2>, which the theory "
+                      "does not have", "--no-backflow removes it"))
+    for code, est, n, what, fix in terms:
+        out += _term_check(code, est, P1_max, f"{what} shifts <P>/beta by ~{est:+.3g} (N = "
+                           f"(Wo^2/gamma)|Q0a|^2 = {n:.3g}, Wo^2/gamma = {w2g:.3g})", fix)
     for name, e, what in (("eps_f", d.eps_f, "h0/l"), ("eps_s", d.eps_s, "b0/l")):
         if e > SLENDER_CAUTION:
             sev = "outside" if e > SLENDER_OUTSIDE else "caution"
@@ -172,6 +209,13 @@ def resolution_checks(case, numerics) -> list:
         out.append(Check("resolution", "caution", f"axial pressure length l/|kappa| = {wave:.3g} h0 "
                          f"(|kappa| = {k:.3g}) is resolved by {wave / dz:.2g} cells (dz = {dz:.3g} h0; "
                          f"want >= {MIN_CELLS_WAVE:g}): increase --nz (mshr: --resolution)"))
+    pr = theory.primary_profile(g.Wo, g.gamma, g.theta, g.vartheta, g.control)
+    dP2 = float(np.max(np.abs(np.asarray(pr.dP(np.array([0.0, 1.0])))))) ** 2
+    est = -SUPG_K * g.Wo ** 2 / g.gamma * (dy / case.h0) ** 2 * dP2
+    out += _term_check("supg", est, theory_P1_max(g), f"the P1 SUPG/PSPG residual without its viscous "
+                       f"term shifts <P>/beta by ~{est:+.3g} (dy = {dy:.3g} h0, Wo^2/gamma = "
+                       f"{g.Wo ** 2 / g.gamma:.3g}; a bound: measured 29-43 % of it)",
+                       "a finer --ny-fluid reduces it (it falls as dy^2)")
     if numerics.steps_per_cycle < MIN_STEPS_PER_CYCLE:
         out.append(Check("resolution", "caution", f"--steps-per-cycle {numerics.steps_per_cycle} < "
                          f"{MIN_STEPS_PER_CYCLE}: the cycle is under-resolved in time"))
@@ -180,7 +224,8 @@ def resolution_checks(case, numerics) -> list:
 
 def pre_run_checks(case, numerics) -> list:
     """Every check a run can make before its mesh is built: the model's range and the resolution."""
-    return model_checks(case.groups, backflow=numerics.backflow) + resolution_checks(case, numerics)
+    return (model_checks(case.groups, backflow=numerics.backflow, end_bc=numerics.end_bc)
+            + resolution_checks(case, numerics))
 
 
 def resolution_warnings(case, numerics) -> list:

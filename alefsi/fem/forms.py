@@ -124,11 +124,17 @@ class Measures:
 
 # --------------------------------------------------------------------------- residual pieces
 def fluid_residual(kin: Kinematics, mat: Material, dm: Measures, v, p, dvdt, vhat, w, q, p_in,
-                   dt_stab) -> dict:
+                   dt_stab, end_bc: str = "traction") -> dict:
     """Named pieces of the fluid residual on the reference domain (eq:weak fluid + stabilisation).
 
     v, p: velocity and pressure; dvdt = dv/dt|_y, vhat = duhat/dt|_y (the mesh velocity); w, q the
-    test functions; p_in the inlet pressure; dt_stab the time step inside tau_M."""
+    test functions; p_in the inlet pressure; dt_stab the time step inside tau_M.
+    end_bc: "traction" (the paper's: sigma_f n_x = -p_in n_x at the inlet, 0 at the outlet, with the
+    symmetric viscous stress: its shear part forces mu (dv_z/dy + dv_y/dz) = 0 on the end faces,
+    which developed (Womersley) flow does not satisfy, so an end layer of ~0.1-0.2 h0 forms) or
+    "do-nothing" (the piece `end_transpose` = -mu (grad_x v)^T n_x . w on inlet and outlet: the
+    natural condition becomes -p n_x + mu grad_x v n_x = -p_in n_x, which developed flow satisfies;
+    docs/validity.md)."""
     rho_f, mu_f = mat.rho_f, mat.mu_f
     grad_x, div_x, I, det_dxdy = kin.grad_x, kin.div_x, kin.I, kin.det_dxdy
     v_adv = v - vhat                            # convective velocity relative to the mesh
@@ -154,8 +160,11 @@ def fluid_residual(kin: Kinematics, mat: Material, dm: Measures, v, p, dvdt, vha
     a_n_minus = 0.5 * (a_n - abs(a_n))
     backflow = -rho_f * a_n_minus * dot(v, w) * dm.ds_out
     inlet_traction = p_in * dot(nanson, w) * dm.ds_in
-    return {"galerkin": galerkin, "supg_pspg": supg_pspg, "lsic": lsic, "backflow": backflow,
-            "inlet_traction": inlet_traction}
+    pieces = {"galerkin": galerkin, "supg_pspg": supg_pspg, "lsic": lsic, "backflow": backflow,
+              "inlet_traction": inlet_traction}
+    if end_bc == "do-nothing":
+        pieces["end_transpose"] = -mu_f * dot(dot(grad_x(v).T, nanson), w) * (dm.ds_in + dm.ds_out)
+    return pieces
 
 
 def solid_residual(mat: Material, dm: Measures, u_s, dvdt, w):
@@ -174,8 +183,10 @@ def mesh_residual(dm: Measures, uhat, w_m):
 
 def fluid_sum(pieces: dict, backflow: bool = True):
     """The fluid residual: the sum of its named pieces (the outlet backflow term unless backflow is
-    False)."""
+    False; the end condition's transpose term when fluid_residual made one)."""
     R = pieces["galerkin"] + pieces["supg_pspg"] + pieces["lsic"]
     if backflow:
         R = R + pieces["backflow"]
+    if "end_transpose" in pieces:
+        R = R + pieces["end_transpose"]
     return R + pieces["inlet_traction"]

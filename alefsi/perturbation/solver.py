@@ -128,7 +128,8 @@ class PerturbationSolver:
         dvdt, _, vhat = ufl.split(self.wdot)
         w, q, w_m = dolfin.TestFunctions(self.M)
         dt_stab = dolfin.Constant(self.num.dt)
-        fl = fluid_residual(Kinematics(uhat), self.mat, dm, v, p, dvdt, vhat, w, q, self.p_in, dt_stab)
+        fl = fluid_residual(Kinematics(uhat), self.mat, dm, v, p, dvdt, vhat, w, q, self.p_in, dt_stab,
+                            end_bc=self.num.end_bc)
         fluid = fluid_sum(fl, self.num.backflow)
         solid, mesh = solid_residual(self.mat, dm, uhat, dvdt, w), mesh_residual(dm, uhat, w_m)
         R = fluid + solid + mesh

@@ -52,7 +52,8 @@ def time_domain_forms(cm, case, numerics, W, Vm, levels: dict, a, dt, p_in) -> F
     vhat = time_derivative(a, dt, uhat, uhat_n, uhat_nm1)   # mesh velocity dx/dt|_y
     u_s = solid_displacement(a, dt, v, uhat_n, uhat_nm1)     # v = du_s/dt|_X, same scheme
 
-    fluid = fluid_residual(Kinematics(uhat), mat, dm, v, p, dvdt, vhat, w, q, p_in, dt)
+    fluid = fluid_residual(Kinematics(uhat), mat, dm, v, p, dvdt, vhat, w, q, p_in, dt,
+                           end_bc=numerics.end_bc)
     R_fs = fluid_sum(fluid, numerics.backflow) + solid_residual(mat, dm, u_s, dvdt, w)
     R_mesh = mesh_residual(dm, uhat, dolfin.TestFunction(Vm))
     return FSIForms(R_fs=R_fs, J_fs=dolfin.derivative(R_fs, levels["vp"]), R_mesh=R_mesh,
