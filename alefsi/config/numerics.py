@@ -189,6 +189,10 @@ class Numerics:
                      "paper's, symmetric viscous stress: its end layer shifts <P>/beta by ~ -0.0153 "
                      "(Wo^2/gamma)|Q0a|^2) or do-nothing (-p n + mu grad v n, which developed flow "
                      "satisfies; docs/validity.md)", choices=("traction", "do-nothing"))
+    harmonics: Optional[int] = _f(None, "int", "harmonic balance: the harmonics K of the periodic "
+                                  "state (N = 2K+1 phases; default chosen by beta, "
+                                  "docs/harmonic-balance.md)", lo=1, optional=True,
+                                  methods=("harmonic-balance",))
 
     def __post_init__(self):
         for f in fields(self):

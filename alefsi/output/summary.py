@@ -26,6 +26,8 @@ EXTRAS = {
              "scheme", "newton", "factorizations", "residual_scale", "residual_roundoff_floor"),
     "perturbation": ("timings", "phases_of_the_mean", "amplitude_s", "tau_M_dt", "control",
                      "inlet_pressure", "P1_spatial_sim", "note"),
+    "harmonic-balance": ("harmonics", "phases", "tau_M_dt", "control", "reduce_time_s", "convergence",
+                         "P_harmonics_re", "P_harmonics_im", "note"),
 }
 
 

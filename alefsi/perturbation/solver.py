@@ -226,6 +226,13 @@ class PerturbationSolver:
         self.w.vector().zero()
         self.wdot.vector().zero()
         self.p_in.assign(0.0)
+        A, B = self._jacobians()
+        b = self._residual(np.zeros(n), np.zeros(n), self.case.p0)
+        return A, B, b
+
+    def _jacobians(self) -> tuple:
+        """(dR/dw, dR/dwdot) as scipy CSR at the state in self.w, self.wdot, self.p_in."""
+        import dolfin
         if not hasattr(self, "_tensors"):
             # assembled into the same two matrices every time: a matrix read by getValuesCSR is
             # never freed (petsc4py 3.18), so fresh ones grew a sweep by ~11 MB each
@@ -233,8 +240,23 @@ class PerturbationSolver:
             self._tensors = (dolfin.PETScMatrix(comm), dolfin.PETScMatrix(comm))
         A = _csr(dolfin.assemble(self.A_form, tensor=self._tensors[0]))
         B = _csr(dolfin.assemble(self.B_form, tensor=self._tensors[1]))
-        b = self._residual(np.zeros(n), np.zeros(n), self.case.p0)
-        return A, B, b
+        return A, B
+
+    def residual(self, w, wdot, p_in: float) -> np.ndarray:
+        """R(w, wdot; p_in), every row (no row treatment): the residual a periodic solver evaluates
+        at its phases."""
+        return self._residual(w, wdot, p_in)
+
+    def jacobians(self, w, wdot, p_in: float) -> tuple:
+        """(dR/dw, dR/dwdot) as scipy CSR at (w, wdot; p_in)."""
+        self._set_state(w, wdot, p_in)
+        return self._jacobians()
+
+    def _set_state(self, w, wdot, p_in: float) -> None:
+        for f, x in ((self.w, w), (self.wdot, wdot)):
+            f.vector().set_local(x)
+            f.vector().apply("insert")
+        self.p_in.assign(p_in)
 
     def solve(self) -> Perturbation:
         """Both orders.  Pressure control: p_in = p0 cos T.  Flow control (Appendix B): the inlet

@@ -1,7 +1,8 @@
 """The methods a run can use, by name, behind one call: `run(method, case, numerics, **kw)`.
 
-    time          the time domain (alefsi.timedomain.loop.simulate): the paper's model, stepped
-    perturbation  the O(beta) perturbation FEM (alefsi.perturbation.run.simulate_perturbation)
+    time              the time domain (alefsi.timedomain.loop.simulate): the paper's model, stepped
+    perturbation      the O(beta) perturbation FEM (alefsi.perturbation.run.simulate_perturbation)
+    harmonic-balance  the periodic state at finite amplitude (alefsi.periodic.run)
 Each returns an alefsi.output.results.RunResult whose summary has the same core keys
 (alefsi.output.summary).  The method modules import dolfin: they are imported here on first use, so
 that `alefsi theory ...` and the figures of the theory never start it.  A new method plugs in here.
@@ -15,6 +16,7 @@ __all__ = ["METHODS", "run", "entry", "reusable"]
 METHODS = {
     "time": "time stepping (the paper's model)",
     "perturbation": "the O(beta) perturbation FEM: periodic primary state and streaming mean, no steps",
+    "harmonic-balance": "the periodic state at finite amplitude by harmonic balance (--harmonics K)",
 }
 
 
@@ -26,6 +28,9 @@ def entry(method: str):
     if method == "perturbation":
         from alefsi.perturbation.run import simulate_perturbation
         return simulate_perturbation
+    if method == "harmonic-balance":
+        from alefsi.periodic.run import simulate_harmonic_balance
+        return simulate_harmonic_balance
     raise InputError(f"method must be one of {sorted(METHODS)} (got {method!r})")
 
 
@@ -43,4 +48,9 @@ def reusable(method: str, case, numerics, previous=None, comm=None):
         if previous is not None and previous.same_mesh(case):
             return previous
         return PerturbationSolver(case, numerics, comm=comm)
+    if method == "harmonic-balance":
+        from alefsi.periodic.problem import MonolithicProblem
+        if previous is not None and previous.same_mesh(case):
+            return previous
+        return MonolithicProblem(case, numerics, comm=comm)
     return None

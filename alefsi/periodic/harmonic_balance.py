@@ -1,0 +1,562 @@
+"""Time-spectral harmonic balance (HB) for the periodic state of the ALE-FSI model (issue 19).
+
+The periodic state of the SAME discrete model as the perturbation FEM (alefsi.perturbation: one
+mixed P1 space M = (v, p, uhat), its residual R(w, wdot; p_in) with d/dt as an argument, its
+Dirichlet and kinematic rows), at every order in beta, without time stepping or transient:
+
+  phases       T_j = 2 pi j / N, j = 0..N-1, N = 2K + 1 (K harmonics); unknowns W_j = w(T_j).
+  D            the Fourier spectral differentiation matrix of the N phases (odd N):
+               D_jl = (1/2) (-1)^(j-l) / sin(pi (j-l)/N), D_jj = 0; exact for trig polynomials of
+               degree <= K.  Wdot = D W (acting on the phase index).
+  block residual
+               F_j(W) = keep R(W_j, Wdot_j; p0 cos T_j) + K_A W_j + K_B Wdot_j + I_bc W_j - g_j:
+               rows of R, except Dirichlet rows (w = g_j, g_j = p0 cos T_j on "dirichlet-p" inlet
+               rows, else 0) and the kinematic rows of the solid vertices (v_j = (D uhat)_j).
+  Jacobian     J = blockdiag(A'_j) + blockdiag(B'_j) (D x I),  A'_j = keep A_j + K_A + I_bc,
+               B'_j = keep B_j + K_B,  A_j = dR/dw, B_j = dR/dwdot at phase j.
+  block-circulant preconditioner
+               the phase-averaged Jacobian  Jbar = I x Abar' + D x Bbar'  is block-circulant; in
+               the Fourier basis of the phases it is block-diagonal, so
+                   Jbar^{-1} R = IDFT_k[ (Abar' + i k Bbar')^{-1} DFT_k(R) ],  k = 0..K
+               (negative k by conjugation: real phases in, real phases out), K + 1 sparse LU
+               factorisations (k = 0 real, k >= 1 complex) kept for the whole solve.  At rest
+               (precond="rest") k = 1 is the perturbation solver's first-order operator and k = 0
+               its mean operator.
+  oversampling (oversample = s > 1)
+               the rows of R are evaluated at M = s N quadrature phases t_m (the trig interpolant
+               of W and D W there) and projected back onto the harmonics 0..K (an M-point DFT), the
+               Dirichlet and kinematic rows stay at the N phases: a Galerkin HB.  M >= 3K + 1 removes
+               the aliasing of quadratic terms; an EVEN M also makes the cycle mean of the outlet
+               backflow term Min(a.n, 0) v exact for a first-harmonic state (its non-smooth part is
+               odd in T + pi, so its odd harmonics alias onto the mean only for odd M), which
+               collocation on N = 2K + 1 (odd) phases is not (measured on the fast mesh, beta = 1e-4:
+               <P>/beta off by 4e-3 of max|<P1>| at K = 1, 1e-5 to 3e-4 up to K = 7; 1e-5 at every K
+               with s = 2).  The Jacobian is then Pq blockdiag_m(A'_m, B'_m) Iq, and the phase average
+               of its blocks is again block-circulant: the same preconditioner.
+  Newton       steps of two kinds: chord dW = -Jbar^{-1} F (the block-circulant operator as the
+               Jacobian: no per-phase Jacobians, linear convergence at a rate O(beta) from the rest
+               operators) and Krylov: J dW = -F by GMRES (scipy, restart `restart`) on J Jbar^{-1}
+               (right preconditioning: the true residual is the one minimised), forcing term eta_k
+               (inexact Newton, Eisenstat-Walker), per-phase Jacobians of every iterate ("newton") or
+               of the first Krylov iterate ("frozen"); "auto" takes chord steps while each cuts |F|
+               by chord_ratio, then Krylov steps, re-assembling the Jacobians after a step that
+               did not cut |F| by chord_ratio.  The final residual is below tol x |b|
+               (|b| the l2 norm of the inlet load vector at p0, the time domain's residual scale;
+               RMS over the phases); backtracking on |F|.
+  continuation in the load amplitude (p0, i.e. beta at fixed gamma, Wo) when Newton fails from
+               the perturbation guess: harmonic k of the last solution scaled by s^max(k,1)
+               (the mean by s^2) as the predictor, steps halved on failure.
+
+The algorithm (HarmonicBalance) depends only on the adapter alefsi.periodic.problem.MonolithicProblem
+(the perturbation solver's monolithic residual on the channel problem: forms, rows, assembly,
+sampling).  Pressure control, serial (one case per process; many cases: `sweep --engine mpi`).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from alefsi.config.presets import preset
+from alefsi.errors import InputError, NewtonError
+from alefsi.output.results import reduce_series
+
+__all__ = ["phases", "spectral_derivative_matrix", "fourier_coefficients", "trig_interpolate",
+           "BlockCirculantPreconditioner", "HarmonicBalance", "HarmonicBalanceError", "PeriodicState",
+           "default_K", "solve_periodic", "reduce_periodic"]
+
+LU_OPTIONS = {"SymmetricMode": True, "DiagPivotThresh": 0.1}
+JACOBIANS = ("auto", "chord", "frozen", "newton")
+
+
+# =========================================================================== the time-spectral pieces
+def phases(K: int) -> np.ndarray:
+    """T_j = 2 pi j / N, j = 0..N-1, N = 2K + 1."""
+    N = 2 * K + 1
+    return 2.0 * math.pi * np.arange(N) / N
+
+
+def spectral_derivative_matrix(N: int) -> np.ndarray:
+    """The Fourier differentiation matrix of N (odd) equally spaced phases on [0, 2 pi):
+    D_jl = (1/2) (-1)^(j-l) / sin(pi (j-l) / N) (j != l), D_jj = 0."""
+    if N < 1 or N % 2 == 0:
+        raise ValueError(f"the number of phases must be odd (got {N})")
+    j = np.arange(N)
+    d = j[:, None] - j[None, :]
+    D = np.zeros((N, N))
+    off = d != 0
+    D[off] = 0.5 * (-1.0) ** d[off] / np.sin(math.pi * d[off] / N)
+    return D
+
+
+def fourier_coefficients(X: np.ndarray) -> np.ndarray:
+    """c_k, k = 0..K, of N = 2K+1 phase samples X_j (axis 0): X_j = c_0 + 2 Re sum_k c_k e^{ikT_j}.
+    The mean is c_0; the complex amplitude of harmonic k (X ~ Re[A_k e^{ikT}]) is A_k = 2 c_k."""
+    return np.fft.rfft(np.asarray(X), axis=0) / X.shape[0]
+
+
+def trig_interpolate(X: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """The trigonometric polynomial through the N phase samples X_j (axis 0), at `times`."""
+    c = fourier_coefficients(X)
+    k = np.arange(c.shape[0])
+    E = np.exp(1j * np.outer(times, k))                 # (nt, K+1)
+    E[:, 1:] *= 2.0
+    return np.real(np.tensordot(E, c, axes=(1, 0)))
+
+
+# =========================================================================== the preconditioner
+class BlockCirculantPreconditioner:
+    """The exact inverse of the block-circulant operator I x A + D x B on N = 2K+1 phases:
+    the DFT over the phases decouples it into the K + 1 sparse solves (A + i k B) x_k = r_k.
+
+    `fixed` are identity rows of A and zero rows of B (the Dirichlet rows): they are eliminated
+    (x_b = r_b, then L_ff x_f = r_f - L_fb r_b), and the free block is factorised by scipy's
+    SuperLU in a reverse Cuthill-McKee order (measured on the fast mesh: 4-5x faster than
+    SuperLU's COLAMD on the whole matrix, same accuracy)."""
+
+    def __init__(self, A: sp.spmatrix, B: sp.spmatrix, K: int, fixed=()):
+        from scipy.sparse.csgraph import reverse_cuthill_mckee
+        self.K, self.N, n = K, 2 * K + 1, A.shape[0]
+        self.fixed = np.asarray(fixed, dtype=np.int64)
+        self.free = np.setdiff1d(np.arange(n), self.fixed)
+        A, B = A.tocsr(), B.tocsr()
+        Af, Bf = A[self.free], B[self.free]
+        Aff, Bff = Af[:, self.free], Bf[:, self.free]
+        self.Afb, self.Bfb = Af[:, self.fixed].tocsr(), Bf[:, self.fixed].tocsr()
+        pattern = (abs(Aff) + abs(Bff)).tocsr()
+        self.perm = reverse_cuthill_mckee((pattern + pattern.T).tocsr(), symmetric_mode=True)
+        Aff, Bff = Aff[self.perm][:, self.perm], Bff[self.perm][:, self.perm]
+        self.factor_times, self.lu = [], []
+        for k in range(K + 1):
+            t0 = time.perf_counter()
+            L = (Aff if k == 0 else Aff + (1j * k) * Bff).tocsc()
+            self.lu.append(spla.splu(L, permc_spec="NATURAL", options=LU_OPTIONS))
+            self.factor_times.append(time.perf_counter() - t0)
+        self.solves = 0
+        self.solve_time = 0.0
+
+    def mode_solve(self, k: int, r: np.ndarray) -> np.ndarray:
+        """(A + i k B)^{-1} r with the kept factors (real for k = 0)."""
+        r = np.real(r) if k == 0 else np.asarray(r, dtype=complex)
+        x = np.zeros_like(r)
+        rb = r[self.fixed]
+        x[self.fixed] = rb
+        rf = r[self.free] - self.Afb @ rb
+        if k:
+            rf = rf - (1j * k) * (self.Bfb @ rb)
+        y = np.empty_like(rf)
+        y[self.perm] = self.lu[k].solve(np.ascontiguousarray(rf[self.perm]))
+        x[self.free] = y
+        return x
+
+    def solve(self, R: np.ndarray) -> np.ndarray:
+        """Jbar^{-1} R for real phase values R (N, n) -> (N, n)."""
+        t0 = time.perf_counter()
+        Rh = np.fft.rfft(R, axis=0)
+        Xh = np.empty_like(Rh)
+        for k in range(self.K + 1):
+            Xh[k] = self.mode_solve(k, Rh[k])
+        self.solves += 1
+        self.solve_time += time.perf_counter() - t0
+        return np.fft.irfft(Xh, n=self.N, axis=0)
+
+
+# =========================================================================== the adapter
+# =========================================================================== the algorithm
+class HarmonicBalanceError(NewtonError):
+    """Newton-Krylov (or its continuation) failed: what was tried and the residual history."""
+
+    def __init__(self, reason, history=(), record=None):
+        self.record = record or {}
+        super().__init__(reason, history)
+
+
+@dataclass
+class PeriodicState:
+    """The converged phases and the record of how they were found."""
+    K: int
+    T: np.ndarray                # (N,) phases
+    W: np.ndarray                # (N, n) states at the phases (scaled units)
+    p_amp: float                 # inlet pressure amplitude p0 (scaled units)
+    record: dict = field(default_factory=dict)
+
+    @property
+    def harmonics(self) -> np.ndarray:
+        """c_k (K+1, n): W(T) = c_0 + 2 Re sum_k c_k e^{ikT}."""
+        return fourier_coefficients(self.W)
+
+
+class HarmonicBalance:
+    """Newton-Krylov on the block residual of N = 2K+1 phases (module docstring), with the
+    block-circulant preconditioner and continuation in the load amplitude."""
+
+    def __init__(self, problem, K: int, *, tol: float = 1e-10,
+                 max_newton: int = 15, restart: int = 40, max_krylov: int = 400,
+                 eta_max: float = 1e-2, precond: str = "rest", jacobian: str = "auto",
+                 chord_ratio: float = 0.2, anderson: int = 5, oversample: int = 2,
+                 max_continuation: int = 12):
+        if not (isinstance(K, int) and K >= 1):
+            raise ValueError(f"K must be an integer >= 1 (got {K!r})")
+        if precond not in ("rest", "mean"):
+            raise ValueError(f"precond must be 'rest' or 'mean' (got {precond!r})")
+        if jacobian not in JACOBIANS:
+            raise ValueError(f"jacobian must be one of {JACOBIANS} (got {jacobian!r})")
+        self.pb, self.K, self.N = problem, K, 2 * K + 1
+        self.T = phases(K)
+        self.D = spectral_derivative_matrix(self.N)
+        self.tol, self.max_newton, self.restart, self.max_krylov = tol, max_newton, restart, max_krylov
+        self.eta_max, self.precond, self.jacobian, self.max_continuation = (
+            eta_max, precond, jacobian, max_continuation)
+        self.chord_ratio, self.anderson = chord_ratio, anderson
+        # quadrature phases of the residual: the N phases (collocation) or M = oversample N
+        # (the residual's harmonics 0..K by an M-point DFT: no aliasing of quadratic terms for
+        # M >= 3K + 1, and the cycle means of the non-smooth backflow term to O(M^-2))
+        if not (isinstance(oversample, int) and oversample >= 1):
+            raise ValueError(f"oversample must be an integer >= 1 (got {oversample!r})")
+        self.oversample = oversample
+        M = oversample * self.N
+        self.Tq = 2.0 * math.pi * np.arange(M) / M
+        self.Iq = self.Pq = None
+        if oversample > 1:
+            k = np.arange(1, K + 1)
+            kern = lambda d: (1.0 + 2.0 * np.cos(np.multiply.outer(d, k)).sum(-1))
+            self.Iq = kern(self.Tq[:, None] - self.T[None, :]) / self.N      # (M, N) interpolation
+            self.Pq = kern(self.T[:, None] - self.Tq[None, :]) / M           # (N, M) projection
+        self.timings = {"residual_s": 0.0, "jacobian_s": 0.0, "factorise_s": 0.0, "gmres_s": 0.0,
+                        "precond_solve_s": 0.0, "guess_s": 0.0}
+        self.counts = {"residuals": 0, "jacobians": 0, "factorisations": 0}
+        self._P = None            # the kept preconditioner
+        self._rest_P = None
+
+    # ---------------------------------------------------------------- block residual and Jacobian
+    def load(self, p_amp: float) -> np.ndarray:
+        """g_j: the Dirichlet values of each phase (p = p_amp cos T_j on the inlet rows)."""
+        G = np.zeros((self.N, self.pb.dim))
+        if len(self.pb.inlet_rows):
+            G[:, self.pb.inlet_rows] = p_amp * np.cos(self.T)[:, None]
+        return G
+
+    def _to_quadrature(self, X: np.ndarray) -> tuple:
+        """(X, D X) at the quadrature phases t_m (the phases themselves unless oversampled)."""
+        Xd = self.D @ X
+        if self.Iq is None:
+            return X, Xd
+        return self.Iq @ X, self.Iq @ Xd
+
+    def _from_quadrature(self, Yq: np.ndarray) -> np.ndarray:
+        """Projection onto the harmonics 0..K, at the N phases (identity unless oversampled)."""
+        return Yq if self.Pq is None else self.Pq @ Yq
+
+    def residual(self, W: np.ndarray, p_amp: float) -> np.ndarray:
+        """The block residual F_j(W), j = 0..N-1 (module docstring); oversampled: the rows of R
+        projected onto the harmonics 0..K from M quadrature phases."""
+        t0 = time.perf_counter()
+        pb = self.pb
+        Wq, Wdq = self._to_quadrature(W)
+        Rq = np.empty_like(Wq)
+        for m, t in enumerate(self.Tq):
+            Rq[m] = pb.keep * pb.residual(Wq[m], Wdq[m], p_amp * math.cos(t))
+        Wd = self.D @ W
+        F = self._from_quadrature(Rq)
+        for j in range(self.N):
+            F[j] += pb.K_A @ W[j] + pb.K_B @ Wd[j] + pb.I_bc @ W[j]
+        F -= self.load(p_amp)
+        self.timings["residual_s"] += time.perf_counter() - t0
+        self.counts["residuals"] += len(self.Tq)
+        return F
+
+    def jacobian_blocks(self, W: np.ndarray, p_amp: float) -> list:
+        """[(A_m, B_m)] raw dR/dw, dR/dwdot per quadrature phase (rows treated in
+        `jacobian_apply`)."""
+        t0 = time.perf_counter()
+        Wq, Wdq = self._to_quadrature(W)
+        blocks = [self.pb.jacobians(Wq[m], Wdq[m], p_amp * math.cos(t)) for m, t in enumerate(self.Tq)]
+        self.timings["jacobian_s"] += time.perf_counter() - t0
+        self.counts["jacobians"] += len(self.Tq)
+        return blocks
+
+    def jacobian_apply(self, blocks, X: np.ndarray) -> np.ndarray:
+        """J X = [A'_j X_j + B'_j (D X)_j]_j with the row treatment applied to vectors
+        (oversampled: the kept rows through the quadrature phases)."""
+        pb = self.pb
+        Xq, Xdq = self._to_quadrature(X)
+        Yq = np.empty_like(Xq)
+        for m, (A, B) in enumerate(blocks):
+            Yq[m] = pb.keep * (A @ Xq[m] + B @ Xdq[m])
+        Y, Xd = self._from_quadrature(Yq), self.D @ X
+        for j in range(self.N):
+            Y[j] += pb.K_A @ X[j] + pb.K_B @ Xd[j] + pb.I_bc @ X[j]
+        return Y
+
+    def _row_treated(self, A, B):
+        keep = sp.diags(self.pb.keep)
+        return keep @ A + self.pb.K_A + self.pb.I_bc, keep @ B + self.pb.K_B
+
+    def preconditioner(self, blocks=None) -> BlockCirculantPreconditioner:
+        """Factors of the block-circulant operator: of the rest Jacobians (precond="rest": built
+        once, shared with the perturbation guess) or of the phase average of `blocks`."""
+        if self.precond == "rest" or blocks is None:
+            if self._rest_P is None:
+                A0, B0, _ = self.pb.rest_operators()
+                self._rest_P = self._factorise(*self._row_treated(A0, B0))
+            return self._rest_P
+        Abar = sum(A for A, _ in blocks) / len(blocks)
+        Bbar = sum(B for _, B in blocks) / len(blocks)
+        return self._factorise(*self._row_treated(Abar, Bbar))
+
+    def _factorise(self, A, B) -> BlockCirculantPreconditioner:
+        t0 = time.perf_counter()
+        P = BlockCirculantPreconditioner(A, B, self.K, fixed=self.pb.bc_rows)
+        self.timings["factorise_s"] += time.perf_counter() - t0
+        self.counts["factorisations"] += self.K + 1
+        return P
+
+    # ---------------------------------------------------------------- guess
+    def perturbation_guess(self, p_amp: float) -> np.ndarray:
+        """W_j = Re[w1 e^{iT_j}] + <w2>: the perturbation solution (alefsi.perturbation's equations)
+        solved with the kept k = 1 and k = 0 rest factors."""
+        pb, P = self.pb, self.preconditioner()         # (factorised outside the guess's timer)
+        t0 = time.perf_counter()
+        _, _, b = pb.rest_operators()
+        unit = -(pb.keep * b) / pb.p0
+        unit[pb.inlet_rows] = 1.0
+        w1 = p_amp * P.mode_solve(1, unit)
+        R2 = pb.mean_forcing(w1 * (pb.p0 / p_amp)) * (p_amp / pb.p0) ** 2
+        w2 = np.real(P.mode_solve(0, -(pb.keep * R2)))
+        self.timings["guess_s"] += time.perf_counter() - t0
+        return np.real(np.outer(np.exp(1j * self.T), w1)) + w2[None, :]
+
+    # ---------------------------------------------------------------- Newton-Krylov
+    def norm(self, F: np.ndarray) -> float:
+        """RMS over the phases of the l2 norm of each phase's residual."""
+        return float(np.sqrt(np.sum(F * F) / self.N))
+
+    def newton(self, W0: np.ndarray, p_amp: float, atol: float) -> tuple:
+        """Newton iterations from W0 to |F| <= atol -> (W, record); HarmonicBalanceError on failure
+        (non-finite residual, GMRES failure, no decrease, too many iterations).  Steps by kind:
+          chord   dW = -Jbar^{-1} F (the block-circulant operator as the Jacobian: no per-phase
+                  Jacobians; converges linearly, at a rate O(beta) from the rest operators);
+          krylov  J dW = -F by GMRES preconditioned by Jbar^{-1} (inexact Newton), J from the
+                  per-phase Jacobians of this iterate ("newton") or of the first Krylov iterate
+                  ("frozen").
+        jacobian="auto": chord steps while each reduces |F| by chord_ratio or more, then frozen
+        Krylov steps from there."""
+        W = W0.copy()
+        F = self.residual(W, p_amp)
+        r = self.norm(F)
+        hist, krylov, steps, kinds = [r], [], [], []
+        blocks, P, aa, mean_built = None, None, [], False
+        mode = {"auto": "chord"}.get(self.jacobian, self.jacobian)
+        rec = {"residuals": hist, "gmres_iterations": krylov, "step_lengths": steps, "kinds": kinds}
+        for it in range(self.max_newton + 1):
+            if not math.isfinite(r):
+                raise HarmonicBalanceError("non-finite block residual", hist, rec)
+            if r <= atol:
+                rec["newton_iterations"] = it
+                return W, rec
+            if it == self.max_newton:
+                break
+            if mode != "chord" and (blocks is None or mode == "newton"):
+                blocks = self.jacobian_blocks(W, p_amp)
+                if self.precond == "mean" and not mean_built:   # once per call: refactorise
+                    P, mean_built = self.preconditioner(blocks), True
+            if P is None:
+                P = self.preconditioner(blocks)
+            if mode == "chord":
+                f = -P.solve(F)
+                dW, nk, lin_res = self._anderson(aa, W, f), 0, float("nan")
+            else:
+                # forcing term (Eisenstat-Walker 2), never below what the final tolerance needs
+                eta = self.eta_max if len(hist) < 2 else min(self.eta_max, 0.9 * (r / hist[-2]) ** 2)
+                eta = max(eta, 0.5 * atol / r)
+                try:
+                    dW, nk, lin_res = self._gmres(blocks, P, -F, eta)
+                except HarmonicBalanceError as exc:      # with the Newton history instead
+                    raise HarmonicBalanceError(f"{exc.reason}, at Newton step {len(krylov) + 1}",
+                                               hist, rec) from None
+            krylov.append(nk)
+            kinds.append(mode)
+            lam = 1.0
+            for _ in range(6):                       # backtracking on |F|
+                Wt = W + lam * dW
+                Ft = self.residual(Wt, p_amp)
+                rt = self.norm(Ft)
+                if math.isfinite(rt) and rt <= (1.0 - 1e-4 * lam) * r:
+                    break
+                if mode == "chord" and len(aa) > 1:  # the accelerated step failed: plain chord
+                    del aa[:-1]
+                    dW = f
+                    continue
+                if mode == "chord" and self.jacobian == "auto":
+                    break                            # switch to Krylov steps instead
+                lam *= 0.5
+            else:
+                raise HarmonicBalanceError(f"no decrease of the block residual along the Newton "
+                                           f"direction (linear residual {lin_res:.3e}, after "
+                                           f"{len(krylov)} Newton steps)", hist, rec)
+            if self.jacobian == "auto" and mode == "frozen" and not rt <= self.chord_ratio * r:
+                blocks = None                        # slow: new Jacobians at the next iterate
+            if mode == "chord" and self.jacobian == "auto" and not rt <= self.chord_ratio * r:
+                mode = "frozen"
+                if not (math.isfinite(rt) and rt < r):
+                    steps.append(0.0)                # the chord step is not taken
+                    hist.append(r)
+                    continue
+            steps.append(lam)
+            W, F, r = Wt, Ft, rt
+            hist.append(r)
+        raise HarmonicBalanceError(f"Newton did not reach {atol:.3e} in {self.max_newton} "
+                                   f"iterations", hist, rec)
+
+    def _anderson(self, aa: list, W: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """Anderson acceleration (depth self.anderson) of the chord iteration W <- W + f,
+        f = -Jbar^{-1} F(W): the step f - (dW_hist + df_hist) gamma, gamma minimising
+        |f - df_hist gamma| over the last `anderson` differences; `aa` holds (W, f) of the
+        chord iterates so far (plain chord step when it holds no earlier one)."""
+        aa.append((W, f))
+        del aa[:-(self.anderson + 1)]
+        if len(aa) < 2 or self.anderson == 0:
+            return f
+        dX = np.array([(aa[i + 1][0] - aa[i][0]).ravel() for i in range(len(aa) - 1)]).T
+        dF = np.array([(aa[i + 1][1] - aa[i][1]).ravel() for i in range(len(aa) - 1)]).T
+        gamma = np.linalg.lstsq(dF, f.ravel(), rcond=None)[0]
+        return f - ((dX + dF) @ gamma).reshape(f.shape)
+
+    def _gmres(self, blocks, P, rhs: np.ndarray, eta: float) -> tuple:
+        """GMRES on J Jbar^{-1} y = rhs (right preconditioning), dW = Jbar^{-1} y -> (dW, its,
+        relative linear residual); HarmonicBalanceError if it does not reach eta."""
+        t0, s0 = time.perf_counter(), P.solve_time
+        shape, n = rhs.shape, rhs.size
+        op = spla.LinearOperator((n, n), dtype=float, matvec=lambda y: self.jacobian_apply(
+            blocks, P.solve(y.reshape(shape))).ravel())
+        res = []
+        y, info = spla.gmres(op, rhs.ravel(), tol=eta, atol=0.0, restart=self.restart,
+                             maxiter=max(1, self.max_krylov // self.restart),
+                             callback=res.append, callback_type="pr_norm")
+        self.timings["gmres_s"] += time.perf_counter() - t0
+        self.timings["precond_solve_s"] += P.solve_time - s0
+        dW = P.solve(y.reshape(shape))
+        lin = float(np.linalg.norm(rhs.ravel() - self.jacobian_apply(blocks, dW).ravel())
+                    / np.linalg.norm(rhs))
+        if info != 0 and lin > eta * 1.01:
+            raise HarmonicBalanceError(f"GMRES did not reach {eta:.2e} in {len(res)} iterations "
+                                       f"(restart {self.restart}; relative residual {lin:.3e}, "
+                                       f"last relative residuals {[f'{x:.2e}' for x in res[-5:]]})")
+        return dW, len(res), lin
+
+    # ---------------------------------------------------------------- continuation
+    @staticmethod
+    def rescale(W: np.ndarray, s: float) -> np.ndarray:
+        """Predictor for the load scaled by s: harmonic k scaled by s^k, the mean by s^2."""
+        c = fourier_coefficients(W)
+        k = np.arange(c.shape[0])
+        c = c * (s ** np.maximum(k, 2 * (k == 0)))[:, None]
+        N = W.shape[0]
+        return np.fft.irfft(c * N, n=N, axis=0)
+
+    def solve(self, p_amp: float = None, W0: np.ndarray = None) -> PeriodicState:
+        """The periodic state at the inlet amplitude p_amp (default p0): Newton-Krylov from the
+        perturbation guess (or W0); if it fails, continuation in the amplitude from a fraction of
+        it, each step started from the scaled last solution."""
+        t0 = time.perf_counter()
+        p_amp = self.pb.p0 if p_amp is None else p_amp
+        atol = self.tol * self.pb.load_norm * (p_amp / self.pb.p0)
+        tried = []
+        if W0 is None:
+            W0 = self.perturbation_guess(p_amp)
+        try:
+            W, rec = self.newton(W0, p_amp, atol)
+            steps = [{"p_amp": p_amp, **rec}]
+        except HarmonicBalanceError as exc:
+            tried.append({"p_amp": p_amp, "start": "perturbation guess", "error": exc.reason,
+                          "residuals": exc.history})
+            W, steps = self._continuation(p_amp, atol, tried)
+        min_det = min(self.pb.min_det_F(w) for w in W)
+        if not min_det > 0:
+            raise HarmonicBalanceError(f"the converged state inverts cells (min det F = {min_det:.3g} "
+                                       f"over the phases): beyond what the model represents",
+                                       steps[-1]["residuals"], {"steps": steps})
+        record = {"K": self.K, "N": self.N, "oversample": self.oversample, "min_det_F": min_det,
+                  "quadrature_phases": len(self.Tq), "tol": self.tol, "atol": atol,
+                  "load_norm": self.pb.load_norm, "precond": self.precond, "jacobian": self.jacobian,
+                  "restart": self.restart, "steps": steps, "failed_attempts": tried,
+                  "newton_iterations": sum(s["newton_iterations"] for s in steps),
+                  "gmres_iterations": sum(sum(s["gmres_iterations"]) for s in steps),
+                  "final_residual": steps[-1]["residuals"][-1],
+                  "timings": dict(self.timings), "counts": dict(self.counts),
+                  "factor_times_s": list(self._rest_P.factor_times) if self._rest_P else [],
+                  "solve_s": time.perf_counter() - t0}
+        return PeriodicState(K=self.K, T=self.T.copy(), W=W, p_amp=p_amp, record=record)
+
+    def _continuation(self, p_amp, atol, tried) -> tuple:
+        """Amplitude continuation s -> 1 (fractions of p_amp), halving the step on failure."""
+        s, ds, W, steps = 0.0, 0.5, None, []
+        for _ in range(self.max_continuation):
+            s_new = min(1.0, s + ds)
+            if W is None:
+                W0 = self.perturbation_guess(s_new * p_amp)
+                start = "perturbation guess"
+            else:
+                W0 = self.rescale(W, s_new / s)
+                start = f"solution at {s:.4g} p_amp, rescaled"
+            try:
+                Wn, rec = self.newton(W0, s_new * p_amp, atol * s_new)
+            except HarmonicBalanceError as exc:
+                tried.append({"p_amp": s_new * p_amp, "start": start, "error": exc.reason,
+                              "residuals": exc.history})
+                ds *= 0.5
+                continue
+            steps.append({"p_amp": s_new * p_amp, **rec})
+            s, W = s_new, Wn
+            if s >= 1.0:
+                return W, steps
+            ds = min(2 * ds, 1.0 - s)
+        lines = "; ".join(f"p_amp {t['p_amp']:.4g} from {t['start']}: {t['error']} "
+                          f"[{', '.join(f'{x:.2e}' for x in t['residuals'])}]" for t in tried)
+        raise HarmonicBalanceError(f"harmonic balance with K = {self.K} did not converge at "
+                                   f"p_amp = {p_amp:.4g} (continuation reached {s:.4g} of it in "
+                                   f"{len(steps)} steps). Tried: {lines}",
+                                   tried[-1]["residuals"] if tried else [],
+                                   {"steps": steps, "failed_attempts": tried})
+
+
+# =========================================================================== entry points
+def default_K(beta: float) -> int:
+    """Harmonics for <P>/beta and P0 within 1e-4 (of max|<P1>| and of 1) of the converged HB, with
+    oversample = 2 (measured on the fast mesh at (gamma, Wo) = (1, 2), bench_hb/RESULTS.md:
+    K = 1 at beta = 0.0034 (3e-5), K = 2 at 0.03 (4e-6; K = 1: 6e-4), K = 3 at 0.1 (1e-5;
+    K = 2: 1.2e-4))."""
+    return 1 if beta <= 0.005 else 2 if beta <= 0.05 else 3 if beta <= 0.15 else 4
+
+
+def solve_periodic(case, numerics=None, K: int = None, problem = None,
+                   oversample: int = 2, **options) -> tuple:
+    """The periodic state of `case` by harmonic balance with K harmonics (default: default_K(beta))
+    -> (PeriodicState, MonolithicProblem).  options: HarmonicBalance's (tol, precond, jacobian,
+    restart, chord_ratio, max_newton, max_continuation, ...)."""
+    from .problem import MonolithicProblem
+    num = preset("fast") if numerics is None else numerics
+    if case.control != "pressure":
+        raise InputError("harmonic balance: pressure control only (flow control: --method perturbation)")
+    pb = MonolithicProblem(case, num) if problem is None else problem
+    K = default_K(case.beta) if K is None else K
+    return HarmonicBalance(pb, K, oversample=oversample, **options).solve(), pb
+
+
+def reduce_periodic(state: PeriodicState, pb, steps_per_cycle: int):
+    """Samples of every phase -> the reduced arrays of the other methods (the trigonometric
+    interpolant on steps_per_cycle phases through alefsi.results.reduce_series) and the harmonics
+    of P along Z (A_k: P ~ sum_k Re[A_k e^{ikT}], A_0 the mean)."""
+    samples = [pb.sample(w) for w in state.W]
+    S = {k: np.array([s[k] for s in samples]) for k in samples[0]}
+    spc = steps_per_cycle
+    times = 2 * math.pi / spc * np.arange(1, spc + 1)
+    series = {k: trig_interpolate(v, times) for k, v in S.items()}
+    result = reduce_series(series, times, pb.Z, spc, pb.case.beta)
+    cP = fourier_coefficients(S["P"])
+    P_harm = np.concatenate([cP[:1], 2 * cP[1:]])
+    return result, series, times, S, P_harm

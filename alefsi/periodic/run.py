@@ -1,0 +1,64 @@
+"""One case by harmonic balance, written like any run (alefsi.output.writer): the reduced arrays of
+the other methods (the trigonometric interpolant of the 2K+1 phases on the cycle's steps_per_cycle
+phases), summary.json (provenance, SI units, RMSEs, validity) with the harmonics of the pressure
+along Z and the convergence record, series.npz, snapshot_T0.npz, run.json, run.log.
+"""
+from __future__ import annotations
+
+import time
+
+from alefsi.config.case import Case
+from alefsi.config.numerics import Numerics
+from alefsi.config.presets import preset
+from alefsi.output.rundir import refuse_to_overwrite
+from alefsi.output.writer import RunWriter
+
+from .harmonic_balance import reduce_periodic, solve_periodic
+from .problem import MonolithicProblem
+
+__all__ = ["simulate_harmonic_balance"]
+
+
+def simulate_harmonic_balance(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,
+                              compare: bool = True, solver: MonolithicProblem = None,
+                              theory: str = "paper", overwrite: bool = False, comm=None, **options):
+    """The periodic state of `case` by harmonic balance (numerics.harmonics harmonics, default by
+    beta) -> alefsi.output.results.RunResult with the other methods' reduced arrays.  solver: a
+    MonolithicProblem of the same mesh to reuse (sweeps); options: HarmonicBalance's (tol, restart,
+    jacobian, ...)."""
+    num = preset("fast") if numerics is None else numerics
+    if out is not None:
+        refuse_to_overwrite(out, overwrite)
+    writer = RunWriter(out, case, num, "harmonic-balance", quiet=quiet, compare=compare, theory=theory)
+    try:
+        writer.start()
+        return _run(case, num, solver, writer, comm, options)
+    except BaseException as exc:
+        writer.fail(exc)
+        raise
+    finally:
+        writer.close()
+
+
+def _run(case, num, pb, writer, comm, options):
+    t0 = time.perf_counter()
+    pb = MonolithicProblem(case, num, comm=comm) if pb is None else pb.for_case(case)
+    t_setup = time.perf_counter() - t0
+    state, _ = solve_periodic(case, num, K=num.harmonics, problem=pb, **options)
+    K, rec = state.K, state.record
+    t1 = time.perf_counter()
+    result, series, times, _, P_harm = reduce_periodic(state, pb, num.steps_per_cycle)
+    wall = time.perf_counter() - t0
+    extras = {"harmonics": K, "phases": 2 * K + 1, "tau_M_dt": num.dt, "control": case.control,
+              "reduce_time_s": time.perf_counter() - t1, "convergence": rec,
+              "P_harmonics_re": P_harm.real, "P_harmonics_im": P_harm.imag,
+              "note": (f"harmonic balance, K = {K}: the series and the T = 0 values are the "
+                       f"trigonometric interpolant through the {2 * K + 1} phases")}
+    writer.summary(result, mesh=pb.mesh_info(), steps=0, wall_time_s=wall, setup_time_s=t_setup,
+                   extras=extras)
+    result.P_harmonics = P_harm
+    writer.finish(result, series={"Z": pb.Z, "times": times, **series},
+                  snapshot=lambda: pb.snapshot(state.W[0], times[-1]))
+    writer.log(f"[alefsi] harmonic balance K={K}: {rec['newton_iterations']} Newton, "
+               f"{rec['gmres_iterations']} GMRES iterations, {wall:.2f} s")
+    return result

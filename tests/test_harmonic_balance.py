@@ -1,0 +1,217 @@
+"""The time-spectral harmonic balance (issue 19): the spectral pieces exactly, the preconditioner as
+the exact inverse of the block-circulant operator, the Jacobian against finite differences of the
+block residual, the beta -> 0 limit against the independent perturbation FEM, a Newton failure's
+error, and the reduced outputs.  Tiny meshes."""
+import math
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from alefsi.periodic.harmonic_balance import (BlockCirculantPreconditioner, fourier_coefficients, phases,
+                                     spectral_derivative_matrix, trig_interpolate)
+
+
+def trig_poly(K, rng):
+    """A random real trig polynomial of degree K: f(T), f'(T)."""
+    a, b = rng.standard_normal(K + 1), rng.standard_normal(K + 1)
+    k = np.arange(K + 1)
+    f = lambda T: np.cos(np.outer(T, k)) @ a + np.sin(np.outer(T, k)) @ b
+    df = lambda T: (-np.sin(np.outer(T, k)) * k) @ a + (np.cos(np.outer(T, k)) * k) @ b
+    return f, df
+
+
+@pytest.mark.parametrize("K", [1, 2, 3, 5, 8])
+def test_spectral_derivative_is_exact_for_trig_polynomials_of_degree_K(K):
+    rng = np.random.default_rng(K)
+    T, D = phases(K), spectral_derivative_matrix(2 * K + 1)
+    f, df = trig_poly(K, rng)
+    assert np.abs(D @ f(T) - df(T)).max() < 1e-12 * np.abs(df(T)).max()
+    # degree K + 1 is not resolved on 2K + 1 phases (aliasing): D is not exact there
+    g, dg = trig_poly(K + 1, rng)
+    assert np.abs(D @ g(T) - dg(T)).max() > 1e-3
+    with pytest.raises(ValueError):
+        spectral_derivative_matrix(2 * K)
+
+
+def test_fourier_coefficients_and_interpolation():
+    rng = np.random.default_rng(1)
+    K = 3
+    f, _ = trig_poly(K, rng)
+    T = phases(K)
+    X = np.column_stack([f(T), 2 * f(T)])
+    t = np.linspace(0, 2 * math.pi, 37)
+    assert np.allclose(trig_interpolate(X, t)[:, 0], f(t), atol=1e-12)
+    c = fourier_coefficients(X)
+    tt = np.linspace(0, 2 * math.pi, 1000, endpoint=False)
+    assert c[0, 0].real == pytest.approx(f(tt).mean(), abs=1e-12)
+    A1 = 2 * np.mean(f(tt) * np.exp(-1j * tt))                 # f ~ Re[A1 e^{iT}] + ...
+    assert abs(2 * c[1, 0] - A1) < 1e-12
+
+
+def test_preconditioner_is_the_exact_inverse_of_the_block_circulant_operator():
+    """I x A + D x B assembled explicitly (Kronecker products) on 2K+1 phases, with Dirichlet-like
+    identity rows of A (zero rows of B) eliminated by the preconditioner."""
+    rng = np.random.default_rng(2)
+    n, K = 40, 2
+    N = 2 * K + 1
+    A = sp.random(n, n, density=0.2, random_state=3) + 5 * sp.eye(n)
+    B = sp.random(n, n, density=0.2, random_state=4)
+    fixed = np.array([0, 7, 19])
+    A, B = A.tolil(), B.tolil()
+    for i in fixed:
+        A[i, :] = 0
+        A[i, i] = 1.0
+        B[i, :] = 0
+    A, B = A.tocsr(), B.tocsr()
+    J = sp.kron(sp.eye(N), A) + sp.kron(sp.csr_matrix(spectral_derivative_matrix(N)), B)
+    P = BlockCirculantPreconditioner(A, B, K, fixed=fixed)
+    X = rng.standard_normal((N, n))
+    Y = (J @ X.ravel()).reshape(N, n)
+    assert np.abs(P.solve(Y) - X).max() < 1e-11 * np.abs(X).max()
+    assert np.abs((J @ P.solve(X).ravel()).reshape(N, n) - X).max() < 1e-11 * np.abs(X).max()
+
+
+# --------------------------------------------------------------------------- with dolfin
+dolfin = pytest.importorskip("dolfin")
+
+from alefsi.case import Case, preset  # noqa: E402
+from alefsi.periodic.harmonic_balance import (HarmonicBalance, HarmonicBalanceError,  # noqa: E402
+                                              reduce_periodic, solve_periodic)
+from alefsi.periodic.problem import MonolithicProblem  # noqa: E402
+from alefsi.periodic.run import simulate_harmonic_balance  # noqa: E402
+from alefsi.perturbation.run import simulate_perturbation  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def tiny_problem():
+    case = Case.from_dimensionless(2.0, 1.0, beta=0.03)
+    num = preset("tiny")
+    return case, num, MonolithicProblem(case, num)
+
+
+def test_jacobian_is_the_derivative_of_the_block_residual(tiny_problem):
+    case, num, pb = tiny_problem
+    hb = HarmonicBalance(pb, 2, oversample=1)
+    W = hb.perturbation_guess(case.p0)
+    rng = np.random.default_rng(5)
+    X = rng.standard_normal(W.shape) * np.abs(W).max() * 1e-3
+    blocks = hb.jacobian_blocks(W, case.p0)
+    h = 1e-3
+    fd = (hb.residual(W + h * X, case.p0) - hb.residual(W - h * X, case.p0)) / (2 * h)
+    JX = hb.jacobian_apply(blocks, X)
+    assert np.linalg.norm(JX - fd) < 1e-6 * np.linalg.norm(JX)
+
+
+def test_rest_preconditioner_modes_are_the_perturbation_operators(tiny_problem):
+    """At rest the k = 1 mode of the preconditioner solves the perturbation's first-order problem:
+    its guess's first harmonic is the perturbation FEM's w1."""
+    case, num, pb = tiny_problem
+    hb = HarmonicBalance(pb, 1, oversample=1)
+    W = hb.perturbation_guess(case.p0)
+    res, *_ = reduce_periodic(type("S", (), {"W": W, "K": 1})(), pb, num.steps_per_cycle)
+    pt = simulate_perturbation(case, num, quiet=True, compare=False, solver=pb._s)
+    assert np.abs(res.P0_sim - pt.P0_sim).max() < 1e-10
+    assert np.abs(res.P1_sim - pt.P1_sim).max() < 1e-8 * np.abs(pt.P1_sim).max()
+
+
+@pytest.mark.parametrize("backflow,K,oversample,bound", [(False, 2, 1, 1e-6), (True, 5, 1, 1e-3),
+                                                         (True, 1, 2, 1e-4)])
+def test_small_beta_limit_is_the_perturbation_fem(backflow, K, oversample, bound):
+    """beta = 1e-4: <P>/beta and P0 equal the perturbation FEM (same mesh, forms, tau_M).  Without
+    the outlet backflow term the collocation HB with K >= 2 is exact to O(beta) (measured 1e-8).
+    The backflow term Min(a.n, 0) v is not smooth in T: its odd harmonics alias onto the cycle mean
+    on an odd number of phases, so collocation (oversample 1) converges only algebraically in K
+    (measured 4e-5 at K = 5, 5e-3 at K = 1); on an even number of quadrature phases (oversample 2)
+    that aliasing is absent and K = 1 is enough (measured 6e-6)."""
+    case = Case.from_dimensionless(2.0, 1.0, beta=1e-4)
+    num = preset("tiny", backflow=backflow)
+    pt = simulate_perturbation(case, num, quiet=True, compare=False)
+    hb = simulate_harmonic_balance(case, num.with_(harmonics=K), quiet=True, compare=False,
+                                   oversample=oversample)
+    m = np.abs(pt.P1_sim).max()
+    assert np.abs(hb.P1_sim - pt.P1_sim).max() < bound * m
+    assert np.abs(hb.P0_sim - pt.P0_sim).max() < bound
+
+
+def test_newton_failure_raises_with_the_history(tiny_problem):
+    case, num, pb = tiny_problem
+    hb = HarmonicBalance(pb, 1, tol=1e-30, max_newton=2, max_continuation=2, jacobian="newton")
+    with pytest.raises(HarmonicBalanceError) as err:
+        hb.solve()
+    e = err.value
+    assert "did not converge" in str(e) and "Tried" in str(e)
+    assert len(e.record["failed_attempts"]) == 3          # the direct try + 2 continuation steps
+    assert all(len(t["residuals"]) >= 2 for t in e.record["failed_attempts"])
+    with pytest.raises(ValueError):
+        HarmonicBalance(pb, 0)
+
+
+def test_outputs_are_the_phases_reduced(tmp_path, tiny_problem):
+    """The mean and the first harmonic are the DFT of the phase samples (exact for the trig
+    polynomial), the T = 0 values the phase T_0 sample; a run folder like the other methods'."""
+    import json
+    case, num, pb = tiny_problem
+    res = simulate_harmonic_balance(case, num.with_(harmonics=2), quiet=True, compare=False, solver=pb,
+                                    out=tmp_path / "hb")
+    s = json.loads((tmp_path / "hb" / "summary.json").read_text())
+    assert s["method"] == "harmonic-balance" and s["harmonics"] == 2
+    state, _ = solve_periodic(case, num, K=2, problem=pb)
+    S = np.array([pb.sample(w)["P"] for w in state.W])
+    assert np.allclose(res.P1_sim, S.mean(axis=0) / case.beta, atol=1e-9)
+    assert np.allclose(res.P0_sim, 2 * np.mean(S * np.exp(-1j * state.T)[:, None], axis=0), atol=1e-9)
+    UY0 = pb.sample(state.W[0])["UY"]
+    assert np.allclose(res.UY_T0, UY0, atol=1e-9)
+    assert np.allclose(s["P_harmonics_re"][1], res.P0_sim.real, atol=1e-12)
+    conv = s["convergence"]
+    assert conv["final_residual"] <= conv["atol"] and conv["newton_iterations"] >= 1
+
+
+def test_oversampled_jacobian_and_projection(tiny_problem):
+    """Oversampled residual (M = 3N quadrature phases): the projection keeps a trig polynomial of
+    degree K, and the Jacobian is the derivative of that residual."""
+    case, num, pb = tiny_problem
+    hb = HarmonicBalance(pb, 2, oversample=3)
+    rng = np.random.default_rng(6)
+    X = rng.standard_normal((hb.N, 4))
+    assert np.allclose(hb.Pq @ (hb.Iq @ X), X, atol=1e-12)
+    W = hb.perturbation_guess(case.p0)
+    X = rng.standard_normal(W.shape) * np.abs(W).max() * 1e-3
+    h = 1e-3
+    fd = (hb.residual(W + h * X, case.p0) - hb.residual(W - h * X, case.p0)) / (2 * h)
+    JX = hb.jacobian_apply(hb.jacobian_blocks(W, case.p0), X)
+    assert np.linalg.norm(JX - fd) < 1e-6 * np.linalg.norm(JX)
+
+
+@pytest.mark.parametrize("jacobian", ["chord", "frozen", "newton", "auto"])
+def test_every_newton_variant_converges_to_the_same_state(jacobian, tiny_problem):
+    case, num, pb = tiny_problem
+    ref, _ = solve_periodic(case, num, K=2, problem=pb, jacobian="newton")
+    st, _ = solve_periodic(case, num, K=2, problem=pb, jacobian=jacobian)
+    assert st.record["final_residual"] <= st.record["atol"]
+    assert np.abs(st.W - ref.W).max() < 1e-7 * np.abs(ref.W).max()
+
+
+def test_preconditioner_inverts_the_fem_block_circulant_operator(tiny_problem):
+    """On the FEM's rest operators (rows treated): Jbar^{-1} (I x A' + D x B') X = X."""
+    case, num, pb = tiny_problem
+    hb = HarmonicBalance(pb, 2)
+    A0, B0, _ = pb.rest_operators()
+    A, B = hb._row_treated(A0, B0)
+    J = sp.kron(sp.eye(hb.N), A) + sp.kron(sp.csr_matrix(hb.D), B)
+    X = np.random.default_rng(7).standard_normal((hb.N, pb.dim))
+    Y = hb.preconditioner().solve((J @ X.ravel()).reshape(X.shape))
+    assert np.abs(Y - X).max() < 1e-8 * np.abs(X).max()
+
+
+def test_continuation_reaches_the_direct_solution():
+    """Newton limited to 2 iterations fails from the perturbation guess at beta = 0.1; the load
+    continuation (rescaled predictor) reaches the state of an unrestricted solve."""
+    case = Case.from_dimensionless(2.0, 1.0, beta=0.1)
+    num = preset("tiny")
+    pb = MonolithicProblem(case, num)
+    ref = HarmonicBalance(pb, 2, jacobian="newton").solve()
+    st = HarmonicBalance(pb, 2, jacobian="newton", max_newton=2).solve()
+    rec = st.record
+    assert len(rec["steps"]) >= 2 and rec["failed_attempts"][0]["start"] == "perturbation guess"
+    assert np.abs(st.W - ref.W).max() < 1e-7 * np.abs(ref.W).max()
