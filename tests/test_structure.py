@@ -22,9 +22,9 @@ LAYERS = {
     "output": {"config"},
     "data": {"config", "output"},
     "figures": {"config", "output", "data"},
-    "timedomain": {"config", "fem", "output", "data"},
+    "timedomain": {"config", "fem", "output", "data", "perturbation", "periodic"},   # --init
     "perturbation": {"config", "fem", "output", "data"},
-    "periodic": {"config", "fem", "output", "data", "perturbation", "timedomain"},
+    "periodic": {"config", "fem", "output", "data", "perturbation"},
     "pipeline": {"config", "fem", "output", "data", "figures", "timedomain", "perturbation",
                  "periodic"},
     "cli": {"config", "fem", "output", "data", "figures", "timedomain", "perturbation", "periodic",

@@ -148,8 +148,11 @@ class Numerics:
     refactor_ratio: float = _f(0.3, "unit", methods=TIME)
     inner_rtol: Optional[float] = _f(None, "unit", "residual reduction of each Newton solve inside a "
                                      "coupling iteration", optional=True, methods=TIME)
-    init: str = _f("rest", "choice", "start from rest (the paper's) or from the theory's periodic "
-                   "primary state", choices=("rest", "theory"), methods=TIME)
+    init: str = _f("rest", "choice", "start from rest (the paper's), from the theory's periodic "
+                   "primary state, from the perturbation FEM's state at T = 0 (first harmonic + mean) "
+                   "or from the periodic state by harmonic balance (a finite-beta check then needs "
+                   "one or two cycles)", choices=("rest", "theory", "perturbation", "periodic"),
+                   methods=TIME)
     grade_z: float = _f(0.0, "grade", "structured mesh: axial grading toward inlet/outlet, a in "
                         "[0, 1) (end cells (1-a)/(1+a) of the middle ones)", needs=_GRADED)
     grade_y: float = _f(0.0, "grade", "structured mesh: fluid rows graded toward the walls, a in "
@@ -189,6 +192,10 @@ class Numerics:
                      "paper's, symmetric viscous stress: its end layer shifts <P>/beta by ~ -0.0153 "
                      "(Wo^2/gamma)|Q0a|^2) or do-nothing (-p n + mu grad v n, which developed flow "
                      "satisfies; docs/validity.md)", choices=("traction", "do-nothing"))
+    stab_steps_per_cycle: Optional[int] = _f(None, "int", "the time step of the stabilisation "
+                                             "parameter tau_M as T/N (default: the run's own step; "
+                                             "fixed, a time-refinement study changes only the "
+                                             "scheme's error)", lo=4, optional=True)
     harmonics: Optional[int] = _f(None, "int", "harmonic balance: the harmonics K of the periodic "
                                   "state (N = 2K+1 phases; default chosen by beta, "
                                   "docs/harmonic-balance.md)", lo=1, optional=True,
@@ -201,6 +208,11 @@ class Numerics:
     @property
     def dt(self) -> float:
         return 2 * math.pi / self.steps_per_cycle
+
+    @property
+    def stab_dt(self) -> float:
+        """The time step inside tau_M (the frequency-domain methods' only time step)."""
+        return self.dt if self.stab_steps_per_cycle is None else 2 * math.pi / self.stab_steps_per_cycle
 
     @property
     def checkpoint_interval(self) -> int:

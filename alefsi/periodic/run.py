@@ -49,7 +49,7 @@ def _run(case, num, pb, writer, comm, options):
     t1 = time.perf_counter()
     result, series, times, _, P_harm = reduce_periodic(state, pb, num.steps_per_cycle)
     wall = time.perf_counter() - t0
-    extras = {"harmonics": K, "phases": 2 * K + 1, "tau_M_dt": num.dt, "control": case.control,
+    extras = {"harmonics": K, "phases": 2 * K + 1, "tau_M_dt": num.stab_dt, "control": case.control,
               "reduce_time_s": time.perf_counter() - t1, "convergence": rec,
               "P_harmonics_re": P_harm.real, "P_harmonics_im": P_harm.imag,
               "note": (f"harmonic balance, K = {K}: the series and the T = 0 values are the "

@@ -96,7 +96,7 @@ def _run(case, num, solver, writer, comm=None):
     mesh = {"cells": solver.cm.mesh.num_cells(), "dofs": solver.M.dim(),
             "vertices": solver.cm.mesh.num_vertices()}
     extras = {"timings": pert.timings, "phases_of_the_mean": N_PHASES, "amplitude_s": AMPLITUDE,
-              "tau_M_dt": num.dt, "control": case.control,
+              "tau_M_dt": num.stab_dt, "control": case.control,
               "inlet_pressure": {"amplitude_over_p_c": [pert.p_in[0].real / case.p0,
                                                         pert.p_in[0].imag / case.p0],
                                  "mean_over_beta_p_c": pert.p_in[1] / (case.p0 * case.beta)},

@@ -127,7 +127,7 @@ class PerturbationSolver:
         v, p, uhat = ufl.split(self.w)
         dvdt, _, vhat = ufl.split(self.wdot)
         w, q, w_m = dolfin.TestFunctions(self.M)
-        dt_stab = dolfin.Constant(self.num.dt)
+        dt_stab = dolfin.Constant(self.num.stab_dt)
         fl = fluid_residual(Kinematics(uhat), self.mat, dm, v, p, dvdt, vhat, w, q, self.p_in, dt_stab,
                             end_bc=self.num.end_bc)
         fluid = fluid_sum(fl, self.num.backflow)

@@ -39,7 +39,7 @@ from alefsi.output.summary import time_extras
 from alefsi.output.writer import RunWriter
 
 from .checkpoint import load_checkpoint, save_checkpoint
-from .initial import set_theory_state
+from .initial import set_frequency_domain_state, set_theory_state
 from .published import PublishedLayout
 from .solver import FSISolver
 
@@ -168,6 +168,9 @@ class TimeDomainRun:
             self.n_start = 0
             if num.init == "theory":
                 set_theory_state(solver)
+            elif num.init in ("perturbation", "periodic"):
+                done = set_frequency_domain_state(solver, num.init)
+                writer.log(f"[alefsi] initial state: {done}")
             else:
                 solver.apply_initial_conditions()
         self.t_setup = time.time() - self.t_start

@@ -52,7 +52,9 @@ def time_domain_forms(cm, case, numerics, W, Vm, levels: dict, a, dt, p_in) -> F
     vhat = time_derivative(a, dt, uhat, uhat_n, uhat_nm1)   # mesh velocity dx/dt|_y
     u_s = solid_displacement(a, dt, v, uhat_n, uhat_nm1)     # v = du_s/dt|_X, same scheme
 
-    fluid = fluid_residual(Kinematics(uhat), mat, dm, v, p, dvdt, vhat, w, q, p_in, dt,
+    # tau_M's time step: the step's own (it follows the recovery's sub-steps) or a fixed one
+    dt_stab = dt if numerics.stab_steps_per_cycle is None else dolfin.Constant(numerics.stab_dt)
+    fluid = fluid_residual(Kinematics(uhat), mat, dm, v, p, dvdt, vhat, w, q, p_in, dt_stab,
                            end_bc=numerics.end_bc)
     R_fs = fluid_sum(fluid, numerics.backflow) + solid_residual(mat, dm, u_s, dvdt, w)
     R_mesh = mesh_residual(dm, uhat, dolfin.TestFunction(Vm))
