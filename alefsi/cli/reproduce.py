@@ -17,9 +17,18 @@ from alefsi import figures
 from alefsi.config.presets import PRESETS, preset
 from alefsi.data.compare import JUSTIFIED_BOUNDS
 from alefsi.errors import CLIError
+from alefsi.output.rundir import write_bytes_atomic
+from alefsi.pipeline.executors import ENGINES, mpi_root
 from alefsi.pipeline.plan import describe_plan
 from alefsi.pipeline.report import write_report
-from alefsi.pipeline.reproduce import figure_cases, figures_to_draw, render_all, rmse_table, runs_rows
+from alefsi.pipeline.reproduce import (
+    figure_cases,
+    figures_to_draw,
+    plan_tasks,
+    render_all,
+    rmse_table,
+    runs_rows,
+)
 from alefsi.pipeline.runcache import RunCache, SimulationFailed
 
 from . import inputs
@@ -83,10 +92,118 @@ def _check(args) -> None:
                        f"{', '.join(sorted(JUSTIFIED_BOUNDS))})")
 
 
+def _many(args) -> int | None:
+    """--tasks, --task I, --emit-jobs, --engine mpi: the exit code when one of them decides the
+    command, None when the reproduction goes on in this process."""
+    modes = [m for m in ("tasks", "task", "emit_jobs") if getattr(args, m) not in (None, False)]
+    if len(modes) > 1:
+        raise CLIError(f"give one of --tasks, --task, --emit-jobs (got {', '.join('--' + m.replace('_', '-') for m in modes)})")
+    if args.ranks_per_task < 1:
+        raise CLIError(f"--ranks-per-task must be >= 1 (got {args.ranks_per_task})")
+    if (args.ranks_per_task != 1 or args.container) and not args.emit_jobs:
+        raise CLIError("--ranks-per-task and --container are for --emit-jobs")
+    if args.engine == "mpi" and modes:
+        raise CLIError("--engine mpi draws the figures after computing every task: drop "
+                       + " ".join("--" + m.replace("_", "-") for m in modes))
+    tasks = plan_tasks(args.quick)
+    if args.tasks:
+        runs = run_cache(args, label="reproduce")
+        for i, t in enumerate(tasks):
+            print(f"{i}: {t.label}{' (cached)' if runs.task_done(t) else ''}")
+        print(len(tasks))
+        return 0
+    if args.task is not None:
+        if not 0 <= args.task < len(tasks):
+            raise CLIError(f"--task must lie in 0..{len(tasks) - 1} (the plan has {len(tasks)} tasks; "
+                           f"--tasks lists them)")
+        runs = run_cache(args, label=f"reproduce task {args.task}")
+        t = tasks[args.task]
+        runs.say(f"task {args.task}: {t.label}{' (cached)' if runs.task_done(t) else ''}")
+        runs.compute_task(t, mpi=_mpi_size() > 1)
+        return 0
+    if args.emit_jobs:
+        for path in write_jobs(args, len(tasks)):
+            print(path)
+        return 0
+    return None
+
+
+def _mpi_size() -> int:
+    import os
+    for k in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE"):
+        if os.environ.get(k, "").isdigit():
+            return int(os.environ[k])
+    return 1
+
+
+def _passed_on(args) -> list:
+    """The reproduce flags a job script repeats (what the plan and the cache depend on)."""
+    out = ["--quick" if args.quick else "--all", "--preset", args.preset,
+           "--out", str(Path(args.out).resolve())]            # jobs start in other folders
+    if args.cache is not None:
+        out += ["--cache", str(Path(args.cache).expanduser().resolve())]
+    for flag in ("theory", "solid"):
+        if getattr(args, flag) is not None:
+            out += [f"--{flag}", getattr(args, flag)]
+    return out
+
+
+def write_jobs(args, n: int) -> list:
+    """OUT/jobs/reproduce.sbatch (the job array, one --task each), figures.sbatch (the figures and
+    report.html once every task is cached) and submit.sh (both, the second after the first)."""
+    import shlex
+    d = inputs.output_dir(Path(args.out) / "jobs", "--out")
+    flags = " ".join(shlex.quote(a) for a in _passed_on(args))
+    run = "alefsi" if args.container is None else f"apptainer exec {shlex.quote(args.container)} alefsi"
+    k = args.ranks_per_task
+    head = ["#!/bin/bash", "# written by `alefsi reproduce --emit-jobs slurm` (docs/cluster.md)"]
+    array = head + ["#SBATCH --job-name=alefsi-tasks", f"#SBATCH --array=0-{n - 1}",
+                    f"#SBATCH --ntasks={k}", "#SBATCH --output=alefsi-task-%a.out", "set -euo pipefail",
+                    f"srun -n {k} {run} reproduce {flags} --task $SLURM_ARRAY_TASK_ID"]
+    figs = head + ["#SBATCH --job-name=alefsi-figures", "#SBATCH --ntasks=1",
+                   "#SBATCH --output=alefsi-figures.out", "set -euo pipefail",
+                   f"{run} reproduce {flags}"]
+    submit = ["#!/bin/bash", "# submit the task array, then the figures once every task succeeded",
+              "set -euo pipefail", 'cd "$(dirname "$0")"',
+              "jid=$(sbatch --parsable reproduce.sbatch)",
+              'sbatch --dependency=afterok:"${jid%%;*}" figures.sbatch']
+    out, texts = [], {"reproduce.sbatch": array, "figures.sbatch": figs, "submit.sh": submit}
+    for name, lines in texts.items():             # nothing a user edited is replaced
+        path = d / name
+        if path.exists() and path.read_text() != "\n".join(lines) + "\n":
+            raise CLIError(f"{path} exists and differs from the script this command writes "
+                           f"(edited, or other flags?): remove it to write it again")
+    for name, lines in texts.items():
+        path = d / name
+        write_bytes_atomic(path, ("\n".join(lines) + "\n").encode())
+        path.chmod(0o755)
+        out.append(path)
+    return out
+
+
+def _reproduce_mpi(args, runs, tasks) -> int:
+    """--engine mpi: rank 0 schedules every task on the other ranks, then draws (the workers return
+    0 once rank 0 is done)."""
+    res = mpi_root(lambda pool: runs.run_tasks_mpi(tasks, pool))
+    if res is None:
+        return 0
+    failed = [(t, e) for t, e in res if e is not None]
+    for t, e in failed:
+        print(f"alefsi: {t.label} failed: {e}", file=sys.stderr)
+    return 1 if failed else None
+
+
 def cmd_reproduce(args) -> int:
     t0 = time.perf_counter()
     _check(args)
+    code = _many(args)
+    if code is not None:
+        return code
     runs = run_cache(args, label="reproduce")
+    if args.engine == "mpi" and not args.dry_run:
+        code = _reproduce_mpi(args, runs, plan_tasks(args.quick))
+        if code is not None:
+            return code
     todo, needed = figures_to_draw(args.quick)
     _print_plan("reproduce", runs, needed, jobs=args.jobs,
                 perturbation=0 if args.quick else sum(figures.perturbation_count(n) for n in todo))
@@ -123,6 +240,23 @@ def add_figure_parsers(sub):
                    help="theory figures + one simulation (Wo=2, gamma=1) with its RMSE table")
     r.add_argument("--check", action="store_true",
                    help="exit 1 when an RMSE is outside the bound justified for the preset")
+    c = r.add_argument_group("many machines (docs/cluster.md)")
+    c.add_argument("--tasks", action="store_true",
+                   help="list the independent computations of the plan (simulations, perturbation "
+                        "grids) and print how many there are, alone on the last line")
+    c.add_argument("--task", type=int, default=None, metavar="I",
+                   help="compute only the I-th (from 0) into the run cache, then stop (a job "
+                        "array's element; under srun -n k its k ranks share it)")
+    c.add_argument("--engine", choices=list(ENGINES), default="local",
+                   help="local (default) or mpi: under `mpiexec -n N`, rank 0 schedules the tasks on "
+                        "N-1 ranks, then draws the figures")
+    c.add_argument("--emit-jobs", choices=["slurm"], default=None,
+                   help="write OUT/jobs/reproduce.sbatch (a job array of --task), figures.sbatch (the "
+                        "figures, after the array) and submit.sh, then stop")
+    c.add_argument("--ranks-per-task", type=int, default=1, metavar="K",
+                   help="--emit-jobs: MPI ranks of each task (srun -n K)")
+    c.add_argument("--container", default=None, metavar="SIF",
+                   help="--emit-jobs: run alefsi inside this Apptainer/Singularity image")
     for q in (f, r):
         q.add_argument("--jobs", type=int, default=1,
                        help="processes: simulations and perturbation-FEM grids run in parallel")

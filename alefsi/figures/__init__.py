@@ -47,6 +47,14 @@ def perturbation_count(n: int) -> int:
     return int(count(load_spec(n))) if count else 0
 
 
+def perturbation_grids(n: int) -> list:
+    """The perturbation-FEM grids figure n asks the run cache for (RunCache.perturbation_grid's
+    arguments; [] for most figures)."""
+    mod = module(n)
+    grids = getattr(mod, "grids", None)
+    return list(grids(load_spec(n))) if grids else []
+
+
 def module(n: int):
     return importlib.import_module(f".{FIGURES[n]}", __name__)
 

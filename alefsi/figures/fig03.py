@@ -20,9 +20,19 @@ def simulation_cases(spec: dict) -> list:
     return [tuple(c) for c in spec.get("simulation", {}).get("cases", [])]
 
 
-def perturbation_cases(spec: dict) -> int:
+def grids(spec: dict) -> list:
+    """The perturbation-FEM grids the figure asks the run cache for (RunCache.perturbation_grid's
+    arguments): the flux panel's Wo x gamma at the caption's eps, with the profiles."""
     p = spec.get("perturbation")
-    return len(p["Wos"]) * len(spec["theory"]["flux_gammas"]) if p else 0
+    if not p:
+        return []
+    t = spec["theory"]
+    return [{"Wos": list(p["Wos"]), "gammas": [float(g) for g in t["flux_gammas"]],
+             "eps": float(paper_eps(t["profile_gamma"])), "profiles": True}]
+
+
+def perturbation_cases(spec: dict) -> int:
+    return sum(len(g["Wos"]) * len(g["gammas"]) for g in grids(spec))
 
 
 def render(spec: dict, runs, out_dir) -> list:
@@ -33,9 +43,10 @@ def render(spec: dict, runs, out_dir) -> list:
     log = SeriesLog()
     g = t["profile_gamma"]
     G = np.asarray(t["flux_gammas"], dtype=float)
-    pert, rows = spec.get("perturbation"), []
-    if runs is not None and pert:
-        rows = runs.perturbation_grid(pert["Wos"], G, eps=float(paper_eps(g)), profiles=True)
+    rows = []
+    if runs is not None:
+        for grid in grids(spec):
+            rows += runs.perturbation_grid(**grid)
     for c, W in zip(COLORS, t["profile_Wo"]):
         r = theory.streaming(W, g, th, vth, nz=201, variant=variant(spec))
         a.plot(r.Z, r.P1, color=c, label=rf"$\mathrm{{Wo}}={W:g}$")

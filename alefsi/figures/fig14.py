@@ -18,8 +18,16 @@ def simulation_cases(spec: dict) -> list:
     return []                       # no time-domain runs: the perturbation grid is computed in render
 
 
+def grids(spec: dict) -> list:
+    """The perturbation-FEM grids the figure asks the run cache for: the map with and without the
+    outlet backflow term."""
+    m = spec["map"]
+    return [{"Wos": list(m["Wos"]), "gammas": list(m["gammas"])},
+            {"Wos": list(m["Wos"]), "gammas": list(m["gammas"]), "backflow": False}]
+
+
 def perturbation_cases(spec: dict) -> int:
-    return 2 * len(spec["map"]["Wos"]) * len(spec["map"]["gammas"])    # with and without backflow
+    return sum(len(g["Wos"]) * len(g["gammas"]) for g in grids(spec))
 
 
 def _panel(a, rows, key, title, log, name, norm):
@@ -44,13 +52,11 @@ def _panel(a, rows, key, title, log, name, norm):
 
 
 def render(spec: dict, runs, out_dir) -> list:
-    m = spec["map"]
     fig, ax = subplots(1, 3, width=3.0, height=2.6)
     log = SeriesLog()
-    with_bf = runs.perturbation_grid(m["Wos"], m["gammas"]) if runs is not None else []
-    if not with_bf:
+    if runs is None:
         return save(fig, out_dir, "fig14", log)
-    no_bf = runs.perturbation_grid(m["Wos"], m["gammas"], backflow=False)
+    with_bf, no_bf = (runs.perturbation_grid(**g) for g in grids(spec))
     top = max(max(r[k] for r in rows) for rows, k in
               ((with_bf, "rmse_P1"), (no_bf, "rmse_P1"), (with_bf, "rmse_P0")))
     norm = LogNorm(vmin=5e-3, vmax=max(top, 6e-3))   # one scale: the panels compare by colour

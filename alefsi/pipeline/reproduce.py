@@ -6,16 +6,47 @@ No dolfin import until a simulation is computed.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from alefsi import figures
 from alefsi.data.compare import claim_rows
 from alefsi.output.rundir import load_run
 
-__all__ = ["QUICK_CASE", "QUICK_FIGURE", "figure_cases", "figures_to_draw", "rmse_table", "runs_rows", "render_all"]
+__all__ = ["QUICK_CASE", "QUICK_FIGURE", "Task", "plan_tasks", "figure_cases", "figures_to_draw", "rmse_table", "runs_rows", "render_all"]
 
 QUICK_CASE = (2.0, 1.0)          # (Wo, gamma) of the one simulation in `reproduce --quick`
 QUICK_FIGURE = 11                # drawn for QUICK_CASE alone: theory curve and simulation symbols
+
+
+@dataclass(frozen=True)
+class Task:
+    """One independent computation of a reproduction: a time-domain run of (Wo, gamma) or a
+    perturbation-FEM grid (RunCache.perturbation_grid's arguments)."""
+    kind: str                    # "simulation" | "grid"
+    label: str
+    args: tuple = ()
+    grid: dict = field(default_factory=dict)
+
+
+def plan_tasks(quick: bool) -> list:
+    """Every independent computation `reproduce` needs, in a fixed order that does not depend on
+    what is cached (so task I is the same computation for every process of a job array): the
+    time-domain runs (distinct (Wo, gamma) in the figures' order), then the perturbation grids."""
+    numbers, cases = figures_to_draw(quick)
+    tasks = [Task("simulation", f"simulation Wo={w:g} gamma={g:g}", (float(w), float(g)))
+             for w, g in dict.fromkeys(tuple(c) for c in cases)]
+    if not quick:
+        seen = []
+        for n in numbers:
+            for grid in figures.perturbation_grids(n):
+                if grid not in seen:
+                    seen.append(grid)
+                    size = len(grid["Wos"]) * len(grid["gammas"])
+                    extra = "" if grid.get("backflow", True) else ", no backflow term"
+                    tasks.append(Task("grid", f"perturbation grid of figure {n} ({size} cases{extra})",
+                                      grid=grid))
+    return tasks
 
 
 def figure_cases(n: int) -> list:

@@ -32,26 +32,38 @@ class SimulationFailed(RuntimeError):
     """A simulation the figures need failed (the message says which and where its run.log is)."""
 
 
-def _compute(case, num, run_dir, quiet: bool) -> None:
+def _compute(case, num, run_dir, quiet: bool, comm=None) -> None:
     """Run into run_dir; a run killed earlier (checkpoint.npz of the same inputs) is resumed."""
     from alefsi.timedomain.loop import simulate  # dolfin only now
     if (Path(run_dir) / CHECKPOINT).exists():
         try:
-            simulate(case, num, out=run_dir, quiet=quiet, resume=True)
+            simulate(case, num, out=run_dir, quiet=quiet, resume=True, comm=comm)
             return
         except CheckpointError as exc:
             print(f"[reproduce] cannot resume {run_dir} ({exc}); starting again", file=sys.stderr,
                   flush=True)
             # the cache's own folder: its unusable checkpoint is replaced (said above)
-            simulate(case, num, out=run_dir, quiet=quiet, overwrite=True)
+            simulate(case, num, out=run_dir, quiet=quiet, overwrite=True, comm=comm)
             return
-    simulate(case, num, out=run_dir, quiet=quiet)
+    simulate(case, num, out=run_dir, quiet=quiet, comm=comm)
+
+
+def _grid_one(cache: dict, grid: dict) -> int:
+    """One perturbation grid into the cache on an MPI worker (every dolfin object on its
+    MPI.comm_self): the number of rows."""
+    runs = RunCache(cache["root"], preset=cache["preset"], progress=False, solid=cache["solid"])
+    return len(runs.perturbation_grid(**grid, comm_self=True))
 
 
 def _simulate_one(Wo: float, gamma: float, preset_name: str, solid: str, run_dir: str,
-                  quiet: bool) -> str:
-    """One cached run (a top-level function so that a process pool can call it)."""
-    _compute(Case.paper(Wo, gamma), _preset(preset_name, solid=solid), run_dir, quiet)
+                  quiet: bool, comm_self: bool = False) -> str:
+    """One cached run (a top-level function so that a process pool or an MPI worker can call it;
+    comm_self: every dolfin object on this rank's MPI.comm_self)."""
+    comm = None
+    if comm_self:
+        import dolfin
+        comm = dolfin.MPI.comm_self
+    _compute(Case.paper(Wo, gamma), _preset(preset_name, solid=solid), run_dir, quiet, comm)
     return run_dir
 
 
@@ -152,23 +164,21 @@ class RunCache:
         return data
 
     def perturbation_grid(self, Wos, gammas, beta: float = 0.0034, eps=None, profiles: bool = False,
-                          **overrides) -> list:
+                          comm_self: bool = False, engine: str = "local", **overrides) -> list:
         """Rows of alefsi.pipeline.sweep (perturbation FEM, the cache's preset and solid law,
         Numerics fields replaced by `overrides`) for the grid, cached as a sweep folder in the run
         cache (keyed by the grid and the numerics); computed when missing (`jobs` processes).
         profiles=True: each row also carries its streaming pressure profile (Z_profile, P1_profile)
         from the cached sweep_profiles.npz."""
         num = self.numerics().with_(**overrides)
-        key = hashlib.sha256(json.dumps({"Wo": list(map(float, Wos)), "gamma": list(map(float, gammas)),
-                                         "beta": beta, "eps": eps, "numerics": num.as_dict()},
-                                        sort_keys=True, default=str).encode()).hexdigest()[:16]
-        folder = self.root / f"perturbation_grid_{key}"
+        folder = self.grid_folder(Wos, gammas, beta, eps, **overrides)
         path, prof = folder / "sweep.csv", folder / "sweep_profiles.npz"
         if not path.exists() or (profiles and not prof.exists()):   # caches older than the profiles
             self.say(f"perturbation FEM on {len(Wos) * len(gammas)} cases -> {folder}")
             sweeps.sweep(Wos, gammas, method="perturbation", numerics=num, beta=beta, eps=eps,
                          log=self.say, jobs=self.jobs, out=folder, overwrite=True,
-                         resume=(folder / sweeps.SWEEP_INPUT).exists())
+                         resume=(folder / sweeps.SWEEP_INPUT).exists(), comm_self=comm_self,
+                         engine=engine)
         with open(path) as fh:
             rows = [{k: float(v) for k, v in r.items() if k in sweeps.NUMERIC_COLUMNS}
                     for r in csv.DictReader(fh)]
@@ -184,3 +194,58 @@ class RunCache:
             for r, p in zip(rows, P1):
                 r["Z_profile"], r["P1_profile"] = Z, p
         return rows
+
+    # ---------------------------------------------------------------- tasks (job arrays, MPI)
+    def task_done(self, task) -> bool:
+        """Whether a reproduce task (alefsi.pipeline.reproduce.Task) is in the cache."""
+        if task.kind == "simulation":
+            return (self.run_dir(*task.args) / SUMMARY).exists()
+        return (self.grid_folder(**task.grid) / "sweep_map.png").exists()
+
+    def grid_folder(self, Wos, gammas, beta: float = 0.0034, eps=None, profiles: bool = False,
+                    **overrides) -> Path:
+        """The cache folder of a perturbation grid (keyed by the grid and the numerics)."""
+        num = self.numerics().with_(**overrides)
+        key = hashlib.sha256(json.dumps({"Wo": list(map(float, Wos)), "gamma": list(map(float, gammas)),
+                                         "beta": beta, "eps": eps, "numerics": num.as_dict()},
+                                        sort_keys=True, default=str).encode()).hexdigest()[:16]
+        return self.root / f"perturbation_grid_{key}"
+
+    def compute_task(self, task, mpi: bool = False) -> None:
+        """Compute one task into the cache (nothing when it is there; its folder is locked while it
+        is written).  mpi: every rank of the job takes part (a simulation on all of them, a grid
+        scheduled by rank 0 on the others)."""
+        if task.kind == "simulation":
+            Wo, g = task.args
+            case, num, _ = self.key(Wo, g)
+            d = self.run_dir(Wo, g)
+            if not (d / SUMMARY).exists():
+                _compute(case, num, d, quiet=not self.progress)
+            return
+        self.perturbation_grid(**task.grid, engine="mpi" if mpi else "local")
+
+    def run_tasks_mpi(self, tasks, pool) -> list:
+        """The tasks on an MPI pool (alefsi.pipeline.executors.mpi_root), each on one worker's
+        MPI.comm_self; [(task, error or None)] in the order they finish, progress on rank 0."""
+        futs, out, t0 = {}, [], time.monotonic()
+        cache = {"root": str(self.root), "preset": self.preset, "solid": self.solid}
+        for t in tasks:
+            if self.task_done(t):
+                if t.kind == "simulation":
+                    self._note(self.run_dir(*t.args), False)
+                continue
+            if t.kind == "simulation":
+                f = pool.submit(_simulate_one, *t.args, self.preset, self.solid,
+                                str(self.run_dir(*t.args)), True, True)
+            else:
+                f = pool.submit(_grid_one, cache, t.grid)
+            futs[f] = t
+        for k, f in enumerate(as_completed(futs), 1):
+            t, err = futs[f], f.exception()
+            if t.kind == "simulation" and err is None:
+                self._note(self.run_dir(*t.args), True)
+            out.append((t, err))
+            self.say(f"{'FAILED' if err else 'done'} {t.label}"
+                     f"{': ' + str(err) if err else ''}; "
+                     f"{eta_text(k, len(futs), time.monotonic() - t0, unit='tasks')}")
+        return out

@@ -174,23 +174,25 @@ def _done_rows(folder, grid) -> dict:
 
 def sweep(Wos, gammas, *, method="perturbation", numerics=None, beta=0.0034, eps=None, out=None,
           log=print, control="pressure", jobs: int = 1, resume: bool = False,
-          overwrite: bool = False, engine: str = "local") -> list:
+          overwrite: bool = False, engine: str = "local", comm_self: bool = False) -> list:
     """Every (Wo, gamma) of the grid, gamma outer and Wo inner; rows as dicts (COLUMNS + the profile
     arrays Z_profile, P1_profile).  log(msg) receives one progress line per case (count, percentage,
     elapsed, estimated time left).  jobs > 1: the gamma values (one mesh each) are shared among
     `jobs` processes; the rows are the serial sweep's, in its order.  engine="mpi": under mpiexec,
     rank 0 schedules the meshes' groups on the other ranks (every rank calls sweep; the workers get
-    None).  out: the sweep folder (module docstring; resume / overwrite)."""
+    None).  comm_self: this process is an MPI worker with a sweep of its own (every dolfin object on
+    MPI.comm_self).  out: the sweep folder (module docstring; resume / overwrite)."""
     if engine == "mpi":
         return executors.mpi_root(lambda pool: _sweep(Wos, gammas, method, numerics, beta, eps, out,
                                                        log, control, jobs, resume, overwrite, pool))
     if engine != "local":
         raise InputError(f"engine must be one of {executors.ENGINES} (got {engine!r})")
-    return _sweep(Wos, gammas, method, numerics, beta, eps, out, log, control, jobs, resume, overwrite)
+    return _sweep(Wos, gammas, method, numerics, beta, eps, out, log, control, jobs, resume, overwrite,
+                  comm="self" if comm_self else None)
 
 
 def _sweep(Wos, gammas, method, numerics, beta, eps, out, log, control, jobs, resume, overwrite,
-           pool=None) -> list:
+           pool=None, comm=None) -> list:
     num = preset("fast") if numerics is None else numerics
     if method not in methods.METHODS:
         raise InputError(f"method must be one of {sorted(methods.METHODS)} (got {method!r})")
@@ -201,14 +203,14 @@ def _sweep(Wos, gammas, method, numerics, beta, eps, out, log, control, jobs, re
         raise InputError("the sweep's grid repeats a (Wo, gamma) case: give each value once")
     inputs = _inputs(Wos, gammas, method, num, beta, eps, control)
     if out is None:
-        return _compute(grid, inputs, {}, None, jobs, log, pool)
+        return _compute(grid, inputs, {}, None, jobs, log, pool, comm)
     out = Path(out)
     with FolderLock(out, "sweep folder"):
         done = _prepare(out, inputs, grid, resume, overwrite)
         if done:
             log(f"[sweep] {len(done)} of {len(grid)} cases done before; computing the other "
                 f"{len(grid) - len(done)}")
-        rows = _compute(grid, inputs, done, out, jobs, log, pool)
+        rows = _compute(grid, inputs, done, out, jobs, log, pool, comm)
         write(rows, out)
     return rows
 
@@ -251,7 +253,7 @@ def _groups(grid, todo, inputs, comm=None) -> list:
     return [Group(cases=c, spec=spec) for c in by_gamma.values()]
 
 
-def _compute(grid, inputs, done: dict, out, jobs: int, log, pool=None) -> list:
+def _compute(grid, inputs, done: dict, out, jobs: int, log, pool=None, comm=None) -> list:
     """The missing rows (one group per mesh), the partial files rewritten as they arrive; on an
     interruption (Ctrl-C, a failure) the finished rows are written before the error goes on."""
     rows = dict(done)
@@ -267,7 +269,7 @@ def _compute(grid, inputs, done: dict, out, jobs: int, log, pool=None) -> list:
             _write_rows([rows[i] for i in sorted(rows)], out)
             last[0] = time.monotonic()
 
-    groups = _groups(grid, todo, inputs, comm="self" if pool is not None else None)
+    groups = _groups(grid, todo, inputs, comm="self" if pool is not None else comm)
     try:
         if pool is not None:
             executors.run_mpi(groups, run_group, on_row, pool)
