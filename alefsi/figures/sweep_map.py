@@ -24,8 +24,10 @@ def plot_map(rows, stem) -> list:
     grid = len(rows) == uW.size * uG.size and uW.size > 1 and uG.size > 1
     for a, key, title in ((ax[0, 0], "rmse_P1", r"RMS$(\langle P_1\rangle_{\rm theory} - \langle P\rangle/\beta_{\rm FEM})$"),
                           (ax[0, 1], "rmse_P0", r"RMS$|P_{0,a} - P_{0,\rm FEM}|$")):
-        v = np.array([r[key] for r in rows])
-        norm = LogNorm(vmin=max(v.min(), 1e-4), vmax=max(v.max(), 1e-3))
+        v = np.array([r[key] for r in rows], dtype=float)           # NaN: a case that failed
+        ok = v[np.isfinite(v)]
+        lo, hi = (ok.min(), ok.max()) if ok.size else (1e-4, 1e-3)
+        norm = LogNorm(vmin=max(lo, 1e-4), vmax=max(hi, 1e-3))
         if grid:                               # a full Wo x gamma grid: cells
             V = np.full((uG.size, uW.size), np.nan)
             V[np.searchsorted(uG, g), np.searchsorted(uW, Wo)] = v
