@@ -1,0 +1,119 @@
+"""Many cases beyond one process (issue 20): a 24-case perturbation sweep serial, on a local pool
+(--jobs 2) and on the MPI engine (mpiexec -n 3: 1 scheduler + 2 workers), side by side in one run,
+whole commands timed (start-up included); the rows compared; and the projected wall time of the
+paper's 12 cases at the paper's resolution as a Slurm job array with k ranks per task.
+
+    python bench/cluster.py [--out bench/results/cluster.md]
+
+Run it on an otherwise idle machine (it says what else was running: the load average before each
+command).  The form cache is warmed by a first small run.
+"""
+from __future__ import annotations
+
+import csv
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+GRID = ["--Wo", "0.5:3:6", "--gamma", "0.25,0.5,1,2", "--preset", "fast", "--quiet"]
+ROOT = Path(__file__).resolve().parents[1]
+# per-step wall of --preset paper at mshr 700 (187,911 cells), measured on this 2-core machine
+# (bench/results/published.md): 1 rank 4.807 s, 2 ranks 2.984 s; 2450 steps per case
+PAPER_STEP_S = {1: 4.807, 2: 2.984}
+PAPER_STEPS = 2450
+
+
+def _env():
+    return dict({k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "PMI_"))},
+                PYTHONPATH=str(ROOT))
+
+
+def _load() -> float:
+    return os.getloadavg()[0]
+
+
+def _timed(cmd) -> tuple:
+    load = _load()
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, capture_output=True, text=True, env=_env())
+    wall = time.perf_counter() - t0
+    if r.returncode != 0:
+        raise SystemExit(f"{' '.join(cmd)} failed:\n{r.stderr[-3000:]}")
+    return wall, load
+
+
+def _rows(d) -> list:
+    with open(Path(d) / "sweep.csv") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _max_diff(a, b) -> float:
+    worst = 0.0
+    for x, y in zip(a, b):
+        for k in x:
+            if k in ("wall_s", "validity", "validity_reasons"):
+                continue
+            worst = max(worst, abs(float(x[k]) - float(y[k])))
+    return worst
+
+
+def sweeps(tmp: Path) -> list:
+    py = [sys.executable, "-m", "alefsi.cli"]
+    mpirun = ["mpirun", "-n", "3", "--oversubscribe"] + (["--allow-run-as-root"] if os.geteuid() == 0 else [])
+    subprocess.run(py + ["sweep", "--Wo", "1", "--gamma", "1", "--preset", "fast", "--quiet", "--out",
+                         str(tmp / "warm")], env=_env(), capture_output=True)
+    runs = [("serial", py + ["sweep", *GRID, "--out", str(tmp / "serial")], tmp / "serial"),
+            ("local pool, --jobs 2", py + ["sweep", *GRID, "--jobs", "2", "--out", str(tmp / "pool")],
+             tmp / "pool"),
+            ("MPI engine, mpiexec -n 3", mpirun + py + ["sweep", *GRID, "--engine", "mpi", "--out",
+                                                          str(tmp / "mpi")], tmp / "mpi")]
+    out = []
+    for name, cmd, d in runs:
+        wall, load = _timed(cmd)
+        out.append((name, wall, load, d))
+        print(f"{name}: {wall:.1f} s (load before {load:.2f})", flush=True)
+    return out
+
+
+def main(argv) -> int:
+    out = Path(argv[argv.index("--out") + 1]) if "--out" in argv else ROOT / "bench/results/cluster.md"
+    if shutil.which("mpirun") is None:
+        raise SystemExit("mpirun not installed")
+    tmp = Path(tempfile.mkdtemp(prefix="alefsi-cluster-"))
+    res = sweeps(tmp)
+    serial_rows = _rows(res[0][3])
+    lines = ["# Many cases beyond one process (bench/cluster.py)", "",
+             f"24-case perturbation sweep (`alefsi sweep {' '.join(GRID)}`), whole commands, one "
+             f"after the other on this 2-core machine, warm form cache; load average before each.", "",
+             "| run | wall s | / serial | load before | max abs difference of the rows |",
+             "|---|---|---|---|---|"]
+    for name, wall, load, d in res:
+        diff = _max_diff(serial_rows, _rows(d))
+        lines.append(f"| {name} | {wall:.1f} | {wall / res[0][1]:.2f} | {load:.2f} | {diff:.1e} |")
+    lines += ["", "Projected wall of the paper's 12 cases at the paper's resolution (`--preset paper`, "
+              "mshr 700, 2450 steps each) as a job array (`alefsi reproduce --emit-jobs slurm "
+              "--ranks-per-task k`), every task running at once: the wall of one case at k ranks, "
+              "then the figures (minutes).  k = 1, 2 from the per-step walls measured here "
+              "(bench/results/published.md); k = 4, 8 by Amdahl's law with the parallel fraction "
+              "of the 1 -> 2 speed-up (an assumption: not measurable on 2 cores).", "",
+              "| ranks per task k | s/step | one case (= the array's wall) h | core-hours for 12 |",
+              "|---|---|---|---|"]
+    s1, s2 = PAPER_STEP_S[1], PAPER_STEP_S[2]
+    f = 2 * (1 - s2 / s1)                      # Amdahl: s2/s1 = (1 - f) + f/2
+    for k in (1, 2, 4, 8):
+        step = PAPER_STEP_S.get(k, s1 * ((1 - f) + f / k))
+        hours = step * PAPER_STEPS / 3600
+        how = "measured" if k in PAPER_STEP_S else f"Amdahl, f = {f:.2f}"
+        lines.append(f"| {k} | {step:.2f} ({how}) | {hours:.2f} | {12 * k * hours:.0f} |")
+    out.write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
