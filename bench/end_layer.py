@@ -13,8 +13,9 @@ K = the height-averaged mean pressure far from the end (z = Lz/2 .. Lz): the off
 mean pressure per rho q^2/h0^2, q the flux amplitude.  eta = 1 - int v_z(0,y)^2 dy / (6/5).
 """
 import sys
-import numpy as np
+
 import dolfin as df
+import numpy as np
 
 df.set_log_level(df.LogLevel.WARNING)
 

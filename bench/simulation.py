@@ -7,6 +7,8 @@
     .venv/bin/python bench/simulation.py budget [CONFIG ...]   # error budget at gamma = 1, Wo = 2 (BUDGET)
     .venv/bin/python bench/simulation.py run CONFIG GAMMA WO   # one full run of any named config
                      # (BUDGET, CANDIDATES, "fast", "reference", "finer" = the reference check)
+    .venv/bin/python bench/simulation.py methods     # the perturbation FEM and harmonic balance on the
+                     # bench cases (fast mesh, reference mesh): the same chart (issue 19)
     .venv/bin/python bench/simulation.py report      # tables -> bench/results/simulation.md + PNG
 
 Raw results (one JSON per run) go to bench/results/sim_runs/.  Wall times are measured on this
@@ -85,6 +87,18 @@ FINER = ("fast v1", {"nz": 1024, "ny_fluid": 32, "ny_solid": 16, "steps_per_cycl
                   "stop_tol": None, "init": "theory"})
 
 
+# the frequency-domain methods (issue 19): name -> (preset, overrides, method); the reference mesh
+# and tau_M (steps_per_cycle 100) of REFERENCE with no time steps at all
+_REF_MESH = {k: REFERENCE[1][k] for k in ("nz", "ny_fluid", "ny_solid", "steps_per_cycle")}
+METHOD_CONFIGS = {
+    "perturbation FEM, fast v1 mesh": ("fast v1", {}, "perturbation"),
+    "perturbation FEM, fast mesh": ("fast", {}, "perturbation"),
+    "perturbation FEM, reference mesh": ("fast v1", _REF_MESH, "perturbation"),
+    "harmonic balance, fast mesh": ("fast", {}, "harmonic-balance"),
+    "harmonic balance, reference mesh": ("fast v1", _REF_MESH, "harmonic-balance"),
+}
+
+
 # The `fast` preset as it was when the configurations above were measured (2026-12-12/13).  The
 # error-budget and candidate configurations are defined relative to it, so that their records keep
 # their meaning after the preset changed (it is now candidate C: ny_fluid 12, loose tolerances).
@@ -114,23 +128,24 @@ def _name(cfg, g, w):
     return f"{cfg.replace(' ', '_')}_g{g:g}_Wo{w:g}"
 
 
-def _run(cfg, g, w, preset_name, overrides, timed_steps=None):
-    import alefsi
+def _run(cfg, g, w, preset_name, overrides, timed_steps=None, method="time"):
     from alefsi.case import Case
+    from alefsi.pipeline import methods
     case = Case.paper(w, g)
     num = _numerics(preset_name, **overrides)
-    full_steps = num.n_steps
+    full_steps = num.n_steps if method == "time" else 0
     if timed_steps is not None:
         num = num.with_(cycles=1, steps_per_cycle=num.steps_per_cycle, stop_tol=None)
     t = time.time()
     if timed_steps is None:
-        res = alefsi.simulate(case, num, quiet=True)
+        res = methods.run(method, case, num, quiet=True)
         s = res.summary
-        rec = {"full_run": True, "wall_time_s": time.time() - t, "steps": s["steps"],
-               "rmse": {k: s["rmse"][k] for k in RMSE_KEYS}, "Z": list(s["Z"]),
+        rec = {"full_run": True, "wall_time_s": time.time() - t, "steps": s.get("steps", 0),
+               "method": method,
+               "rmse": {k: s["rmse"].get(k) for k in RMSE_KEYS}, "Z": list(s["Z"]),
                "P1_sim": list(s["P1_sim"]), "P0_re": list(s["P0_sim_re"]),
-               "P0_im": list(s["P0_sim_im"]), "cycle_change_P": s["cycle_change_P"],
-               "stopped_early": s["stopped_early"]}
+               "P0_im": list(s["P0_sim_im"]), "cycle_change_P": s.get("cycle_change_P"),
+               "stopped_early": s.get("stopped_early")}
     else:
         from alefsi.timedomain.solver import FSISolver
         solver = FSISolver(case, num)
@@ -149,7 +164,7 @@ def _run(cfg, g, w, preset_name, overrides, timed_steps=None):
     rec.update({"config": cfg, "gamma": g, "Wo": w, "numerics": num.as_dict(),
                 "cells": s["mesh"]["cells"], "iterations": s["iterations"],
                 "factorizations": s.get("factorizations", {})})
-    if rec["full_run"]:
+    if rec["full_run"] and method == "time":
         rec["per_step_s"] = res.summary["loop_time_s"] / s["steps"]
     RUNS.mkdir(parents=True, exist_ok=True)
     (RUNS / (_name(cfg, g, w) + ".json")).write_text(json.dumps(rec, indent=1))
@@ -195,6 +210,16 @@ def cmd_reference():
     cases = BENCH_CASES if len(sys.argv) < 4 else [(float(sys.argv[2]), float(sys.argv[3]))]
     for g, w in cases:
         _run("reference", g, w, REFERENCE[0], {**REFERENCE[1], **REFERENCE_CASE.get((g, w), {})})
+
+
+def cmd_methods():
+    """The frequency-domain methods on the bench cases (each warmed on its first case by a first,
+    untimed solve of the same case)."""
+    for cfg, (p, ov, method) in METHOD_CONFIGS.items():
+        for k, (g, w) in enumerate(BENCH_CASES):
+            if k == 0:
+                _run(cfg, g, w, p, ov, method=method)          # warm: forms compiled, caches
+            _run(cfg, g, w, p, ov, method=method)
 
 
 def _all_configs():
@@ -390,11 +415,21 @@ def cmd_report():
     print(text)
     _plot_error_vs_time()
 
+def _pareto(points):
+    """The points no other point beats in both wall time and error, by wall time."""
+    front, best = [], float("inf")
+    for a, b in sorted(points):
+        if b < best:
+            front.append((a, b))
+            best = b
+    return front
+
+
 def _plot_error_vs_time():
     """bench/results/error_vs_time.png: error vs wall time of every full run with a reference."""
     pts0 = {}
     pts = {}
-    for cfg in dict.fromkeys(["fast v1", "fast", *VARIANTS, *BUDGET, *CANDIDATES]):
+    for cfg in dict.fromkeys(["fast v1", "fast", *VARIANTS, *BUDGET, *CANDIDATES, *METHOD_CONFIGS]):
         for g, w in BENCH_CASES:
             r, ref = _load(cfg, g, w), _load("reference", g, w)
             if r is None or ref is None or not r["full_run"]:
@@ -414,15 +449,21 @@ def _plot_error_vs_time():
                            (axes[1], pts0, "P0 (1st harmonic): d_ref, % of ref. rmse_P")):
         for i, (cfg, p) in enumerate(data.items()):
             p = sorted(p)
+            freq = cfg in METHOD_CONFIGS                      # filled: no time steps
             ax.loglog([a for a, _, _ in p], [100 * b for _, b, _ in p], markers[i % len(markers)],
-                      label=cfg, alpha=0.8)
+                      label=cfg, alpha=0.8, mfc=None if freq else "none", ms=6 if freq else 5)
             for a, b, lab in p:
                 ax.annotate(lab, (a, 100 * b), fontsize=5)
+        for k, case in enumerate(dict.fromkeys(lab for p in data.values() for _, _, lab in p)):
+            front = _pareto([(a, b) for p in data.values() for a, b, lab in p if lab == case])
+            ax.plot([a for a, _ in front], [100 * b for _, b in front], "-", color="0.5", lw=0.6,
+                    zorder=0, label="Pareto front of each case" if k == 0 else None)
         ax.axhline(10, color="k", lw=0.8, ls="--")
         ax.axvline(30, color="k", lw=0.8, ls=":")
         ax.set_xlabel("wall time [s] (2 cores, other core partly busy)")
         ax.set_ylabel(what)
-    axes[0].set_title("full runs on the 3 bench cases; dashed: 10 % goal, dotted: 30 s", fontsize=8)
+    axes[0].set_title("full runs on the 3 bench cases (filled: no time steps); dashed: 10 % goal, "
+                      "dotted: 30 s", fontsize=8)
     axes[1].legend(fontsize=6, loc="upper right")
     fig.tight_layout()
     fig.savefig(ROOT / "bench" / "results" / "error_vs_time.png", dpi=120)
@@ -430,4 +471,4 @@ def _plot_error_vs_time():
 
 if __name__ == "__main__":
     {"accept": cmd_accept, "levers": cmd_levers, "reference": cmd_reference, "variants": cmd_variants,
-     "report": cmd_report, "budget": cmd_budget, "run": cmd_run}[sys.argv[1]]()
+     "report": cmd_report, "budget": cmd_budget, "run": cmd_run, "methods": cmd_methods}[sys.argv[1]]()

@@ -32,11 +32,11 @@ def _snapshot(l, nz=24, ny=8):
 
 
 class FakeRuns:
-    """What RunCache.get and RunCache.perturbation_grid return, built from the theory of the paper's
+    """What RunCache.get and RunCache.grid return, built from the theory of the paper's
     case (Wo, gamma)."""
 
-    def perturbation_grid(self, Wos, gammas, **kw):
-        return fake_perturbation_grid(self, Wos, gammas, **kw)
+    def grid(self, Wos, gammas, **kw):
+        return fake_grid(self, Wos, gammas, **kw)
 
     def get(self, Wo, g):
         pc = paper_physical(Wo, g)
@@ -56,17 +56,22 @@ class FakeRuns:
                 "snapshot": _snapshot(l)}
 
 
-def fake_perturbation_grid(runs, Wos, gammas, beta=0.0034, eps=None, profiles=False, **overrides):
-    """What RunCache.perturbation_grid returns (sweep rows), the flux and profile from the theory and
-    RMSEs that grow with Wo^2/gamma as the FEM's do."""
+def fake_grid(runs, Wos, gammas, method="perturbation", beta=0.0034, eps=None, profiles=False,
+              **overrides):
+    """What RunCache.grid returns (sweep rows), the flux and profile from the theory and RMSEs that
+    grow with Wo^2/gamma as the FEM's do (and with beta, as harmonic balance's)."""
     rows = []
     Z = np.linspace(0, 1, 101)
+    grow = 1.0 + (beta / 0.02) ** 2
     for g in gammas:
         for w in Wos:
             d = paper_physical(w, g).dimensionless()
             th = theory.for_case(d, Z=Z)
-            rows.append({"Wo": float(w), "gamma": float(g), "Q1_sim": float(th["Q1"]),
-                         "rmse_P1": 0.01 * (1 + w * w / g), "rmse_P0": 0.005 * (1 + w)})
+            q, top = float(th["Q1"]), float(np.max(th["P1"]))
+            rows.append({"Wo": float(w), "gamma": float(g), "beta": float(beta),
+                         "Q1_sim": q * grow, "Q1_theory": q, "max_P1_sim": top * grow,
+                         "max_P1_theory": top, "rmse_P1": 0.01 * (1 + w * w / g) * grow,
+                         "rmse_P0": 0.005 * (1 + w) * grow})
             if profiles:
                 rows[-1].update(Z_profile=Z, P1_profile=np.asarray(th["P1"]))
     return rows

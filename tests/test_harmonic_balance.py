@@ -8,8 +8,13 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from alefsi.periodic.harmonic_balance import (BlockCirculantPreconditioner, fourier_coefficients, phases,
-                                     spectral_derivative_matrix, trig_interpolate)
+from alefsi.periodic.harmonic_balance import (
+    BlockCirculantPreconditioner,
+    fourier_coefficients,
+    phases,
+    spectral_derivative_matrix,
+    trig_interpolate,
+)
 
 
 def trig_poly(K, rng):
@@ -76,8 +81,12 @@ def test_preconditioner_is_the_exact_inverse_of_the_block_circulant_operator():
 dolfin = pytest.importorskip("dolfin")
 
 from alefsi.case import Case, preset  # noqa: E402
-from alefsi.periodic.harmonic_balance import (HarmonicBalance, HarmonicBalanceError,  # noqa: E402
-                                              reduce_periodic, solve_periodic)
+from alefsi.periodic.harmonic_balance import (  # noqa: E402
+    HarmonicBalance,
+    HarmonicBalanceError,
+    reduce_periodic,
+    solve_periodic,
+)
 from alefsi.periodic.problem import MonolithicProblem  # noqa: E402
 from alefsi.periodic.run import simulate_harmonic_balance  # noqa: E402
 from alefsi.perturbation.run import simulate_perturbation  # noqa: E402
@@ -215,3 +224,21 @@ def test_continuation_reaches_the_direct_solution():
     rec = st.record
     assert len(rec["steps"]) >= 2 and rec["failed_attempts"][0]["start"] == "perturbation guess"
     assert np.abs(st.W - ref.W).max() < 1e-7 * np.abs(ref.W).max()
+
+
+def test_run_cache_grids_by_method(tmp_path):
+    """A figure's harmonic-balance grid (Fig. 15) is its own cache entry beside the perturbation
+    grid of the same cases (the perturbation key unchanged: no method field), and at small beta its
+    rows are the perturbation FEM's: the O(beta) answer is the limit of the finite-amplitude one."""
+    from alefsi.pipeline.runcache import RunCache
+    runs = RunCache(tmp_path, preset="tiny", progress=False)
+    kw = dict(Wos=[2.0], gammas=[1.0], beta=1e-3)
+    f_pt, f_hb = runs.grid_folder(**kw), runs.grid_folder(method="harmonic-balance", **kw)
+    assert f_pt != f_hb and f_pt.name.startswith("perturbation_grid_")
+    assert f_hb.name.startswith("harmonic_balance_grid_")
+    (pt,), (hb,) = runs.grid(**kw), runs.grid(method="harmonic-balance", **kw)
+    assert (f_pt / "sweep.csv").exists() and (f_hb / "sweep.csv").exists()
+    assert hb["max_P1_sim"] == pytest.approx(pt["max_P1_sim"], rel=1e-2)
+    assert hb["Q1_sim"] == pytest.approx(pt["Q1_sim"], rel=1e-2)
+    assert hb["max_P1_theory"] == pt["max_P1_theory"]           # the theory does not see beta
+    assert hb["rmse_P0"] == pytest.approx(pt["rmse_P0"], rel=0.05)

@@ -7,11 +7,11 @@ import platform
 import re
 import subprocess
 import sys
+import tomllib
 from importlib import metadata
 from pathlib import Path
 
 import pytest
-import tomllib
 
 from alefsi.case import Case, preset
 from alefsi.output.rundir import read_run_input, write_run_input

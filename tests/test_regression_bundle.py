@@ -26,10 +26,12 @@ TOL = 1e-4
 # grade_z = grade_y = 0 is the uniform mesh the bundle was made with; the published-pipeline fields
 # (issue 11) at their defaults are the behaviour the bundle was made with (extrapolated mesh
 # predictor, fixed mesh conditions, interior coupling norm, relative Newton tolerances, dof-wise
-# solid target, no published layout; mshr_units only acts on mshr meshes).
+# solid target, no published layout; mshr_units only acts on mshr meshes); end_bc "traction" is the
+# outlet condition the bundle was made with; stab_steps_per_cycle None is tau_M with the step's own
+# dt (as then); harmonics acts on harmonic balance only.
 ADDED_LATER = {"checkpoint_every", "max_retries", "grade_z", "grade_y", "mshr_units", "mesh_bc",
                "mesh_predictor", "coupling_test", "newton_atol_si", "solid_target",
-               "write_published_layout", "backflow", "end_bc"}
+               "write_published_layout", "backflow", "end_bc", "stab_steps_per_cycle", "harmonics"}
 
 
 def test_tiny_run_matches_archived_bundle(tmp_path):

@@ -50,10 +50,10 @@ def run_cache(args, label: str) -> RunCache:
                     "neohookean", jobs=args.jobs)
 
 
-def _print_plan(what, runs, cases, jobs: int = 1, perturbation: int = 0) -> None:
+def _print_plan(what, runs, cases, jobs: int = 1, grid_cases: dict = None) -> None:
     todo, cached = runs.plan(cases)
     for line in describe_plan(what, todo, cached, runs.preset, preset(runs.preset), jobs=jobs,
-                              perturbation=perturbation):
+                              grid_cases=grid_cases):
         print(line, flush=True)
 
 
@@ -72,9 +72,9 @@ def cmd_figure(args) -> int:
         raise CLIError(f"figure must be one of {sorted(figures.FIGURES)} (got {args.n})")
     runs = run_cache(args, label=f"figure {args.n}")
     cases = figure_cases(args.n)
-    n_pert = figures.perturbation_count(args.n)
-    _print_plan(f"figure {args.n}", runs, cases, jobs=args.jobs, perturbation=n_pert)
-    if not cases and not n_pert and (args.cache or args.preset != "fast"):
+    n_grid = figures.grid_cases(args.n)
+    _print_plan(f"figure {args.n}", runs, cases, jobs=args.jobs, grid_cases=n_grid)
+    if not cases and not n_grid and (args.cache or args.preset != "fast"):
         print(f"alefsi: warning: figure {args.n} is theory-only: --preset and --cache are ignored",
               file=sys.stderr)
     if args.dry_run:
@@ -205,8 +205,11 @@ def cmd_reproduce(args) -> int:
         if code is not None:
             return code
     todo, needed = figures_to_draw(args.quick)
-    _print_plan("reproduce", runs, needed, jobs=args.jobs,
-                perturbation=0 if args.quick else sum(figures.perturbation_count(n) for n in todo))
+    counts = {}
+    for n in ([] if args.quick else todo):
+        for m, k in figures.grid_cases(n).items():
+            counts[m] = counts.get(m, 0) + k
+    _print_plan("reproduce", runs, needed, jobs=args.jobs, grid_cases=counts)
     if args.dry_run:
         return 0
     if not _prefetch(runs, needed, jobs=args.jobs):
@@ -259,7 +262,7 @@ def add_figure_parsers(sub):
                    help="--emit-jobs: run alefsi inside this Apptainer/Singularity image")
     for q in (f, r):
         q.add_argument("--jobs", type=int, default=1,
-                       help="processes: simulations and perturbation-FEM grids run in parallel")
+                       help="processes: simulations and frequency-domain grids run in parallel")
         q.add_argument("--preset", default="fast",
                        help="numerics preset of the simulations (default: fast)")
         q.add_argument("--out", default="out", help="output folder (default ./out)")

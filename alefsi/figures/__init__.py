@@ -3,9 +3,10 @@ only.
 
 A figure module exposes `render(spec, runs, out_dir) -> [files]`, `NEEDS_SIMULATION` and, when it needs
 simulations, `simulation_cases(spec) -> [(Wo, gamma), ...]` (time-domain runs) and, optionally,
-`perturbation_cases(spec) -> int` (perturbation-FEM cases it asks for, cached as grids).  `runs` is
-the pipeline's run cache (alefsi.pipeline.runcache.RunCache), passed in: a figure asks it for data
-(`runs.get(Wo, gamma)`, `runs.perturbation_grid(...)`) and never runs a solver itself.  Theory-only
+`grids(spec) -> [dict]` (the grids of frequency-domain cases it asks for: RunCache.grid's
+arguments, "method" the perturbation FEM unless it says harmonic-balance).  `runs` is the
+pipeline's run cache (alefsi.pipeline.runcache.RunCache), passed in: a figure asks it for data
+(`runs.get(Wo, gamma)`, `runs.grid(...)`) and never runs a solver itself.  Theory-only
 figures get runs=None and never import dolfin.
 """
 from __future__ import annotations
@@ -16,9 +17,12 @@ from pathlib import Path
 
 from alefsi.errors import InputError
 
-# 14 is not in the paper: the model-validity map of the perturbation FEM (issue 12)
+# 14 and 15 are not in the paper: the model-validity map of the perturbation FEM (issue 12) and its
+# amplitude axis by harmonic balance (issue 19)
 FIGURES = {2: "fig02", 3: "fig03", 5: "fig05", 6: "fig06", 7: "fig07", 8: "fig08", 9: "fig09", 10: "fig10",
-           11: "fig11", 12: "fig12", 13: "fig13", 14: "fig14"}
+           11: "fig11", 12: "fig12", 13: "fig13", 14: "fig14", 15: "fig15"}
+
+
 def runs_dir() -> Path:
     """Folder of the figure specs: $ALEFSI_RUNS, else the checkout's runs/ (editable install)."""
     import os
@@ -40,19 +44,21 @@ def load_spec(n: int) -> dict:
         return tomllib.load(fh)
 
 
-def perturbation_count(n: int) -> int:
-    """How many perturbation-FEM cases figure n computes (0 for most figures)."""
-    mod = module(n)
-    count = getattr(mod, "perturbation_cases", None)
-    return int(count(load_spec(n))) if count else 0
-
-
-def perturbation_grids(n: int) -> list:
-    """The perturbation-FEM grids figure n asks the run cache for (RunCache.perturbation_grid's
+def grids(n: int) -> list:
+    """The grids of frequency-domain cases figure n asks the run cache for (RunCache.grid's
     arguments; [] for most figures)."""
     mod = module(n)
-    grids = getattr(mod, "grids", None)
-    return list(grids(load_spec(n))) if grids else []
+    declared = getattr(mod, "grids", None)
+    return list(declared(load_spec(n))) if declared else []
+
+
+def grid_cases(n: int) -> dict:
+    """{method: number of cases} of the grids of figure n ({} for most figures)."""
+    count = {}
+    for g in grids(n):
+        m = g.get("method", "perturbation")
+        count[m] = count.get(m, 0) + len(g["Wos"]) * len(g["gammas"])
+    return count
 
 
 def module(n: int):

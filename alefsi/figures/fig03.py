@@ -21,7 +21,7 @@ def simulation_cases(spec: dict) -> list:
 
 
 def grids(spec: dict) -> list:
-    """The perturbation-FEM grids the figure asks the run cache for (RunCache.perturbation_grid's
+    """The perturbation-FEM grids the figure asks the run cache for (RunCache.grid's
     arguments): the flux panel's Wo x gamma at the caption's eps, with the profiles."""
     p = spec.get("perturbation")
     if not p:
@@ -29,10 +29,6 @@ def grids(spec: dict) -> list:
     t = spec["theory"]
     return [{"Wos": list(p["Wos"]), "gammas": [float(g) for g in t["flux_gammas"]],
              "eps": float(paper_eps(t["profile_gamma"])), "profiles": True}]
-
-
-def perturbation_cases(spec: dict) -> int:
-    return sum(len(g["Wos"]) * len(g["gammas"]) for g in grids(spec))
 
 
 def render(spec: dict, runs, out_dir) -> list:
@@ -46,7 +42,7 @@ def render(spec: dict, runs, out_dir) -> list:
     rows = []
     if runs is not None:
         for grid in grids(spec):
-            rows += runs.perturbation_grid(**grid)
+            rows += runs.grid(**grid)
     for c, W in zip(COLORS, t["profile_Wo"]):
         r = theory.streaming(W, g, th, vth, nz=201, variant=variant(spec))
         a.plot(r.Z, r.P1, color=c, label=rf"$\mathrm{{Wo}}={W:g}$")

@@ -26,10 +26,6 @@ def grids(spec: dict) -> list:
             {"Wos": list(m["Wos"]), "gammas": list(m["gammas"]), "backflow": False}]
 
 
-def perturbation_cases(spec: dict) -> int:
-    return sum(len(g["Wos"]) * len(g["gammas"]) for g in grids(spec))
-
-
 def _panel(a, rows, key, title, log, name, norm):
     Wo, g = np.array([r["Wo"] for r in rows]), np.array([r["gamma"] for r in rows])
     uW, uG = np.unique(Wo), np.unique(g)
@@ -56,7 +52,7 @@ def render(spec: dict, runs, out_dir) -> list:
     log = SeriesLog()
     if runs is None:
         return save(fig, out_dir, "fig14", log)
-    with_bf, no_bf = (runs.perturbation_grid(**g) for g in grids(spec))
+    with_bf, no_bf = (runs.grid(**g) for g in grids(spec))
     top = max(max(r[k] for r in rows) for rows, k in
               ((with_bf, "rmse_P1"), (no_bf, "rmse_P1"), (with_bf, "rmse_P0")))
     norm = LogNorm(vmin=5e-3, vmax=max(top, 6e-3))   # one scale: the panels compare by colour

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from alefsi.output.progress import fmt_duration
 
-__all__ = ["SECONDS_PER_STEP", "SETUP_SECONDS", "FIRST_COMPILE_SECONDS", "PERTURBATION_SECONDS",
+__all__ = ["SECONDS_PER_STEP", "SETUP_SECONDS", "FIRST_COMPILE_SECONDS", "GRID_SECONDS",
            "estimate_seconds", "describe_plan"]
 
 # preset -> (seconds per step, where it was measured); docs/simulation.md
@@ -24,7 +24,13 @@ SECONDS_PER_STEP = {
 }
 SETUP_SECONDS = 2.0         # mesh, forms (warm cache), probe, sampling operators of a ~1e4-cell case
 FIRST_COMPILE_SECONDS = 15.0
-PERTURBATION_SECONDS = 0.8  # one perturbation-FEM case in a sweep (bench/results/perturbation.md: 96 in 75 s)
+# one case of a frequency-domain grid (a sweep; its mesh shared) -> (seconds, what it is)
+GRID_SECONDS = {
+    "perturbation": (0.8, "perturbation-FEM cases (periodic state; bench/results/perturbation.md: "
+                          "96 in 75 s)"),
+    "harmonic-balance": (6.0, "harmonic-balance cases (finite amplitude; bench/results/"
+                              "harmonic_balance.md: the 72-case amplitude table)"),
+}
 
 
 def estimate_seconds(preset_name: str, numerics) -> tuple:
@@ -39,17 +45,17 @@ def estimate_seconds(preset_name: str, numerics) -> tuple:
 
 
 def describe_plan(what: str, to_compute: list, cached: list, preset_name: str, numerics,
-                  jobs: int = 1, perturbation: int = 0) -> list:
+                  jobs: int = 1, grid_cases: dict = None) -> list:
     """Lines saying which simulations `what` will compute, which are cached, and how long;
-    `perturbation` perturbation-FEM cases (periodic state, cached; `jobs` processes share a grid's
-    gamma values, which the estimate, an upper bound, does not count on)."""
+    `grid_cases` {method: count} of the frequency-domain grids (cached; `jobs` processes share a
+    grid's gamma values, which the estimate, an upper bound, does not count on)."""
     lines = []
     procs = f"; {jobs} processes" if jobs > 1 else ""
-    pert = (f"{what}: {perturbation} perturbation-FEM cases (periodic state, about "
-            f"{PERTURBATION_SECONDS:g} s each when not cached: "
-            f"{fmt_duration(perturbation * PERTURBATION_SECONDS)} at most{procs})") if perturbation else None
+    grid = [f"{what}: {n} {GRID_SECONDS[m][1]}, about {GRID_SECONDS[m][0]:g} s each when not "
+            f"cached: {fmt_duration(n * GRID_SECONDS[m][0])} at most{procs}"
+            for m, n in (grid_cases or {}).items() if n]
     if not to_compute and not cached:
-        return [pert or f"{what}: theory only, no simulation"]
+        return grid or [f"{what}: theory only, no simulation"]
     case = lambda c: f"Wo={c[0]:g} gamma={c[1]:g}"                     # noqa: E731
     lines.append(f"{what}: {len(to_compute) + len(cached)} simulations (preset {preset_name}): "
                  f"{len(to_compute)} to compute, {len(cached)} cached")
@@ -65,4 +71,4 @@ def describe_plan(what: str, to_compute: list, cached: list, preset_name: str, n
                          f"were never compiled on this machine)")
     if cached:
         lines.append("  cached: " + ", ".join(case(c) for c in cached))
-    return lines + ([pert] if pert else [])
+    return lines + grid

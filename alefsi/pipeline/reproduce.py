@@ -22,7 +22,7 @@ QUICK_FIGURE = 11                # drawn for QUICK_CASE alone: theory curve and 
 @dataclass(frozen=True)
 class Task:
     """One independent computation of a reproduction: a time-domain run of (Wo, gamma) or a
-    perturbation-FEM grid (RunCache.perturbation_grid's arguments)."""
+    grid of frequency-domain cases (RunCache.grid's arguments)."""
     kind: str                    # "simulation" | "grid"
     label: str
     args: tuple = ()
@@ -32,20 +32,21 @@ class Task:
 def plan_tasks(quick: bool) -> list:
     """Every independent computation `reproduce` needs, in a fixed order that does not depend on
     what is cached (so task I is the same computation for every process of a job array): the
-    time-domain runs (distinct (Wo, gamma) in the figures' order), then the perturbation grids."""
+    time-domain runs (distinct (Wo, gamma) in the figures' order), then the grids."""
     numbers, cases = figures_to_draw(quick)
     tasks = [Task("simulation", f"simulation Wo={w:g} gamma={g:g}", (float(w), float(g)))
              for w, g in dict.fromkeys(tuple(c) for c in cases)]
     if not quick:
         seen = []
         for n in numbers:
-            for grid in figures.perturbation_grids(n):
+            for grid in figures.grids(n):
                 if grid not in seen:
                     seen.append(grid)
                     size = len(grid["Wos"]) * len(grid["gammas"])
                     extra = "" if grid.get("backflow", True) else ", no backflow term"
-                    tasks.append(Task("grid", f"perturbation grid of figure {n} ({size} cases{extra})",
-                                      grid=grid))
+                    beta = f", beta {grid['beta']:g}" if "beta" in grid else ""
+                    tasks.append(Task("grid", f"{grid.get('method', 'perturbation')} grid of figure "
+                                              f"{n} ({size} cases{beta}{extra})", grid=grid))
     return tasks
 
 

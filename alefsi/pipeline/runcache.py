@@ -1,7 +1,7 @@
 """The run cache of `figure` and `reproduce`: simulations of the paper's cases keyed by a hash of
 (case metadata, numerics), computed on demand (in this process or `jobs` spawned processes) and
-reused; and cached perturbation-FEM grids (`perturbation_grid`).  A figure asks this object for
-data (`get`, `perturbation_grid`); it never runs a solver itself.  Nothing here imports dolfin until
+reused; and cached grids of frequency-domain cases (`grid`: the perturbation FEM or harmonic
+balance).  A figure asks this object for data (`get`, `grid`); it never runs a solver itself.  Nothing here imports dolfin until
 a run is missing.
 """
 from __future__ import annotations
@@ -49,10 +49,10 @@ def _compute(case, num, run_dir, quiet: bool, comm=None) -> None:
 
 
 def _grid_one(cache: dict, grid: dict) -> int:
-    """One perturbation grid into the cache on an MPI worker (every dolfin object on its
-    MPI.comm_self): the number of rows."""
+    """One grid into the cache on an MPI worker (every dolfin object on its MPI.comm_self): the
+    number of rows."""
     runs = RunCache(cache["root"], preset=cache["preset"], progress=False, solid=cache["solid"])
-    return len(runs.perturbation_grid(**grid, comm_self=True))
+    return len(runs.grid(**grid, comm_self=True))
 
 
 def _simulate_one(Wo: float, gamma: float, preset_name: str, solid: str, run_dir: str,
@@ -163,19 +163,21 @@ class RunCache:
         self._mem[(Wo, gamma)] = data
         return data
 
-    def perturbation_grid(self, Wos, gammas, beta: float = 0.0034, eps=None, profiles: bool = False,
-                          comm_self: bool = False, engine: str = "local", **overrides) -> list:
-        """Rows of alefsi.pipeline.sweep (perturbation FEM, the cache's preset and solid law,
-        Numerics fields replaced by `overrides`) for the grid, cached as a sweep folder in the run
-        cache (keyed by the grid and the numerics); computed when missing (`jobs` processes).
+    def grid(self, Wos, gammas, method: str = "perturbation", beta: float = 0.0034, eps=None,
+             profiles: bool = False, comm_self: bool = False, engine: str = "local",
+             **overrides) -> list:
+        """Rows of alefsi.pipeline.sweep (a frequency-domain `method`: the perturbation FEM or
+        harmonic balance; the cache's preset and solid law, Numerics fields replaced by
+        `overrides`) for the grid, cached as a sweep folder in the run cache (keyed by the method,
+        the grid and the numerics); computed when missing (`jobs` processes).
         profiles=True: each row also carries its streaming pressure profile (Z_profile, P1_profile)
         from the cached sweep_profiles.npz."""
         num = self.numerics().with_(**overrides)
-        folder = self.grid_folder(Wos, gammas, beta, eps, **overrides)
+        folder = self.grid_folder(Wos, gammas, method, beta, eps, **overrides)
         path, prof = folder / "sweep.csv", folder / "sweep_profiles.npz"
         if not path.exists() or (profiles and not prof.exists()):   # caches older than the profiles
-            self.say(f"perturbation FEM on {len(Wos) * len(gammas)} cases -> {folder}")
-            sweeps.sweep(Wos, gammas, method="perturbation", numerics=num, beta=beta, eps=eps,
+            self.say(f"{method} on {len(Wos) * len(gammas)} cases (beta {beta:g}) -> {folder}")
+            sweeps.sweep(Wos, gammas, method=method, numerics=num, beta=beta, eps=eps,
                          log=self.say, jobs=self.jobs, out=folder, overwrite=True,
                          resume=(folder / sweeps.SWEEP_INPUT).exists(), comm_self=comm_self,
                          engine=engine)
@@ -202,14 +204,17 @@ class RunCache:
             return (self.run_dir(*task.args) / SUMMARY).exists()
         return (self.grid_folder(**task.grid) / "sweep_map.png").exists()
 
-    def grid_folder(self, Wos, gammas, beta: float = 0.0034, eps=None, profiles: bool = False,
-                    **overrides) -> Path:
-        """The cache folder of a perturbation grid (keyed by the grid and the numerics)."""
+    def grid_folder(self, Wos, gammas, method: str = "perturbation", beta: float = 0.0034, eps=None,
+                    profiles: bool = False, **overrides) -> Path:
+        """The cache folder of a grid (keyed by the method, the grid and the numerics; the
+        perturbation FEM's key has no method field, as before harmonic balance)."""
         num = self.numerics().with_(**overrides)
-        key = hashlib.sha256(json.dumps({"Wo": list(map(float, Wos)), "gamma": list(map(float, gammas)),
-                                         "beta": beta, "eps": eps, "numerics": num.as_dict()},
-                                        sort_keys=True, default=str).encode()).hexdigest()[:16]
-        return self.root / f"perturbation_grid_{key}"
+        what = {"Wo": list(map(float, Wos)), "gamma": list(map(float, gammas)), "beta": beta,
+                "eps": eps, "numerics": num.as_dict()}
+        if method != "perturbation":
+            what["method"] = method
+        key = hashlib.sha256(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()[:16]
+        return self.root / f"{method.replace('-', '_')}_grid_{key}"
 
     def compute_task(self, task, mpi: bool = False) -> None:
         """Compute one task into the cache (nothing when it is there; its folder is locked while it
@@ -222,7 +227,7 @@ class RunCache:
             if not (d / SUMMARY).exists():
                 _compute(case, num, d, quiet=not self.progress)
             return
-        self.perturbation_grid(**task.grid, engine="mpi" if mpi else "local")
+        self.grid(**task.grid, engine="mpi" if mpi else "local")
 
     def run_tasks_mpi(self, tasks, pool) -> list:
         """The tasks on an MPI pool (alefsi.pipeline.executors.mpi_root), each on one worker's

@@ -1,0 +1,88 @@
+"""The amplitude axis of the model-validity map (issue 19): how the O(beta) theory's error against
+the finite-amplitude periodic state (harmonic balance) grows with the compliance number beta.
+
+    doubling_beta(betas, errors)   the beta at which an error is twice its small-beta value
+    device_pressure(beta)          the inlet pressure amplitude p0 [Pa] that beta is in the paper's device
+    amplitude_table(rows)          per (Wo, gamma): small-beta errors, doubling beta, its p0
+    markdown(table)                that table as markdown
+
+`rows` are sweep rows (alefsi.pipeline.sweep: Wo, gamma, beta, rmse_P1, rmse_P0, ...) of one method
+over several beta.  No dolfin.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from theory.params import PAPER, compliances, shear_modulus
+
+__all__ = ["doubling_beta", "device_pressure", "amplitude_table", "markdown"]
+
+
+def doubling_beta(betas, errors, factor: float = 2.0):
+    """The beta at which `errors` first reaches `factor` x its value at the smallest beta, by
+    linear interpolation of log(error) in log(beta) between the two grid points around it; None
+    when it is not reached on the grid or the small-beta error is missing (NaN: a failed case)."""
+    b, e = np.asarray(betas, dtype=float), np.asarray(errors, dtype=float)
+    order = np.argsort(b)
+    b, e = b[order], e[order]
+    if b.size < 2 or not np.isfinite(e[0]) or e[0] <= 0:
+        return None
+    target = factor * e[0]
+    for i in range(1, b.size):
+        if not np.isfinite(e[i]):
+            return None            # a failed case in between: the crossing cannot be placed
+        if e[i] >= target:
+            lo, hi = math.log(max(e[i - 1], 1e-300)), math.log(e[i])
+            s = 1.0 if hi == lo else (math.log(target) - lo) / (hi - lo)
+            return float(math.exp(math.log(b[i - 1]) + s * (math.log(b[i]) - math.log(b[i - 1]))))
+    return None
+
+
+def device_pressure(beta: float) -> float:
+    """The inlet pressure amplitude p0 = beta h0/C_W [Pa] of the paper's device (h0 = b0 = 45 um,
+    E = 0.59 MPa, nu = 0.45; C_W does not depend on the channel length, so the same for every
+    gamma of the paper)."""
+    C_W = compliances(PAPER.nu, PAPER.b0, shear_modulus(PAPER.E, PAPER.nu))[0]
+    return float(beta) * PAPER.h0 / C_W
+
+
+def amplitude_table(rows, key: str = "rmse_P1") -> list:
+    """Per (Wo, gamma) of `rows` (several beta each): {Wo, gamma, betas, errors (key), e0 (at the
+    smallest beta), beta_2x (doubling_beta or None), p0_2x_Pa, failed (betas whose case failed)}."""
+    cases = {}
+    for r in rows:
+        cases.setdefault((float(r["Wo"]), float(r["gamma"])), []).append(r)
+    out = []
+    for (Wo, g), rs in sorted(cases.items(), key=lambda kv: (kv[0][1], kv[0][0])):
+        rs = sorted(rs, key=lambda r: float(r["beta"]))
+        b = [float(r["beta"]) for r in rs]
+        e = [float(r[key]) for r in rs]
+        b2 = doubling_beta(b, e)
+        out.append({"Wo": Wo, "gamma": g, "betas": b, "errors": e, "e0": e[0],
+                    "beta_2x": b2, "p0_2x_Pa": None if b2 is None else device_pressure(b2),
+                    "failed": [x for x, y in zip(b, e) if not np.isfinite(y)]})
+    return out
+
+
+def markdown(table, key: str = "rmse_P1") -> str:
+    """The amplitude table as markdown: one row per case."""
+    betas = sorted({x for t in table for x in t["betas"]})
+    head = " | ".join(f"beta={x:g}" for x in betas)
+    lines = [f"| gamma | Wo | {head} | beta at 2x | p0 at 2x (paper's device) |",
+             "|" + "---|" * (len(betas) + 4)]
+    for t in table:
+        by = dict(zip(t["betas"], t["errors"]))
+        cells = " | ".join("failed" if x in t["failed"] else
+                           (f"{by[x]:.4f}" if x in by else "-") for x in betas)
+        if t["beta_2x"] is None:
+            where = "not reached" if not t["failed"] else "unknown (failed case)"
+            two, p = f"> {max(t['betas']):g} ({where})", "-"
+        else:
+            two, p = f"{t['beta_2x']:.3g}", f"{t['p0_2x_Pa'] / 1e3:.1f} kPa"
+        lines.append(f"| {t['gamma']:g} | {t['Wo']:g} | {cells} | {two} | {p} |")
+    lines.append(f"{key}: RMSE over Z of the O(beta) theory against the finite-amplitude FEM; "
+                 f"p0 = beta h0/C_W with h0 = b0 = {PAPER.h0 * 1e6:g} um, E = {PAPER.E / 1e6:g} MPa, "
+                 f"nu = {PAPER.nu:g} (beta = 0.0034 is p0 = {device_pressure(0.0034) / 1e3:.2f} kPa).")
+    return "\n".join(lines)
