@@ -527,7 +527,7 @@ class HarmonicBalance:
 # =========================================================================== entry points
 def default_K(beta: float) -> int:
     """Harmonics for <P>/beta and P0 within 1e-4 (of max|<P1>| and of 1) of the converged HB, with
-    oversample = 2 (measured on the fast mesh at (gamma, Wo) = (1, 2), bench_hb/RESULTS.md:
+    oversample = 2 (measured on the fast mesh at (gamma, Wo) = (1, 2), docs/harmonic-balance.md:
     K = 1 at beta = 0.0034 (3e-5), K = 2 at 0.03 (4e-6; K = 1: 6e-4), K = 3 at 0.1 (1e-5;
     K = 2: 1.2e-4))."""
     return 1 if beta <= 0.005 else 2 if beta <= 0.05 else 3 if beta <= 0.15 else 4
