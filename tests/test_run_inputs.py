@@ -134,6 +134,7 @@ def test_a_beta_beyond_the_solver_fails_instead_of_converging_at_once(tmp_path, 
                  "--cycles", "1", "--quiet", "--out", str(tmp_path / "b")])
     err = capsys.readouterr().err
     assert code == 1 and "round-off probe" in err and "beta = 0.9" in err
+    assert "simulation failed" in err and "internal error" not in err     # a failed run, not a bug
     assert "warning: beta = 0.9 > 0.05" in err                         # said before the run
     assert not (tmp_path / "b" / "summary.json").exists()
     assert "FAILED" in (tmp_path / "b" / "run.log").read_text()
@@ -150,3 +151,19 @@ def test_a_failed_simulation_of_reproduce_is_exit_1_and_one_line(tmp_path, monke
     assert code == 1 and len(err) == 1
     assert "simulation Wo=2 gamma=1 failed: boom in the probe" in err[0] and "run.log" in err[0]
     assert not (tmp_path / "out" / "report.html").exists()
+
+
+
+def test_harmonic_balance_that_gives_up_is_a_failed_run_not_a_bug(tmp_path, monkeypatch, capsys):
+    """Newton-Krylov giving up (HarmonicBalanceError) is a failed run: 'simulation failed' with the
+    reason, exit 1, never 'internal error'."""
+    from alefsi.periodic.harmonic_balance import HarmonicBalance, HarmonicBalanceError
+
+    def give_up(self, *a, **k):
+        raise HarmonicBalanceError("GMRES stagnated at 1.8e-2 > eta", history=[27.0, 16.8])
+    monkeypatch.setattr(HarmonicBalance, "solve", give_up)
+    code = main(["simulate", "--Wo", "2", "--gamma", "1", "--preset", "tiny", "--quiet",
+                 "--method", "harmonic-balance", "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err
+    assert code == 1 and "simulation failed" in err and "internal error" not in err, err
+    assert "GMRES stagnated" in err and err.count("\n") == 1

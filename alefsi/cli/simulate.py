@@ -18,7 +18,7 @@ from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics, options
 from alefsi.config.presets import PRESETS, preset
 from alefsi.config.validate import model_checks, resolution_warnings
-from alefsi.errors import CLIError, InputError, SolverError
+from alefsi.errors import CLIError, InputError, NewtonError, SolverError
 from alefsi.output.rundir import SUMMARY, non_arithmetic, read_run_input, refuse_to_overwrite
 from alefsi.output.si import si_digest, si_text
 from alefsi.pipeline.methods import METHODS, entry
@@ -281,7 +281,7 @@ def _cmd_simulate(args):
                   theory=args.theory, **kw)
     except (*USER_ERRORS, OSError):           # the user's: exit 2, one line (exitcodes)
         raise
-    except SolverError as exc:
+    except (SolverError, NewtonError) as exc:     # the run failed (time domain, harmonic balance)
         if _rank0():
             print(f"alefsi: simulation failed: {exc}", file=sys.stderr)
         return 1

@@ -116,7 +116,7 @@ class FSISolver:
             self.levels.vp_old.vector().zero()
         if not math.isfinite(floor) or floor > 1e-3 * self.r_scale:
             # a floor near the load's own residual would make every step "converge" at once
-            raise RuntimeError(f"round-off probe of the fluid-structure Newton solver diverged "
+            raise NewtonError(f"round-off probe of the fluid-structure Newton solver diverged "
                                f"(residual {floor:.3g} after 3 iterations, load {self.r_scale:.3g}; "
                                f"beta = {self.case.beta:.3g} is beyond what the solver handles)")
         return max(floor, 1e-300)
