@@ -295,7 +295,7 @@ def _report_cost(lines):
         if "failed" in r:
             lines.append(f"| {r['beta']:g} | {r['K']} | FAILED: {r['failed'][:200]} | | | | {r['load']:.1f} |")
             continue
-        kinds = [k for s in r["kinds"] for k in s]
+        kinds = ["c" if k == "chord" else "k" for s in r["kinds"] for k in s]      # k: Newton-Krylov
         steps = " + ".join(f"{kinds.count(c)}{c}" for c in "ck" if kinds.count(c))
         lines.append(f"| {r['beta']:g} | {r['K']} | {steps} | {r['krylov']} | {r['wall_s']:.2f} | "
                      f"{r['cpu_s']:.2f} | {r['load']:.1f} |")

@@ -162,7 +162,7 @@ def _run(cfg, g, w, preset_name, overrides, timed_steps=None, method="time"):
                "steps": full_steps, "wall_time_s": t_setup + per_step * full_steps,
                "extrapolated": True}
     rec.update({"config": cfg, "gamma": g, "Wo": w, "numerics": num.as_dict(),
-                "cells": s["mesh"]["cells"], "iterations": s["iterations"],
+                "cells": s["mesh"]["cells"], "iterations": s.get("iterations"),   # the time domain's; None for the frequency-domain methods
                 "factorizations": s.get("factorizations", {})})
     if rec["full_run"] and method == "time":
         rec["per_step_s"] = res.summary["loop_time_s"] / s["steps"]
@@ -381,6 +381,7 @@ def cmd_report():
               "P/p0; P1: <P>/(beta p0))."]
     lines += _budget_lines()
     lines += _graded_lines()
+    lines += _methods_lines()
     lines += ["", "## Acceptance: the 12 paper cases, preset `fast`", "",
               "stop_tol column: the value the run was made with (older records used 3e-4; the preset "
               "now has 1e-4).", "",
@@ -414,6 +415,26 @@ def cmd_report():
     out.write_text(text)
     print(text)
     _plot_error_vs_time()
+
+def _methods_lines():
+    """Every method against the one time-domain reference (the chart's numbers)."""
+    lines = ["", "## Every method against one reference (`bench/simulation.py methods`)", "",
+             "Wall time of the run in one process (mesh, forms, solve, reductions; warm form cache; "
+             "the frequency-domain methods have no time steps) and d_ref as % of the reference's "
+             "FEM-vs-theory RMSE (the reference is the time domain: its own time error is in the "
+             "difference).", "",
+             "| method / config | gamma | Wo | cells | wall s | d_ref P1 % | d_ref P0 % |",
+             "|---|---|---|---|---|---|---|"]
+    for cfg in ["fast", "fast v1", *METHOD_CONFIGS]:
+        for g, w in BENCH_CASES:
+            r, ref = _load(cfg, g, w), _load("reference", g, w)
+            if r is None or ref is None or not r["full_run"]:
+                continue
+            d0, d1 = _diff(r, ref)
+            lines.append(f"| {cfg} | {g:g} | {w:g} | {r['cells']} | {r['wall_time_s']:.1f} | "
+                         f"{100 * d1 / ref['rmse']['rmse_P1']:.1f} | {100 * d0 / ref['rmse']['rmse_P']:.1f} |")
+    return lines
+
 
 def _pareto(points):
     """The points no other point beats in both wall time and error, by wall time."""

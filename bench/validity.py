@@ -12,15 +12,19 @@ model's):
 """
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
+# bench/theory.py is named like the package: keep this folder off the import path
+sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.dirname(os.path.abspath(__file__))]
 
-from alefsi.case import Case, preset
-from alefsi.perturbation.run import simulate_perturbation
-from theory.params import PhysicalCase
+import numpy as np  # noqa: E402
+
+from alefsi.case import Case, preset  # noqa: E402
+from alefsi.perturbation.run import simulate_perturbation  # noqa: E402
+from theory.params import PhysicalCase  # noqa: E402
 
 DEVICE = PhysicalCase(h0=60e-6, b0=120e-6, l=3e-3, E=1.2e6, nu=0.45, rho_f=1000.0, mu_f=1e-3,
                       omega=314.159, p0=2000.0)
