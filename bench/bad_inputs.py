@@ -278,6 +278,27 @@ CASES = [
     _b("u15", "theory streaming --Wo 2 --gamma 1 --h0 60e-6", 2, "groups and a device at once"),
     _b("u16", "compare {published} --case 2 1 --steps-per-cycle 40 --against {published} "
               "--against-case 3 0.5", 0, "two published-layout folders of different cases (note)"),
+    # ------------------------------------------------------------------ issues 19/20: new methods, clusters
+    _b("h1", "simulate --Wo 2 --gamma 1 --method harmonic-balance --harmonics 0 --out {new}", 2,
+       "--harmonics 0"),
+    _b("h2", "simulate --Wo 2 --gamma 1 --method harmonic-balance --control flow --out {new}", 2,
+       "harmonic balance with flow control"),
+    _b("h3", "sweep --Wo 1 --gamma 1 --method harmonic-balance --control flow --out {new}", 2,
+       "a harmonic-balance sweep with flow control"),
+    _b("h4", "simulate --Wo 2 --gamma 1 --init bogus --out {new}", 2, "an unknown --init"),
+    _b("h5", "simulate --Wo 2 --gamma 1 --end-bc bogus --out {new}", 2, "an unknown --end-bc"),
+    _b("h6", "simulate --Wo 2 --gamma 1 --stab-steps-per-cycle 2 --out {new}", 2,
+       "--stab-steps-per-cycle below 4"),
+    _b("m1", "sweep --Wo 1 --gamma 1 --engine mpi --out {new}", 2, "--engine mpi without mpiexec"),
+    _b("m2", "sweep --Wo 1 --gamma 1 --engine bogus --out {new}", 2, "an unknown --engine"),
+    _b("m3", "reproduce --quick --out {new} --task 99", 2, "--task beyond the plan"),
+    _b("m4", "reproduce --quick --out {new} --tasks --task 0", 2, "--tasks and --task 0 at once"),
+    _b("m5", "reproduce --quick --out {new} --emit-jobs pbs", 2, "an unknown scheduler"),
+    _b("m6", "reproduce --quick --out {new} --emit-jobs slurm --ranks-per-task 0", 2,
+       "--ranks-per-task 0"),
+    _b("m7", "reproduce --quick --out {new} --ranks-per-task 2", 2, "--ranks-per-task without --emit-jobs"),
+    _b("m8", "reproduce --quick --out {new} --emit-jobs slurm --container {missing_dir}/a.sif", 0,
+       "a container image not on this machine (warning; the jobs run elsewhere)"),
 ]
 
 

@@ -42,6 +42,10 @@ SUBSET = [
     ("u5", "--overwrite"), ("u6", "--resume"), ("u7", "sweep.json"), ("u8", "--Wo"),
     ("u9", "being written by process"), ("u10", "being written by process"),
     ("u11", "being written by process"), ("u12", "beta"), ("u15", "--Wo"),
+    # issues 19, 20
+    ("h1", "--harmonics"), ("h2", "pressure control only"), ("h3", "--control flow"),
+    ("h6", "--stab-steps-per-cycle"), ("m1", "mpiexec"), ("m3", "--task"), ("m4", "--task"),
+    ("m6", "--ranks-per-task"), ("m7", "--emit-jobs"),
 ]
 THROUGH_THE_COMMAND = ["g1", "n4", "o4", "c9", "a4", "u10", "u12"]
 

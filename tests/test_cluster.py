@@ -94,6 +94,8 @@ def test_the_emitted_slurm_scripts_are_valid_shell_with_the_plan_s_array(tmp_pat
     r = _alefsi("reproduce", "--all", "--preset", "tiny", "--out", out, "--emit-jobs", "slurm",
                 "--ranks-per-task", "2", "--container", "/images/alefsi.sif")
     assert r.returncode == 0, r.stderr
+    # the image is not on this machine: said (the jobs run where it is), not refused
+    assert "--container /images/alefsi.sif is not a file on this machine" in r.stderr
     jobs = out / "jobs"
     for name in ("reproduce.sbatch", "figures.sbatch", "submit.sh"):
         assert subprocess.run(["bash", "-n", str(jobs / name)]).returncode == 0, name

@@ -9,6 +9,7 @@ makes the exit status 1 when a quantity is outside the bound we can justify for 
 """
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -95,13 +96,17 @@ def _check(args) -> None:
 def _many(args) -> int | None:
     """--tasks, --task I, --emit-jobs, --engine mpi: the exit code when one of them decides the
     command, None when the reproduction goes on in this process."""
-    modes = [m for m in ("tasks", "task", "emit_jobs") if getattr(args, m) not in (None, False)]
+    modes = [m for m, given in (("tasks", args.tasks), ("task", args.task is not None),
+                                ("emit_jobs", args.emit_jobs is not None)) if given]   # --task 0 too
     if len(modes) > 1:
         raise CLIError(f"give one of --tasks, --task, --emit-jobs (got {', '.join('--' + m.replace('_', '-') for m in modes)})")
     if args.ranks_per_task < 1:
         raise CLIError(f"--ranks-per-task must be >= 1 (got {args.ranks_per_task})")
     if (args.ranks_per_task != 1 or args.container) and not args.emit_jobs:
         raise CLIError("--ranks-per-task and --container are for --emit-jobs")
+    if args.container and not os.path.isfile(os.path.expanduser(args.container)):
+        print(f"alefsi: warning: --container {args.container} is not a file on this machine: the "
+              f"jobs will need it at that path where they run", file=sys.stderr)
     if args.engine == "mpi" and modes:
         raise CLIError("--engine mpi draws the figures after computing every task: drop "
                        + " ".join("--" + m.replace("_", "-") for m in modes))
@@ -114,7 +119,8 @@ def _many(args) -> int | None:
         return 0
     if args.task is not None:
         if not 0 <= args.task < len(tasks):
-            raise CLIError(f"--task must lie in 0..{len(tasks) - 1} (the plan has {len(tasks)} tasks; "
+            n = len(tasks)
+            raise CLIError(f"--task must lie in 0..{n - 1} (the plan has {n} task{'s' * (n != 1)}; "
                            f"--tasks lists them)")
         runs = run_cache(args, label=f"reproduce task {args.task}")
         t = tasks[args.task]

@@ -203,8 +203,9 @@ def method_flags(given: dict, numerics: Numerics, method: str) -> list:
             raise CLIError(f"--method {method} writes summary.json, series.npz and snapshot_T0.npz "
                            f"only: drop {flag.get(name, name)} (or use --preset fast)")
         if name in given and opt.is_flag:
-            warn.append(f"{flag[name]} does nothing with --method {method} (no time steps; "
-                        f"--steps-per-cycle still sets the stabilisation's dt)")
+            why = ("it is for --method " + ", ".join(opt.methods) if method == "time" else
+                   "no time steps; --steps-per-cycle still sets the stabilisation's dt")
+            warn.append(f"{flag[name]} does nothing with --method {method} ({why})")
     return warn
 
 
