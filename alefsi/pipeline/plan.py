@@ -28,8 +28,8 @@ FIRST_COMPILE_SECONDS = 15.0
 GRID_SECONDS = {
     "perturbation": (0.8, "perturbation-FEM cases (periodic state; bench/results/perturbation.md: "
                           "96 in 75 s)"),
-    "harmonic-balance": (6.0, "harmonic-balance cases (finite amplitude; bench/results/"
-                              "harmonic_balance.md: the 72-case amplitude table)"),
+    "harmonic-balance": (4.7, "harmonic-balance cases (finite amplitude; bench/results/"
+                              "harmonic_balance.md: 72 in 169 s on 2 processes)"),
 }
 
 
