@@ -242,3 +242,31 @@ def test_run_cache_grids_by_method(tmp_path):
     assert hb["Q1_sim"] == pytest.approx(pt["Q1_sim"], rel=1e-2)
     assert hb["max_P1_theory"] == pt["max_P1_theory"]           # the theory does not see beta
     assert hb["rmse_P0"] == pytest.approx(pt["rmse_P0"], rel=0.05)
+
+
+def test_time_domain_from_the_periodic_state_converges_to_it_at_second_order():
+    """BDF2 started from the harmonic-balance state (--init periodic), tau_M's step held at T/40 as
+    the HB's (--stab-steps-per-cycle): the difference of <P>/beta and of the first harmonic from
+    the HB falls at the scheme's order 2 under 20 -> 40 -> 80 steps/cycle (measured 1.87, 1.95), and
+    the start is periodic up to the scheme's error."""
+    from alefsi.case import Case, preset
+    from alefsi.pipeline import methods
+    case = Case.from_dimensionless(2.0, 1.0, beta=0.03)
+    tight = dict(scheme="bdf2", newton="reuse-lu", coupling_rtol=1e-7, inner_rtol=1e-3)
+    hb = methods.run("harmonic-balance", case, preset("tiny", steps_per_cycle=40), quiet=True,
+                     compare=False)
+    d1, d0, change = [], [], []
+    for n in (20, 40, 80):
+        td = methods.run("time", case, preset("tiny", steps_per_cycle=n, stab_steps_per_cycle=40,
+                                              init="periodic", cycles=2, stop_tol=None, **tight),
+                         quiet=True, compare=False)
+        d1.append(np.sqrt(np.mean((td.P1_sim - hb.P1_sim) ** 2)))
+        d0.append(np.sqrt(np.mean(np.abs(td.P0_sim - hb.P0_sim) ** 2)))
+        change.append(td.summary["cycle_change_P"][-1])
+    rate1, rate0 = np.log2(np.array(d1[:-1]) / d1[1:]), np.log2(np.array(d0[:-1]) / d0[1:])
+    assert np.all((rate1 > 1.6) & (rate1 < 2.6)), (d1, rate1)
+    assert np.all((rate0 > 1.6) & (rate0 < 2.6)), (d0, rate0)
+    assert d1[-1] < 2e-3 * np.abs(hb.P1_sim).max()            # and toward the HB, not elsewhere
+    # started on the periodic state: what is left of a transient is the scheme's own error (it falls
+    # with dt^2 too: measured 3.1e-3, 8.4e-4, 2.2e-4 p0), not a wrong start
+    assert change[2] < change[0] / 8, change
