@@ -70,11 +70,11 @@ def test_figure_dry_run_lists_the_simulations_and_the_estimate(tmp_path):
     assert not (tmp_path / "out").exists()                  # nothing computed, nothing written
     r = _alefsi("figure", "2", "--out", str(tmp_path / "out"), "--dry-run")
     assert r.returncode == 0 and r.stdout.strip() == "figure 2: theory only, no simulation"
-    # Fig. 14 runs no time-domain simulation but 2 x 24 x 4 perturbation-FEM cases (at 0.8 s each)
+    # Fig. 14 runs no time-domain simulation but 2 x 24 x 4 perturbation-FEM cases (at 1.1 s each)
     r = _alefsi("figure", "14", "--out", str(tmp_path / "out"), "--dry-run")
     assert r.returncode == 0 and r.stdout.strip() == (
         "figure 14: 192 perturbation-FEM cases (periodic state; bench/results/perturbation.md: 96 in "
-        "75 s), about 0.8 s each when not cached: 2:34 at most")
+        "104 s), about 1.1 s each when not cached: 3:31 at most")
 
 
 def test_figure_plan_sees_cached_runs(tmp_path):

@@ -26,10 +26,10 @@ SETUP_SECONDS = 2.0         # mesh, forms (warm cache), probe, sampling operator
 FIRST_COMPILE_SECONDS = 15.0
 # one case of a frequency-domain grid (a sweep; its mesh shared) -> (seconds, what it is)
 GRID_SECONDS = {
-    "perturbation": (0.8, "perturbation-FEM cases (periodic state; bench/results/perturbation.md: "
-                          "96 in 75 s)"),
+    "perturbation": (1.1, "perturbation-FEM cases (periodic state; bench/results/perturbation.md: "
+                          "96 in 104 s)"),
     "harmonic-balance": (4.7, "harmonic-balance cases (finite amplitude; bench/results/"
-                              "harmonic_balance.md: 72 in 169 s on 2 processes)"),
+                              "harmonic_balance.md: 72 in 168 s on 2 processes)"),
 }
 
 
