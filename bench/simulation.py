@@ -425,15 +425,22 @@ def _methods_lines():
              "difference).", "",
              "| method / config | gamma | Wo | cells | wall s | d_ref P1 % | d_ref P0 % |",
              "|---|---|---|---|---|---|---|"]
-    for cfg in ["fast", "fast v1", *METHOD_CONFIGS]:
+    for cfg, g, w, r, e0, e1 in _vs_reference(["fast", "fast v1", *METHOD_CONFIGS]):
+        lines.append(f"| {cfg} | {g:g} | {w:g} | {r['cells']} | {r['wall_time_s']:.1f} | "
+                     f"{100 * e1:.1f} | {100 * e0:.1f} |")
+    return lines
+
+
+def _vs_reference(configs):
+    """(cfg, gamma, Wo, record, d_ref P0 / ref rmse_P, d_ref P1 / ref rmse_P1) of every full run of
+    `configs` on the bench cases that has a reference."""
+    for cfg in configs:
         for g, w in BENCH_CASES:
             r, ref = _load(cfg, g, w), _load("reference", g, w)
             if r is None or ref is None or not r["full_run"]:
                 continue
             d0, d1 = _diff(r, ref)
-            lines.append(f"| {cfg} | {g:g} | {w:g} | {r['cells']} | {r['wall_time_s']:.1f} | "
-                         f"{100 * d1 / ref['rmse']['rmse_P1']:.1f} | {100 * d0 / ref['rmse']['rmse_P']:.1f} |")
-    return lines
+            yield cfg, g, w, r, d0 / ref["rmse"]["rmse_P"], d1 / ref["rmse"]["rmse_P1"]
 
 
 def _pareto(points):
@@ -450,15 +457,11 @@ def _plot_error_vs_time():
     """bench/results/error_vs_time.png: error vs wall time of every full run with a reference."""
     pts0 = {}
     pts = {}
-    for cfg in dict.fromkeys(["fast v1", "fast", *VARIANTS, *BUDGET, *CANDIDATES, *METHOD_CONFIGS]):
-        for g, w in BENCH_CASES:
-            r, ref = _load(cfg, g, w), _load("reference", g, w)
-            if r is None or ref is None or not r["full_run"]:
-                continue
-            d0, d1 = _diff(r, ref)
-            lab = f"({g:g},{w:g})"
-            pts.setdefault(cfg, []).append((r["wall_time_s"], d1 / ref["rmse"]["rmse_P1"], lab))
-            pts0.setdefault(cfg, []).append((r["wall_time_s"], d0 / ref["rmse"]["rmse_P"], lab))
+    configs = dict.fromkeys(["fast v1", "fast", *VARIANTS, *BUDGET, *CANDIDATES, *METHOD_CONFIGS])
+    for cfg, g, w, r, e0, e1 in _vs_reference(configs):
+        lab = f"({g:g},{w:g})"
+        pts.setdefault(cfg, []).append((r["wall_time_s"], e1, lab))
+        pts0.setdefault(cfg, []).append((r["wall_time_s"], e0, lab))
     if not pts:
         return
     import matplotlib

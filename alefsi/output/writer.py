@@ -133,3 +133,16 @@ class RunWriter:
             self.rd.close()
         if self.lock is not None:
             self.lock.release()
+
+    def __enter__(self) -> "RunWriter":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        """`with RunWriter(...) as writer:` a failure (any exception, Ctrl-C too) is logged to
+        run.log, then the folder is closed and unlocked; the exception goes on."""
+        try:
+            if exc is not None:
+                self.fail(exc)
+        finally:
+            self.close()
+        return False

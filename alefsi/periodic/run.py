@@ -29,15 +29,10 @@ def simulate_harmonic_balance(case: Case, numerics: Numerics = None, out=None, q
     num = preset("fast") if numerics is None else numerics
     if out is not None:
         refuse_to_overwrite(out, overwrite)
-    writer = RunWriter(out, case, num, "harmonic-balance", quiet=quiet, compare=compare, theory=theory)
-    try:
+    with RunWriter(out, case, num, "harmonic-balance", quiet=quiet, compare=compare,
+                   theory=theory) as writer:
         writer.start()
         return _run(case, num, solver, writer, comm, options)
-    except BaseException as exc:
-        writer.fail(exc)
-        raise
-    finally:
-        writer.close()
 
 
 def _run(case, num, pb, writer, comm, options):

@@ -34,15 +34,10 @@ def simulate_perturbation(case: Case, numerics: Numerics = None, out=None, quiet
     num = preset("fast") if numerics is None else numerics
     if out is not None:
         refuse_to_overwrite(out, overwrite)
-    writer = RunWriter(out, case, num, "perturbation", quiet=quiet, compare=compare, theory=theory)
-    try:
+    with RunWriter(out, case, num, "perturbation", quiet=quiet, compare=compare,
+                   theory=theory) as writer:
         writer.start()
         return _run(case, num, solver, writer, comm)
-    except BaseException as exc:
-        writer.fail(exc)
-        raise
-    finally:
-        writer.close()
 
 
 def _series(solver: PerturbationSolver, pert: Perturbation, case, times) -> dict:

@@ -80,14 +80,9 @@ def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = Fals
     # under MPI only rank 0 writes and prints; all ranks compute the same reduced outputs
     if out is not None and root and not resume:
         refuse_to_overwrite(out, overwrite)
-    writer = RunWriter(out, case, num, "time", quiet=quiet, root=root, compare=compare, theory=theory)
-    try:
+    with RunWriter(out, case, num, "time", quiet=quiet, root=root, compare=compare,
+                   theory=theory) as writer:
         return TimeDomainRun(case, num, writer, resume, comm).run()
-    except BaseException as exc:
-        writer.fail(exc)
-        raise
-    finally:
-        writer.close()
 
 
 def resume(run_dir, quiet: bool = False, compare: bool = True) -> RunResult:
