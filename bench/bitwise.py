@@ -37,6 +37,8 @@ CASES = {
                           "perturbation", "--control", "flow"],
     "perturbation_nobackflow": ["simulate", "--Wo", "3", "--gamma", "0.5", "--preset", "tiny",
                                 "--method", "perturbation", "--no-backflow"],
+    "harmonic_balance": ["simulate", "--Wo", "2", "--gamma", "1", "--beta", "0.03", "--preset", "tiny",
+                         "--method", "harmonic-balance"],
 }
 SWEEP = ["sweep", "--Wo", "1,2", "--gamma", "0.5,1", "--preset", "tiny", "--quiet"]
 SKIP = {"wall_time_s", "setup_time_s", "loop_time_s", "wall_per_step_s", "timings", "provenance",
