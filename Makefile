@@ -16,7 +16,7 @@ demo: setup
 	$(PY) -m alefsi.cli reproduce --quick --out $(OUT)
 
 bench-theory: setup
-	$(PY) bench/theory.py
+	$(PY) bench/theory_speed.py
 
 container-check:
 	bash scripts/container-check $(OUT)/container

@@ -57,9 +57,9 @@ def _hb(case, num, pb, K, **opt):
     return res, Ph, st.record, wall, cpu
 
 
-def _problem(case, num, solver=None):
-    from alefsi.periodic.problem import MonolithicProblem
-    return MonolithicProblem(case, num, solver=solver)
+def _problem(case, num, problem=None):
+    from alefsi.fem.monolithic import MonolithicProblem
+    return MonolithicProblem(case, num) if problem is None else problem.for_case(case)
 
 
 def cmd_limit():
@@ -70,7 +70,7 @@ def cmd_limit():
     for Wo, g in ((2.0, 1.0), (1.0, 0.5), (3.0, 1.5)):
         case, num = Case.from_dimensionless(Wo, g, beta=1e-4), preset("fast")
         pb = _problem(case, num)
-        pt = simulate_perturbation(case, num, quiet=True, compare=False, solver=pb._s)
+        pt = simulate_perturbation(case, num, quiet=True, compare=False, problem=pb)
         m = float(np.abs(pt.P1_sim).max())
         for K in (1, 2, 3):
             res, _, rec, wall, cpu = _hb(case, num, pb, K)
@@ -90,7 +90,7 @@ def cmd_kconv():
     for beta in (0.0034, 0.03, 0.1):
         case = Case.from_dimensionless(*CASE, beta=beta)
         pb = _problem(case, num, ps)
-        ps = pb._s
+        ps = pb
         out = {}
         for K in (1, 2, 3, 4, 5, 7):
             out[K] = _hb(case, num, pb, K)
@@ -116,7 +116,7 @@ def cmd_cost():
     for k, beta in enumerate(betas):
         case = Case.from_dimensionless(*CASE, beta=beta)
         pb = _problem(case, num, ps)
-        ps = pb._s
+        ps = pb
         if k == 0:
             _hb(case, num, pb, 1)                     # warm (forms, rest operators)
         load = os.getloadavg()[0]

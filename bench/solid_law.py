@@ -24,13 +24,14 @@ INTERIOR = (0.15, 0.85)
 
 def parts(case, law):
     from alefsi.case import preset
-    from alefsi.fem.sampling import Sampler
+    from alefsi.fem.monolithic import MonolithicProblem
     from alefsi.perturbation.solver import PerturbationSolver
     num = preset("fast", solid=law)
-    s = PerturbationSolver(case, num)
+    pb = MonolithicProblem(case, num)
+    s = PerturbationSolver(pb)
     pert = s.solve()
     split = s.mean_parts(pert.w1)
-    smp = Sampler.monolithic(s.cm, s.M, num.n_stations)
+    smp = pb.sampler
     scale = case.beta ** 2 * case.h0                 # <u>/(beta^2 h0) = <U>/beta
     out = {}
     for name, x in [("total", pert.w2), *split.items()]:

@@ -13,11 +13,7 @@ evaluation of the published-script variant (the quadrature + BVP part of the dif
 from __future__ import annotations
 
 import argparse
-import os
-import sys
 
-# keep this folder (which holds bench/theory.py) off the import path so that `theory` is the package
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.dirname(os.path.abspath(__file__))]
 
 import numpy as np  # noqa: E402
 

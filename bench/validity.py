@@ -12,13 +12,10 @@ model's):
 """
 from __future__ import annotations
 
-import os
 import sys
 import time
 from pathlib import Path
 
-# bench/theory.py is named like the package: keep this folder off the import path
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.dirname(os.path.abspath(__file__))]
 
 import numpy as np  # noqa: E402
 

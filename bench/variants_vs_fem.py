@@ -82,16 +82,16 @@ def main():
 def perturbation_runs():
     from alefsi.case import Case, preset
     from alefsi.perturbation.run import simulate_perturbation
-    from alefsi.perturbation.solver import PerturbationSolver
+    from alefsi.fem.monolithic import MonolithicProblem
     rows = []
     for law in ("neohookean", "svk"):
         num = preset("fast", solid=law)
-        solver = None
+        pb = None
         for g, w in CASES:
             case = Case.paper(w, g)
-            if solver is None or abs(solver.cm.length - case.length) > 1e-9 * case.length:
-                solver = PerturbationSolver(case, num)
-            res = simulate_perturbation(case, num, quiet=True, compare=False, solver=solver)
+            if pb is None or not pb.same_mesh(case):
+                pb = MonolithicProblem(case, num)
+            res = simulate_perturbation(case, num, quiet=True, compare=False, problem=pb)
             rows.append((law, g, w, {v: errors(res, case, v) for v in VARIANTS}))
             print(law, g, w, {v: {k: round(x, 4) for k, x in rows[-1][3][v].items()} for v in VARIANTS},
                   flush=True)

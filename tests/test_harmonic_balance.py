@@ -87,7 +87,7 @@ from alefsi.periodic.harmonic_balance import (  # noqa: E402
     reduce_periodic,
     solve_periodic,
 )
-from alefsi.periodic.problem import MonolithicProblem  # noqa: E402
+from alefsi.fem.monolithic import MonolithicProblem  # noqa: E402
 from alefsi.periodic.run import simulate_harmonic_balance  # noqa: E402
 from alefsi.perturbation.run import simulate_perturbation  # noqa: E402
 
@@ -119,7 +119,7 @@ def test_rest_preconditioner_modes_are_the_perturbation_operators(tiny_problem):
     hb = HarmonicBalance(pb, 1, oversample=1)
     W = hb.perturbation_guess(case.p0)
     res, *_ = reduce_periodic(type("S", (), {"W": W, "K": 1})(), pb, num.steps_per_cycle)
-    pt = simulate_perturbation(case, num, quiet=True, compare=False, solver=pb._s)
+    pt = simulate_perturbation(case, num, quiet=True, compare=False, problem=pb)
     assert np.abs(res.P0_sim - pt.P0_sim).max() < 1e-10
     assert np.abs(res.P1_sim - pt.P1_sim).max() < 1e-8 * np.abs(pt.P1_sim).max()
 
@@ -161,7 +161,7 @@ def test_outputs_are_the_phases_reduced(tmp_path, tiny_problem):
     polynomial), the T = 0 values the phase T_0 sample; a run folder like the other methods'."""
     import json
     case, num, pb = tiny_problem
-    res = simulate_harmonic_balance(case, num.with_(harmonics=2), quiet=True, compare=False, solver=pb,
+    res = simulate_harmonic_balance(case, num.with_(harmonics=2), quiet=True, compare=False, problem=pb,
                                     out=tmp_path / "hb")
     s = json.loads((tmp_path / "hb" / "summary.json").read_text())
     assert s["method"] == "harmonic-balance" and s["harmonics"] == 2

@@ -21,7 +21,7 @@ from ufl import Identity, Jacobian, det, dot, grad, inner, inv, sqrt, sym, tr
 from .mesh import Ids
 
 __all__ = ["neo_hookean_S", "svk_S", "mesh_motion_S", "SOLID_LAWS", "Kinematics", "Material",
-           "Measures", "fluid_residual", "fluid_sum", "solid_residual", "mesh_residual"]
+           "Measures", "fluid_residual", "fluid_sum", "FLUID_PIECES", "solid_residual", "mesh_residual"]
 
 
 # --------------------------------------------------------------------------- material laws
@@ -124,7 +124,7 @@ class Measures:
 
 # --------------------------------------------------------------------------- residual pieces
 def fluid_residual(kin: Kinematics, mat: Material, dm: Measures, v, p, dvdt, vhat, w, q, p_in,
-                   dt_stab, end_bc: str = "traction") -> dict:
+                   dt_stab, end_bc: str = "traction", split: bool = False, r_M_extra=None) -> dict:
     """Named pieces of the fluid residual on the reference domain (eq:weak fluid + stabilisation).
 
     v, p: velocity and pressure; dvdt = dv/dt|_y, vhat = duhat/dt|_y (the mesh velocity); w, q the
@@ -134,14 +134,21 @@ def fluid_residual(kin: Kinematics, mat: Material, dm: Measures, v, p, dvdt, vha
     which developed (Womersley) flow does not satisfy, so an end layer of ~0.1-0.2 h0 forms) or
     "do-nothing" (the piece `end_transpose` = -mu (grad_x v)^T n_x . w on inlet and outlet: the
     natural condition becomes -p n_x + mu grad_x v n_x = -p_in n_x, which developed flow satisfies;
-    docs/validity.md)."""
+    docs/validity.md).
+    Pieces: galerkin, supg_pspg, lsic, backflow, inlet_traction (+ end_transpose).  split=True
+    splits the Galerkin and SUPG/PSPG parts further (the same terms; their sum differs from the
+    unsplit one in round-off only): gal_inertia rho dv/dt . w, gal_advection rho (grad_x v)(v - vhat)
+    . w, gal_viscous 2 mu sym(grad_x v) : grad_x w, gal_pressure -p I : grad_x w, gal_contin
+    q div_x v, supg tau_M r_M . (grad_x w)(v - vhat), pspg tau_M r_M . grad_x q / rho (bench/
+    split_mean.py).  r_M_extra: a UFL vector added to the strong momentum residual r_M (e.g. a
+    reconstructed viscous term; None: the paper's r_M)."""
     rho_f, mu_f = mat.rho_f, mat.mu_f
     grad_x, div_x, I, det_dxdy = kin.grad_x, kin.div_x, kin.I, kin.det_dxdy
+    dx = dm.dx_f
     v_adv = v - vhat                            # convective velocity relative to the mesh
-    DvDt = dvdt + dot(grad_x(v), v_adv)         # material acceleration in the ALE frame
+    advection = dot(grad_x(v), v_adv)
+    DvDt = dvdt + advection                     # material acceleration in the ALE frame
     sigma_f = 2.0 * mu_f * sym(grad_x(v)) - p * I
-
-    galerkin = (rho_f * dot(DvDt, w) + inner(sigma_f, grad_x(w)) + q * div_x(v)) * det_dxdy * dm.dx_f
 
     # stabilisation (Bazilevs-Takizawa-Tezduyar), deformed-mesh metric G = dxi/dx^T dxi/dx
     dxi_dx = inv(Jacobian(dm.domain)) * kin.dydx
@@ -151,17 +158,30 @@ def fluid_residual(kin: Kinematics, mat: Material, dm: Measures, v, p, dvdt, vha
     tau_C = 1.0 / (tau_M * tr(G))
     # strong momentum residual; div_x(viscous stress) vanishes for P1 on piecewise-affine x
     r_M = rho_f * DvDt + grad_x(p)
-    supg_pspg = inner(tau_M * r_M, dot(grad_x(w), v_adv) + grad_x(q) / rho_f) * det_dxdy * dm.dx_f
-    lsic = tau_C * rho_f * div_x(v) * div_x(w) * det_dxdy * dm.dx_f
+    if r_M_extra is not None:
+        r_M = r_M + r_M_extra
+
+    if split:
+        pieces = {"gal_inertia": rho_f * dot(dvdt, w) * det_dxdy * dx,
+                  "gal_advection": rho_f * dot(advection, w) * det_dxdy * dx,
+                  "gal_viscous": inner(2.0 * mu_f * sym(grad_x(v)), grad_x(w)) * det_dxdy * dx,
+                  "gal_pressure": inner(-p * I, grad_x(w)) * det_dxdy * dx,
+                  "gal_contin": q * div_x(v) * det_dxdy * dx,
+                  "supg": inner(tau_M * r_M, dot(grad_x(w), v_adv)) * det_dxdy * dx,
+                  "pspg": inner(tau_M * r_M, grad_x(q) / rho_f) * det_dxdy * dx}
+    else:
+        pieces = {"galerkin": (rho_f * dot(DvDt, w) + inner(sigma_f, grad_x(w)) + q * div_x(v))
+                  * det_dxdy * dx,
+                  "supg_pspg": inner(tau_M * r_M, dot(grad_x(w), v_adv) + grad_x(q) / rho_f)
+                  * det_dxdy * dx}
+    pieces["lsic"] = tau_C * rho_f * div_x(v) * div_x(w) * det_dxdy * dx
 
     # boundary terms with Nanson's formula: backflow at the outlet, inlet traction p_in n_x
     nanson = kin.nanson(dm.n_y)
     a_n = dot(v_adv, nanson)
     a_n_minus = 0.5 * (a_n - abs(a_n))
-    backflow = -rho_f * a_n_minus * dot(v, w) * dm.ds_out
-    inlet_traction = p_in * dot(nanson, w) * dm.ds_in
-    pieces = {"galerkin": galerkin, "supg_pspg": supg_pspg, "lsic": lsic, "backflow": backflow,
-              "inlet_traction": inlet_traction}
+    pieces["backflow"] = -rho_f * a_n_minus * dot(v, w) * dm.ds_out
+    pieces["inlet_traction"] = p_in * dot(nanson, w) * dm.ds_in
     if end_bc == "do-nothing":
         pieces["end_transpose"] = -mu_f * dot(dot(grad_x(v).T, nanson), w) * (dm.ds_in + dm.ds_out)
     return pieces
@@ -181,12 +201,17 @@ def mesh_residual(dm: Measures, uhat, w_m):
     return inner(F_hat * mesh_motion_S(F_hat), grad(w_m)) * dm.dx_f
 
 
+# the order in which fluid_sum adds the pieces (the split ones in place of their group)
+FLUID_PIECES = ("galerkin", "gal_inertia", "gal_advection", "gal_viscous", "gal_pressure", "gal_contin",
+                "supg_pspg", "supg", "pspg", "lsic", "backflow", "end_transpose", "inlet_traction")
+
+
 def fluid_sum(pieces: dict, backflow: bool = True):
-    """The fluid residual: the sum of its named pieces (the outlet backflow term unless backflow is
-    False; the end condition's transpose term when fluid_residual made one)."""
-    R = pieces["galerkin"] + pieces["supg_pspg"] + pieces["lsic"]
-    if backflow:
-        R = R + pieces["backflow"]
-    if "end_transpose" in pieces:
-        R = R + pieces["end_transpose"]
-    return R + pieces["inlet_traction"]
+    """The fluid residual: the sum of its named pieces in the order FLUID_PIECES (the outlet
+    backflow term unless backflow is False; the end condition's transpose term when
+    fluid_residual made one)."""
+    terms = [pieces[k] for k in FLUID_PIECES if k in pieces and (backflow or k != "backflow")]
+    R = terms[0]
+    for t in terms[1:]:
+        R = R + t
+    return R

@@ -47,9 +47,9 @@ Dirichlet and kinematic rows), at every order in beta, without time stepping or 
                the perturbation guess: harmonic k of the last solution scaled by s^max(k,1)
                (the mean by s^2) as the predictor, steps halved on failure.
 
-The algorithm (HarmonicBalance) depends only on the adapter alefsi.periodic.problem.MonolithicProblem
-(the perturbation solver's monolithic residual on the channel problem: forms, rows, assembly,
-sampling).  Pressure control, serial (one case per process; many cases: `sweep --engine mpi`).
+The algorithm (HarmonicBalance) depends only on the monolithic problem alefsi.fem.monolithic.
+MonolithicProblem (the residual on the channel problem: forms, rows, assembly, sampling).
+Pressure control, serial (one case per process; many cases: `sweep --engine mpi`).
 """
 from __future__ import annotations
 
@@ -538,7 +538,7 @@ def solve_periodic(case, numerics=None, K: int = None, problem = None,
     """The periodic state of `case` by harmonic balance with K harmonics (default: default_K(beta))
     -> (PeriodicState, MonolithicProblem).  options: HarmonicBalance's (tol, precond, jacobian,
     restart, chord_ratio, max_newton, max_continuation, ...)."""
-    from .problem import MonolithicProblem
+    from alefsi.fem.monolithic import MonolithicProblem
     num = preset("fast") if numerics is None else numerics
     if case.control != "pressure":
         raise InputError("harmonic balance: pressure control only (flow control: --method perturbation)")

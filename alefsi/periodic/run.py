@@ -10,20 +10,20 @@ import time
 from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
+from alefsi.fem.monolithic import MonolithicProblem
 from alefsi.output.rundir import refuse_to_overwrite
 from alefsi.output.writer import RunWriter
 
 from .harmonic_balance import reduce_periodic, solve_periodic
-from .problem import MonolithicProblem
 
 __all__ = ["simulate_harmonic_balance"]
 
 
 def simulate_harmonic_balance(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,
-                              compare: bool = True, solver: MonolithicProblem = None,
+                              compare: bool = True, problem: MonolithicProblem = None,
                               theory: str = "paper", overwrite: bool = False, comm=None, **options):
     """The periodic state of `case` by harmonic balance (numerics.harmonics harmonics, default by
-    beta) -> alefsi.output.results.RunResult with the other methods' reduced arrays.  solver: a
+    beta) -> alefsi.output.results.RunResult with the other methods' reduced arrays.  problem: a
     MonolithicProblem of the same mesh to reuse (sweeps); options: HarmonicBalance's (tol, restart,
     jacobian, ...)."""
     num = preset("fast") if numerics is None else numerics
@@ -32,7 +32,7 @@ def simulate_harmonic_balance(case: Case, numerics: Numerics = None, out=None, q
     with RunWriter(out, case, num, "harmonic-balance", quiet=quiet, compare=compare,
                    theory=theory) as writer:
         writer.start()
-        return _run(case, num, solver, writer, comm, options)
+        return _run(case, num, problem, writer, comm, options)
 
 
 def _run(case, num, pb, writer, comm, options):
@@ -49,7 +49,7 @@ def _run(case, num, pb, writer, comm, options):
               "P_harmonics_re": P_harm.real, "P_harmonics_im": P_harm.imag,
               "note": (f"harmonic balance, K = {K}: the series and the T = 0 values are the "
                        f"trigonometric interpolant through the {2 * K + 1} phases")}
-    writer.summary(result, mesh=pb.mesh_info(), steps=0, wall_time_s=wall, setup_time_s=t_setup,
+    writer.summary(result, mesh=pb.sizes(), steps=0, wall_time_s=wall, setup_time_s=t_setup,
                    extras=extras)
     result.P_harmonics = P_harm
     writer.finish(result, series={"Z": pb.Z, "times": times, **series},

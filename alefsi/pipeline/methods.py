@@ -43,13 +43,8 @@ def reusable(method: str, case, numerics, previous=None, comm=None):
     """A solver of `method` that later cases on the same mesh reuse (its compiled forms, spaces and
     sampling operators): `previous` when it has the mesh of `case`, else a new one; None for the time
     domain (a run builds its own)."""
-    if method == "perturbation":
-        from alefsi.perturbation.solver import PerturbationSolver
-        if previous is not None and previous.same_mesh(case):
-            return previous
-        return PerturbationSolver(case, numerics, comm=comm)
-    if method == "harmonic-balance":
-        from alefsi.periodic.problem import MonolithicProblem
+    if method in ("perturbation", "harmonic-balance"):
+        from alefsi.fem.monolithic import MonolithicProblem
         if previous is not None and previous.same_mesh(case):
             return previous
         return MonolithicProblem(case, numerics, comm=comm)

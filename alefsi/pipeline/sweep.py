@@ -98,7 +98,7 @@ def run_group(group: Group, on_row) -> None:
         try:
             case = _case(Wo, g, sp["beta"], sp["eps"], sp["control"])
             solver = methods.reusable(sp["method"], case, num, solver, comm=comm)
-            kw = {"solver": solver} if solver is not None else {}
+            kw = {"problem": solver} if solver is not None else {}
             result = methods.run(sp["method"], case, num, quiet=True, comm=comm, **kw)
             row = _row(case, result, time.perf_counter() - t, result.summary["mesh"]["cells"])
         except Exception as exc:                 # this case only: the others go on

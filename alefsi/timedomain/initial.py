@@ -12,8 +12,8 @@ import numpy as np
 
 import theory
 from alefsi.fem.mesh import Ids
+from alefsi.fem.monolithic import MonolithicProblem
 from alefsi.periodic.harmonic_balance import solve_periodic
-from alefsi.periodic.problem import MonolithicProblem
 from alefsi.perturbation.solver import PerturbationSolver
 from theory.womersley import profiles
 
@@ -70,14 +70,11 @@ def set_theory_state(solver) -> None:
         bc.apply(solver.vp.vector())
 
 
-def set_monolithic_state(solver, pert, x) -> None:
+def set_monolithic_state(solver, pb, x) -> None:
     """Set the solver's current level (vp, uhat) to the state x (a dof vector of the monolithic space
-    of `pert`, a PerturbationSolver on the solver's own channel problem); Dirichlet values enforced."""
+    of `pb`, a MonolithicProblem on the solver's own channel problem); Dirichlet values enforced."""
     import dolfin
-    f = dolfin.Function(pert.M)
-    f.vector().set_local(np.asarray(x, dtype=float))
-    f.vector().apply("insert")
-    v, p, u = f.split(deepcopy=True)
+    v, p, u = pb.fields(x)
     dolfin.FunctionAssigner(solver.W, [v.function_space(), p.function_space()]).assign(solver.vp, [v, p])
     dolfin.FunctionAssigner(solver.Vm, u.function_space()).assign(solver.uhat, u)
     for bc in (*solver.bcs.walls, solver.bcs.pressure_pin):     # not the inlet pressure (p_in = 0 now)
@@ -88,12 +85,11 @@ def set_frequency_domain_state(solver, which: str) -> dict:
     """init="perturbation": the perturbation FEM's state at T = 0, Re[w1] + <w2>; init="periodic":
     the harmonic-balance state at T = 0 -- both on the solver's mesh, with its numerics (tau_M's dt
     of the run).  Returns what was done (for the log and the summary)."""
-    pert = PerturbationSolver(solver.case, solver.num, channel=solver.channel)
+    pb = MonolithicProblem(solver.case, solver.num, channel=solver.channel)
     if which == "perturbation":
-        sol = pert.solve()
-        set_monolithic_state(solver, pert, np.real(sol.w1) + sol.w2)
+        sol = PerturbationSolver(pb).solve()
+        set_monolithic_state(solver, pb, np.real(sol.w1) + sol.w2)
         return {"init": which}
-    pb = MonolithicProblem(solver.case, solver.num, solver=pert)
     state, _ = solve_periodic(solver.case, solver.num, K=solver.num.harmonics, problem=pb)
-    set_monolithic_state(solver, pert, state.W[0])
+    set_monolithic_state(solver, pb, state.W[0])
     return {"init": which, "harmonics": state.K, "newton_iterations": state.record["newton_iterations"]}

@@ -1,6 +1,6 @@
 """Benchmark: <Q1> over a 4 gamma x 1000 Wo sweep, `exact` vs the faithful `bvp` method.
 
-    .venv/bin/python bench/theory.py [--n-wo 1000] [--bvp-sample 24] [--out bench/results/theory.md]
+    .venv/bin/python bench/theory_speed.py [--n-wo 1000] [--bvp-sample 24] [--out bench/results/theory.md]
 
 `exact` runs on the full sweep (best of 5 wall-clock repeats).  `bvp` (one solve_bvp per Z quadrature
 node, tol 1e-6) is timed on an evenly spaced sample of the same sweep and its time extrapolated per
@@ -11,11 +11,8 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import sys
 import time
 
-# this file is named like the package it benchmarks: keep its own folder off the import path
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.dirname(os.path.abspath(__file__))]
 
 import numpy as np  # noqa: E402
 

@@ -1,0 +1,333 @@
+"""The monolithic problem of one case on one mesh: the unknowns w = (v, p, uhat) in one mixed P1
+space M (ChannelProblem.monolithic), the residual R(w, wdot; p_in) of the same forms as the time
+domain with d/dt an argument, its row treatment, its Jacobians, its reductions.  The frequency-domain
+methods (the O(beta) perturbation FEM, harmonic balance) and the time domain's initial states from
+them are built on it; it writes no boundary condition, space or sampling operator of its own
+(alefsi.fem.channel).
+
+Rows of R (every row assembled; the treatment below says which rows a method keeps):
+  v rows      fluid momentum (forms.fluid_residual: ALE Navier-Stokes, SUPG/PSPG, LSIC, outlet
+              backflow, inlet traction) on the fluid + solid momentum (forms.solid_residual with
+              u_s = uhat) on the solid;
+  p rows      continuity (+ PSPG) on the fluid; p = 0 at solid vertices off the interface;
+  uhat rows   mesh motion (forms.mesh_residual) at fluid vertices; at every solid vertex (interface
+              included) the kinematic relation v = duhat/dt, node by node (ChannelProblem.
+              kinematic_pairs): what the time domain imposes as the Dirichlet data u_s of its mesh;
+  Dirichlet   the channel problem's conditions of the monolithic layout; p = p_in on the inlet for
+              inlet="dirichlet-p" (rows `inlet_rows`, value p_in).
+Row treatment (one place): the treated residual of a state is
+    keep R(w, wdot; p_in) + K_A w + K_B wdot + I_bc w - g,
+keep a 0/1 vector (0 on Dirichlet and kinematic rows), K_A w + K_B wdot = v - duhat/dt on the
+kinematic rows, I_bc the identity on the Dirichlet rows, g = p_in on the inlet rows, else 0; its
+Jacobians are (keep A + K_A + I_bc, keep B + K_B) with A = dR/dw, B = dR/dwdot (`treated`).
+The time step enters only the stabilisation parameter tau_M (numerics.stab_dt).  Serial (one case
+per process; many cases: `sweep --engine mpi`).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.sparse as sp
+
+from .channel import ChannelProblem
+from .forms import (
+    Kinematics,
+    Material,
+    Measures,
+    fluid_residual,
+    fluid_sum,
+    mesh_residual,
+    solid_residual,
+)
+from .sampling import line_average_operator
+from .snapshot import vertex_fields
+
+__all__ = ["MonolithicProblem", "N_PHASES", "AMPLITUDE", "csr", "local"]
+
+N_PHASES = 8          # phases of the cycle mean of the quadratic part (mean_forcing)
+AMPLITUDE = 1e-2      # s: the state at which the quadratic part is sampled, relative to w1
+
+
+def csr(A) -> sp.csr_matrix:
+    """A dolfin/PETSc matrix as scipy CSR."""
+    import dolfin
+    m = dolfin.as_backend_type(A).mat()
+    indptr, indices, data = m.getValuesCSR()
+    return sp.csr_matrix((data, indices, indptr), shape=m.getSize())
+
+
+def local(b) -> np.ndarray:
+    """A dolfin vector's values as a new ndarray."""
+    return b.get_local().copy()
+
+
+class MonolithicProblem:
+    """Mesh, space, forms, rows and reductions of the monolithic problem of one case (module
+    docstring); `set_case` changes the material constants and the load without recompiling (a
+    sweep over Wo at fixed gamma and eps: `same_mesh`).  parts: what `R_parts` splits R into,
+    "blocks" (fluid, solid, mesh) or "pieces" (every named piece of the fluid residual, split
+    further: forms.fluid_residual(split=True), and the solid and mesh blocks; bench/split_mean.py)."""
+
+    def __init__(self, case, numerics, channel: ChannelProblem = None, comm=None,
+                 parts: str = "blocks"):
+        if parts not in ("blocks", "pieces"):
+            raise ValueError(f"parts must be 'blocks' or 'pieces' (got {parts!r})")
+        self.parts = parts
+        import dolfin
+        comm = dolfin.MPI.comm_world if comm is None else comm
+        if dolfin.MPI.size(comm) > 1:
+            raise ValueError("the monolithic problem is serial: give comm=MPI.comm_self (one case "
+                             "per process; many cases: `mpiexec -n N alefsi sweep --engine mpi`)")
+        dolfin.set_log_level(dolfin.LogLevel.WARNING)
+        self.num = numerics
+        self.fcp = {"quadrature_degree": numerics.quadrature_degree, "optimize": True}
+        self.channel = ChannelProblem(case, numerics, comm=comm) if channel is None else channel
+        self.cm, self.par = self.channel.cm, self.channel.par
+        self.M, self.layout = self.channel.monolithic()
+        self.dim = self.M.dim()
+        self.w, self.wdot = dolfin.Function(self.M), dolfin.Function(self.M)
+        self.p_in = dolfin.Constant(0.0)
+        self._forms(case)
+        self._rows()
+        self.set_case(case)
+        self.sampler = self.channel.sampler(self.layout, numerics.n_stations)
+
+    # ------------------------------------------------------------------ set-up
+    def _forms(self, case) -> None:
+        import dolfin
+        import ufl
+        self.mat, dm = Material.of(case, self.num), Measures.of(self.cm)
+        v, p, uhat = ufl.split(self.w)
+        dvdt, _, vhat = ufl.split(self.wdot)
+        w, q, w_m = dolfin.TestFunctions(self.M)
+        dt_stab = dolfin.Constant(self.num.stab_dt)
+        fl = fluid_residual(Kinematics(uhat), self.mat, dm, v, p, dvdt, vhat, w, q, self.p_in, dt_stab,
+                            end_bc=self.num.end_bc, split=self.parts == "pieces")
+        fluid = fluid_sum(fl, self.num.backflow)
+        solid, mesh = solid_residual(self.mat, dm, uhat, dvdt, w), mesh_residual(dm, uhat, w_m)
+        R = fluid + solid + mesh
+        self.R = dolfin.Form(R, form_compiler_parameters=self.fcp)
+        # the inflow rate int_inlet v.(-n) as a linear functional of w (flow control)
+        self._inflow_form = dolfin.derivative(dolfin.dot(v, -dm.n_y) * dm.ds_in, self.w)
+        # R split into blocks or pieces, for the decomposition of the mean forcing (mean_parts)
+        split = ([(k, f) for k, f in fl.items() if self.num.backflow or k != "backflow"]
+                 if self.parts == "pieces" else [("fluid", fluid)])
+        self.R_parts = {name: dolfin.Form(f, form_compiler_parameters=self.fcp)
+                        for name, f in (*split, ("solid", solid), ("mesh", mesh))}
+        # the outlet backflow piece alone (its share of the mean: alefsi.output.validity)
+        self.backflow_form = dolfin.Form(fl["backflow"], form_compiler_parameters=self.fcp)
+        self.A_form = dolfin.Form(dolfin.derivative(R, self.w), form_compiler_parameters=self.fcp)
+        self.B_form = dolfin.Form(dolfin.derivative(R, self.wdot), form_compiler_parameters=self.fcp)
+
+    def _rows(self) -> None:
+        """Dirichlet rows (the channel problem's conditions of the monolithic layout; the inlet rows
+        p = p_in per unit p_in) and the kinematic rows of the solid (ChannelProblem.kinematic_pairs)."""
+        import dolfin
+        bcs = self.channel.conditions(self.layout, dolfin.Constant(1.0))
+        rows = set()
+        for bc in bcs.homogeneous():
+            rows.update(bc.get_boundary_values())
+        self.inlet_rows = np.zeros(0, dtype=np.int64)       # p = p_in rows (per unit p_in: value 1)
+        if bcs.inlet_pressure is not None:
+            self.inlet_rows = np.array(sorted(bcs.inlet_pressure.get_boundary_values()), dtype=np.int64)
+            rows.update(self.inlet_rows.tolist())
+        self.kin_u, self.kin_v = self.channel.kinematic_pairs(self.layout, rows)
+        self.bc_rows = np.array(sorted(rows), dtype=np.int64)
+        n = self.dim
+        keep = np.ones(n)
+        keep[self.bc_rows] = 0.0
+        keep[self.kin_u] = 0.0
+        self.keep = keep
+        self.Keep = sp.diags(keep)
+        self.K_A = sp.csr_matrix((np.ones(len(self.kin_u)), (self.kin_u, self.kin_v)), shape=(n, n))
+        self.K_B = sp.csr_matrix((-np.ones(len(self.kin_u)), (self.kin_u, self.kin_u)), shape=(n, n))
+        self.I_bc = sp.csr_matrix((np.ones(len(self.bc_rows)), (self.bc_rows, self.bc_rows)), shape=(n, n))
+
+    def same_mesh(self, case) -> bool:
+        """Whether `case` has this problem's geometry (l, b0; h0 = 1): set_case can take it."""
+        return (abs(self.cm.length - case.length) < 1e-12 * case.length
+                and abs(self.cm.b0 - case.b0) < 1e-12 * case.b0)
+
+    def set_case(self, case) -> None:
+        """Material constants and load of `case` (same mesh: same l, h0, b0; ValueError otherwise)."""
+        for name, c in (("length", self.cm.length), ("b0", self.cm.b0)):
+            if abs(getattr(case, name) - c) > 1e-12 * max(c, 1.0):
+                raise ValueError(f"set_case: {name} {getattr(case, name)!r} differs from the mesh's {c!r}")
+        self.case = case
+        self._rest = None
+        m = self.mat
+        for const, value in ((m.rho_f, case.rho_f), (m.mu_f, case.mu_f), (m.rho_s, case.rho_s),
+                             (m.mu_s, case.mu_s), (m.lam_s, case.lambda_s), (m.K_s, case.K_s)):
+            const.assign(value)
+
+    def for_case(self, case) -> "MonolithicProblem":
+        """This problem set to another case of its mesh (a sweep reuses the compiled forms, the
+        spaces and the sampling operators)."""
+        self.set_case(case)
+        return self
+
+    @property
+    def p0(self) -> float:
+        return self.case.p0
+
+    # ------------------------------------------------------------------ residual and Jacobians
+    def _set_state(self, w, wdot, p_in: float) -> None:
+        for f, x in ((self.w, w), (self.wdot, wdot)):
+            f.vector().set_local(x)
+            f.vector().apply("insert")
+        self.p_in.assign(p_in)
+
+    def residual(self, w, wdot, p_in: float, form=None) -> np.ndarray:
+        """R(w, wdot; p_in) (or another form of the state, e.g. one block of R), every row (no row
+        treatment)."""
+        import dolfin
+        self._set_state(w, wdot, p_in)
+        return local(dolfin.assemble(self.R if form is None else form))
+
+    def jacobians(self, w, wdot, p_in: float) -> tuple:
+        """(dR/dw, dR/dwdot) as scipy CSR at (w, wdot; p_in)."""
+        self._set_state(w, wdot, p_in)
+        return self._jacobians()
+
+    def _jacobians(self) -> tuple:
+        import dolfin
+        if not hasattr(self, "_tensors"):
+            # assembled into the same two matrices every time: a matrix read by getValuesCSR is
+            # never freed (petsc4py 3.18), so fresh ones grew a sweep by ~11 MB each
+            comm = self.cm.mesh.mpi_comm()     # PETSc's default is the whole job (a collective)
+            self._tensors = (dolfin.PETScMatrix(comm), dolfin.PETScMatrix(comm))
+        A = csr(dolfin.assemble(self.A_form, tensor=self._tensors[0]))
+        B = csr(dolfin.assemble(self.B_form, tensor=self._tensors[1]))
+        return A, B
+
+    def operators(self) -> tuple:
+        """(A, B, b): the Jacobians at rest (no load) and the inlet load vector at p_in = p0;
+        also the inflow functional (`inflow`).  Assembled on every call."""
+        import dolfin
+        n = self.dim
+        self.inflow = local(dolfin.assemble(self._inflow_form))
+        self.w.vector().zero()
+        self.wdot.vector().zero()
+        self.p_in.assign(0.0)
+        A, B = self._jacobians()
+        b = self.residual(np.zeros(n), np.zeros(n), self.case.p0)
+        return A, B, b
+
+    def rest_operators(self) -> tuple:
+        """operators(), kept until the case changes."""
+        if self._rest is None:
+            self._rest = self.operators()
+        return self._rest
+
+    @property
+    def load_norm(self) -> float:
+        """|b|_2, the inlet load at p0: the scale of every residual tolerance."""
+        return float(np.linalg.norm(self.rest_operators()[2]))
+
+    def treated(self, A, B) -> tuple:
+        """The Jacobians of the treated residual (module docstring): (keep A + K_A + I_bc,
+        keep B + K_B)."""
+        return self.Keep @ A + self.K_A + self.I_bc, self.Keep @ B + self.K_B
+
+    def unit_load(self, b) -> np.ndarray:
+        """The right-hand side of the treated rows per unit inlet pressure: -(keep b)/p0 on the kept
+        rows, 1 on the inlet rows (p = p_in)."""
+        unit = -(self.Keep @ b) / self.case.p0
+        unit[self.inlet_rows] = 1.0
+        return unit
+
+    def mean_forcing(self, w1, form=None, p_hat=None) -> np.ndarray:
+        """<R2>: the cycle mean of the quadratic part of R (or of one block of it, `form`) at the
+        first-order state w1 (w(T) = Re[w1 e^{iT}]) with the inlet pressure Re[p_hat e^{iT}]
+        (default p0), as (1/M) sum_j R(s w1(T_j), s wdot1(T_j); s p(T_j)) / s^2, T_j = 2 pi j/M,
+        M = N_PHASES, s = AMPLITUDE: the linear part averages to zero exactly, so does the cubic
+        part, and the quartic part leaves O(s^2) (~1e-9 relative)."""
+        s, n = AMPLITUDE, self.dim
+        p_hat = complex(self.case.p0) if p_hat is None else p_hat
+        R2 = np.zeros(n)
+        for j in range(N_PHASES):
+            T = 2 * math.pi * j / N_PHASES
+            e = np.exp(1j * T)
+            R2 += self.residual(s * np.real(w1 * e), s * np.real(1j * w1 * e),
+                                s * float(np.real(p_hat * e)), form)
+        return R2 / (N_PHASES * s ** 2)
+
+    # ------------------------------------------------------------------ reductions
+    @property
+    def Z(self):
+        return self.sampler.Z
+
+    def sample(self, x) -> dict:
+        """The reduced samples (P, UY, UZ, Q_in, Q_out) of one state, scaled as every method's."""
+        return self.sampler.reduced(x, x, self.case)
+
+    def function(self, x):
+        """One state as a dolfin Function of M."""
+        import dolfin
+        f = dolfin.Function(self.M)
+        f.vector().set_local(np.asarray(x, dtype=float))
+        f.vector().apply("insert")
+        return f
+
+    def fields(self, x) -> tuple:
+        """(v, p, uhat) of one state as deep-copied dolfin Functions (XDMF, snapshots)."""
+        return self.function(x).split(deepcopy=True)
+
+    def snapshot(self, x, t) -> dict:
+        """Vertex fields of one state (snapshot_T0.npz)."""
+        v, p, u = self.fields(x)
+        snap = vertex_fields(self.cm, v, u, self.par, p=p)
+        snap["t"] = np.array(t)
+        return snap
+
+    def spatial_correction(self, w1) -> np.ndarray:
+        """The line averages at the stations of <uhat . grad p> for the primary state w1 (w(T) =
+        Re[w1 e^{iT}]): the mean at fixed spatial points is the reference-point mean minus it."""
+        import dolfin
+        if not hasattr(self, "_dg"):
+            # the L2 projection onto DG1 is cell-local: one LocalSolver, built once per mesh
+            # (dolfin.project assembled and factorised a global system every call, and its PETSc
+            # LU kept ~20 MB each time)
+            DG = dolfin.FunctionSpace(self.cm.mesh, "DG", 1)
+            w1r, w1i = dolfin.Function(self.M), dolfin.Function(self.M)
+            _, p_r, u_r = dolfin.split(w1r)
+            _, p_i, u_i = dolfin.split(w1i)
+            # <Re[u e^{iT}] . Re[grad p e^{iT}]> = (u_r . grad p_r + u_i . grad p_i) / 2
+            expr = 0.5 * (dolfin.dot(u_r, dolfin.grad(p_r)) + dolfin.dot(u_i, dolfin.grad(p_i)))
+            q, r = dolfin.TrialFunction(DG), dolfin.TestFunction(DG)
+            solver = dolfin.LocalSolver(q * r * dolfin.dx, expr * r * dolfin.dx)
+            solver.factorize()
+            tol = 1e-9 * self.case.length
+            zs = np.clip(self.Z * self.case.length, tol, self.case.length - tol)
+            average = line_average_operator(DG, DG.dim(), zs, 0.0, self.case.h0)
+            self._dg = (DG, w1r, w1i, solver, average)
+        DG, w1r, w1i, solver, average = self._dg
+        for f, x in ((w1r, w1.real), (w1i, w1.imag)):
+            f.vector().set_local(x)
+            f.vector().apply("insert")
+        out = dolfin.Function(DG)
+        solver.solve_local_rhs(out)
+        return average @ out.vector().get_local()
+
+    def min_det_F(self, x) -> float:
+        """min over the cells of det(I + grad uhat) of one state (P1: constant per cell): the
+        mesh map (fluid) and the solid deformation gradient (solid); <= 0 is an inverted cell."""
+        if not hasattr(self, "_cells"):
+            mesh = self.cm.mesh
+            xy, cv = mesh.coordinates(), mesh.cells()
+            dz = [np.asarray(self.layout.uhat.sub(c).dofmap().entity_dofs(mesh, 0), dtype=np.int64)[cv]
+                  for c in (0, 1)]                      # (cells, 3): the dof at each vertex
+            X = xy[cv]                                          # (cells, 3, 2)
+            E = np.stack([X[:, 1] - X[:, 0], X[:, 2] - X[:, 0]], axis=1)   # rows: edge vectors
+            self._cells = (dz, np.linalg.inv(E))
+        dz, Einv = self._cells
+        # u at the vertices -> du along the edges -> grad u = Einv @ du (per component)
+        G = np.stack([Einv @ np.stack([x[d[:, 1]] - x[d[:, 0]], x[d[:, 2]] - x[d[:, 0]]],
+                                       axis=1)[:, :, None] for d in dz], axis=1)[..., 0]
+        F = np.eye(2)[None] + G                                 # F[c, i, j] = delta + du_i/dy_j
+        return float(np.min(np.linalg.det(F)))
+
+    def sizes(self) -> dict:
+        """summary["mesh"]: cells, dofs, h, ranks (ChannelProblem.sizes, as every method)."""
+        return self.channel.sizes(("dofs", self.M))
