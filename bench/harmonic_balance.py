@@ -49,7 +49,7 @@ def _load(name):
 
 
 def _hb(case, num, pb, K, **opt):
-    from alefsi.periodic.harmonic_balance import reduce_periodic, solve_periodic
+    from alefsi.harmonic.balance import reduce_periodic, solve_periodic
     t0, c0 = time.perf_counter(), time.process_time()
     st, _ = solve_periodic(case, num, K=K, problem=pb, **opt)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
@@ -110,7 +110,7 @@ def cmd_kconv():
 def cmd_cost():
     from alefsi.case import Case
     from alefsi.config.presets import preset
-    from alefsi.periodic.harmonic_balance import default_K
+    from alefsi.harmonic.balance import default_K
     num, rows, ps = preset("fast"), [], None
     betas = (0.001, 0.0034, 0.01, 0.03, 0.05, 0.1, 0.15, 0.2)
     for k, beta in enumerate(betas):
@@ -167,7 +167,7 @@ SPEED = {   # name -> alefsi simulate arguments (beyond --Wo 2 --gamma 1 --prese
     "HB beta=0.03": ["--method", "harmonic-balance", "--beta", 0.03],
     "time fast beta=0.03": ["--beta", 0.03],
     "time 4x steps beta=0.03": ["--beta", 0.03, "--steps-per-cycle", 200, "--stab-steps-per-cycle", 50,
-                                "--init", "periodic", "--cycles", 3],
+                                "--init", "harmonic-balance", "--cycles", 3],
 }
 
 
@@ -211,7 +211,7 @@ def cmd_vs_td():
     hb = {K: _hb(case, hb_num, pb, K)[0] for K in (2, 3)}
     rows = []
     for spc in (50, 100, 200, 400):
-        num = preset("fast", steps_per_cycle=spc, stab_steps_per_cycle=200, init="periodic",
+        num = preset("fast", steps_per_cycle=spc, stab_steps_per_cycle=200, init="harmonic-balance",
                      cycles=8, stop_tol=1e-7, coupling_rtol=1e-7, inner_rtol=1e-3)
         t0 = time.perf_counter()
         td = methods.run("time", case, num, quiet=True)

@@ -56,13 +56,13 @@ def run_ours(case, num, steps, out_dir, timed=False):
     """Our solver for `steps` steps, writing the published files of every step into out_dir."""
     import dolfin
 
-    from alefsi.timedomain.published import PublishedLayout
+    from alefsi.timedomain.published import PublishedFiles
     from alefsi.timedomain.solver import FSISolver
     dolfin.set_log_level(dolfin.LogLevel.WARNING)
     t0 = time.perf_counter()
     solver = FSISolver(case, num)
     solver.apply_initial_conditions()
-    layout = PublishedLayout(solver, out_dir)
+    layout = PublishedFiles(solver, out_dir)
     t_setup = time.perf_counter() - t0
     rec = []
     for n in range(1, steps + 1):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from alefsi.periodic.harmonic_balance import (
+from alefsi.harmonic.balance import (
     BlockCirculantPreconditioner,
     fourier_coefficients,
     phases,
@@ -81,14 +81,14 @@ def test_preconditioner_is_the_exact_inverse_of_the_block_circulant_operator():
 dolfin = pytest.importorskip("dolfin")
 
 from alefsi.case import Case, preset  # noqa: E402
-from alefsi.periodic.harmonic_balance import (  # noqa: E402
+from alefsi.harmonic.balance import (  # noqa: E402
     HarmonicBalance,
     HarmonicBalanceError,
     reduce_periodic,
     solve_periodic,
 )
 from alefsi.fem.monolithic import MonolithicProblem  # noqa: E402
-from alefsi.periodic.run import simulate_harmonic_balance  # noqa: E402
+from alefsi.harmonic.run import simulate_harmonic_balance  # noqa: E402
 from alefsi.perturbation.run import simulate_perturbation  # noqa: E402
 
 
@@ -136,8 +136,8 @@ def test_small_beta_limit_is_the_perturbation_fem(backflow, K, oversample, bound
     case = Case.from_dimensionless(2.0, 1.0, beta=1e-4)
     num = preset("tiny", backflow=backflow)
     pt = simulate_perturbation(case, num, quiet=True, compare=False)
-    hb = simulate_harmonic_balance(case, num.with_(harmonics=K), quiet=True, compare=False,
-                                   oversample=oversample)
+    hb = simulate_harmonic_balance(case, num.with_(harmonics=K, hb_oversample=oversample), quiet=True,
+                                   compare=False)
     m = np.abs(pt.P1_sim).max()
     assert np.abs(hb.P1_sim - pt.P1_sim).max() < bound * m
     assert np.abs(hb.P0_sim - pt.P0_sim).max() < bound
@@ -245,7 +245,7 @@ def test_run_cache_grids_by_method(tmp_path):
 
 
 def test_time_domain_from_the_periodic_state_converges_to_it_at_second_order():
-    """BDF2 started from the harmonic-balance state (--init periodic), tau_M's step held at T/40 as
+    """BDF2 started from the harmonic-balance state (--init harmonic-balance), tau_M's step held at T/40 as
     the HB's (--stab-steps-per-cycle): the difference of <P>/beta and of the first harmonic from
     the HB falls at the scheme's order 2 under 20 -> 40 -> 80 steps/cycle (measured 1.87, 1.95), and
     the start is periodic up to the scheme's error."""
@@ -258,7 +258,7 @@ def test_time_domain_from_the_periodic_state_converges_to_it_at_second_order():
     d1, d0, change = [], [], []
     for n in (20, 40, 80):
         td = methods.run("time", case, preset("tiny", steps_per_cycle=n, stab_steps_per_cycle=40,
-                                              init="periodic", cycles=2, stop_tol=None, **tight),
+                                              init="harmonic-balance", cycles=2, stop_tol=None, **tight),
                          quiet=True, compare=False)
         d1.append(np.sqrt(np.mean((td.P1_sim - hb.P1_sim) ** 2)))
         d0.append(np.sqrt(np.mean(np.abs(td.P0_sim - hb.P0_sim) ** 2)))

@@ -31,7 +31,9 @@ TOL = 1e-4
 # dt (as then); harmonics acts on harmonic balance only.
 ADDED_LATER = {"checkpoint_every", "max_retries", "grade_z", "grade_y", "mshr_units", "mesh_bc",
                "mesh_predictor", "coupling_test", "newton_atol_si", "solid_target",
-               "write_published_layout", "backflow", "end_bc", "stab_steps_per_cycle", "harmonics"}
+               "write_published_layout", "backflow", "end_bc", "stab_steps_per_cycle", "harmonics",
+               # harmonic balance's solver options: they do not touch the time domain's arithmetic
+               *(k for k in preset("tiny").as_dict() if k.startswith("hb_"))}
 
 
 def test_tiny_run_matches_archived_bundle(tmp_path):

@@ -157,7 +157,7 @@ def test_a_failed_simulation_of_reproduce_is_exit_1_and_one_line(tmp_path, monke
 def test_harmonic_balance_that_gives_up_is_a_failed_run_not_a_bug(tmp_path, monkeypatch, capsys):
     """Newton-Krylov giving up (HarmonicBalanceError) is a failed run: 'simulation failed' with the
     reason, exit 1, never 'internal error'."""
-    from alefsi.periodic.harmonic_balance import HarmonicBalance, HarmonicBalanceError
+    from alefsi.harmonic.balance import HarmonicBalance, HarmonicBalanceError
 
     def give_up(self, *a, **k):
         raise HarmonicBalanceError("GMRES stagnated at 1.8e-2 > eta", history=[27.0, 16.8])

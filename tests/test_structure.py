@@ -22,12 +22,12 @@ LAYERS = {
     "output": {"config"},
     "data": {"config", "output"},
     "figures": {"config", "output", "data"},
-    "timedomain": {"config", "fem", "output", "data", "perturbation", "periodic"},   # --init
+    "timedomain": {"config", "fem", "output", "data"},
     "perturbation": {"config", "fem", "output", "data"},
-    "periodic": {"config", "fem", "output", "data", "perturbation"},
+    "harmonic": {"config", "fem", "output", "data"},
     "pipeline": {"config", "fem", "output", "data", "figures", "timedomain", "perturbation",
-                 "periodic"},
-    "cli": {"config", "fem", "output", "data", "figures", "timedomain", "perturbation", "periodic",
+                 "harmonic"},
+    "cli": {"config", "fem", "output", "data", "figures", "timedomain", "perturbation", "harmonic",
             "pipeline"},
 }
 ANYWHERE = {"alefsi.errors", "theory"}

@@ -12,6 +12,7 @@ import os
 import sys
 import tempfile
 
+from alefsi.config import launcher
 from alefsi.output.provenance import add_version_flag
 
 from .compare import add_archive_parsers
@@ -46,19 +47,8 @@ def _writable_home() -> None:
         os.environ["HOME"] = new
 
 
-def _mpi_ranks() -> int:
-    """Ranks of the MPI job this process was started in (1 outside mpirun), from the launcher's
-    environment (Open MPI, MPICH/Hydra), without initialising MPI."""
-    for k in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE"):
-        try:
-            return max(1, int(os.environ[k]))
-        except (KeyError, ValueError):
-            pass
-    return 1
-
-
 def main(argv=None) -> int:
-    if _mpi_ranks() > 1:
+    if launcher.ranks() > 1:
         return _main_mpi(argv)
     return _main(argv)
 

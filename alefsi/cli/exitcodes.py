@@ -17,6 +17,7 @@ import argparse
 import os
 import sys
 
+from alefsi.config import launcher
 from alefsi.errors import CLIError, InputError, RunExistsError, RunLockedError
 from theory.params import ParameterError
 
@@ -35,7 +36,7 @@ class OneLineParser(argparse.ArgumentParser):
         super().__init__(*args, **kw)
 
     def error(self, message):
-        if _mpi_rank() == 0:                   # under MPI every rank parses: one prints
+        if launcher.rank() == 0:                   # under MPI every rank parses: one prints
             self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
         self.exit(2)
 
@@ -45,16 +46,6 @@ def _os_message(exc: OSError) -> str:
     other = f" -> {exc.filename2}" if getattr(exc, "filename2", None) else ""
     why = exc.strerror or str(exc)
     return f"{name}{other}: {why}" if name else why
-
-
-def _mpi_rank() -> int:
-    """This process's rank in an MPI job (0 outside one), from the launcher's environment."""
-    for k in ("OMPI_COMM_WORLD_RANK", "PMI_RANK"):
-        try:
-            return int(os.environ[k])
-        except (KeyError, ValueError):
-            pass
-    return 0
 
 
 def report(exc: BaseException) -> int:
@@ -74,11 +65,11 @@ def report(exc: BaseException) -> int:
         print("alefsi: interrupted", file=sys.stderr)
         return 130
     if isinstance(exc, USER_ERRORS):
-        if _mpi_rank() == 0:
+        if launcher.rank() == 0:
             print(f"alefsi: error: {exc}", file=sys.stderr)
         return 2
     if isinstance(exc, OSError):
-        if _mpi_rank() == 0:
+        if launcher.rank() == 0:
             print(f"alefsi: error: {_os_message(exc)}", file=sys.stderr)
         return 2
     print(f"alefsi: internal error (a bug, please report it with the output of `alefsi --version`): "

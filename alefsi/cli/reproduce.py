@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from alefsi import figures
+from alefsi.config import launcher
 from alefsi.config.presets import PRESETS, preset
 from alefsi.data.compare import JUSTIFIED_BOUNDS
 from alefsi.errors import CLIError
@@ -125,21 +126,13 @@ def _many(args) -> int | None:
         runs = run_cache(args, label=f"reproduce task {args.task}")
         t = tasks[args.task]
         runs.say(f"task {args.task}: {t.label}{' (cached)' if runs.task_done(t) else ''}")
-        runs.compute_task(t, mpi=_mpi_size() > 1)
+        runs.compute_task(t, mpi=launcher.ranks() > 1)
         return 0
     if args.emit_jobs:
         for path in write_jobs(args, len(tasks)):
             print(path)
         return 0
     return None
-
-
-def _mpi_size() -> int:
-    import os
-    for k in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE"):
-        if os.environ.get(k, "").isdigit():
-            return int(os.environ[k])
-    return 1
 
 
 def _passed_on(args) -> list:

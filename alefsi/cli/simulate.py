@@ -14,14 +14,16 @@ import typing
 from dataclasses import fields
 from pathlib import Path
 
+from alefsi.config import launcher
 from alefsi.config.case import Case
+from alefsi.config.methods import METHODS, spec
 from alefsi.config.numerics import Numerics, options
 from alefsi.config.presets import PRESETS, preset
-from alefsi.config.validate import model_checks, resolution_warnings
+from alefsi.config.validate import check_run, model_checks, resolution_warnings
 from alefsi.errors import CLIError, InputError, NewtonError, SolverError
 from alefsi.output.rundir import SUMMARY, non_arithmetic, read_run_input, refuse_to_overwrite
 from alefsi.output.si import si_digest, si_text
-from alefsi.pipeline.methods import METHODS, entry
+from alefsi.pipeline import methods
 
 from . import inputs
 from .dimensional import add_dimensional_flags, given_dimensional, physical_case
@@ -77,11 +79,12 @@ def add_simulate_parser(sub):
     p.add_argument("--eps", type=float, default=None,
                    help="aspect ratio eps_f = eps_s (default: the paper's h0/l at this gamma)")
     p.add_argument("--method", choices=list(METHODS), default="time",
-                   help="; ".join(f"{k}: {v}" for k, v in METHODS.items()) + " (default time)")
+                   help="; ".join(f"{k}: {m.summary}" for k, m in METHODS.items()) + " (default time)")
     p.add_argument("--control", choices=["pressure", "flow"], default="pressure",
                    help="inlet condition: pressure amplitude p0 (the paper's) or flow-rate amplitude "
-                        "q0 (Appendix B; --method perturbation only; --beta is then C_W mu_f q0/(eps "
-                        "h0^3))")
+                        "q0 (Appendix B; methods: " + ", ".join(
+                            k for k, m in METHODS.items() if m.solves("flow")) + "; --beta is then "
+                        "C_W mu_f q0/(eps h0^3))")
     p.add_argument("--theory", choices=["paper", "published-script"], default="paper",
                    help="the RMSEs against the paper's equations (default) or the published script's "
                         "theory (no vartheta term)")
@@ -182,7 +185,7 @@ def _resumed(args):
         return None
     refuse_to_overwrite(d, overwrite=True)              # only the lock: a live writer refuses
     case, numerics, method = read_run_input(d)          # CheckpointError (exit 2) names the file
-    if method != "time":
+    if not spec(method).resume:
         raise CLIError(f"--resume {d}: a {method} run has no time steps to resume; run it again")
     # settings that do not change the arithmetic may be changed on resume
     over = {flags[k]: getattr(args, k) for k in flags
@@ -190,23 +193,27 @@ def _resumed(args):
     return case, (numerics.with_(**over) if over else numerics), d
 
 
-def method_flags(given: dict, numerics: Numerics, method: str) -> list:
-    """Warnings for flags `method` does not use (Opt.methods); an error (CLIError) for a setting it
-    cannot honour (Opt.elsewhere = "refuse": a non-default value, given or from the preset)."""
+def method_flags(given: dict, method: str) -> list:
+    """Warnings for the flags given that `method` does not use (Opt.methods; what it cannot honour
+    is refused by alefsi.config.validate.check_run)."""
     warn, flag = [], flag_of()
-    defaults = {f.name: f.default for f in fields(Numerics)}
     for name, opt in options().items():
-        if method in opt.methods:
+        if method in opt.methods or name not in given or not opt.is_flag:
             continue
-        value = getattr(numerics, name)
-        if opt.elsewhere == "refuse" and value != defaults[name] and value != ():
-            raise CLIError(f"--method {method} writes summary.json, series.npz and snapshot_T0.npz "
-                           f"only: drop {flag.get(name, name)} (or use --preset fast)")
-        if name in given and opt.is_flag:
-            why = ("it is for --method " + ", ".join(opt.methods) if method == "time" else
-                   "no time steps; --steps-per-cycle still sets the stabilisation's dt")
-            warn.append(f"{flag[name]} does nothing with --method {method} ({why})")
+        why = f"it is for --method {' or '.join(opt.methods)}"
+        if name == "steps_per_cycle":
+            why = "no time steps; --steps-per-cycle still sets the stabilisation's dt"
+        warn.append(f"{flag[name]} does nothing with --method {method} ({why})")
     return warn
+
+
+def _checked(case, numerics, method: str, resume: bool = False) -> None:
+    """alefsi.config.validate.check_run (the library's rules) with the flags in the message."""
+    try:
+        check_run(case, numerics, method, ranks=launcher.ranks(), resume=resume)
+    except InputError as exc:
+        raise CLIError(inputs.flag_message(str(exc), {**flag_of(), "control": "--control",
+                                                      "method": "--method"})) from None
 
 
 def _new_run(args):
@@ -220,6 +227,7 @@ def _new_run(args):
     failed = [c for c in model_checks(case.groups, numerics.backflow) if c.severity == "failed"]
     if failed:
         raise CLIError(failed[0].message)
+    _checked(case, numerics, args.method)
     out = inputs.output_dir(args.out, "--out")
     refuse_to_overwrite(out, args.overwrite)          # RunExistsError: exit 2, nothing touched
     return case, numerics, out
@@ -270,16 +278,17 @@ def _cmd_simulate(args):
         (case, numerics, out), resume = r, True
     else:
         (case, numerics, out), resume = _new_run(args), False
+    method = read_run_input(out)[2] if resume else args.method
     given = {f.name for dest, f, _ in numerics_flags() if getattr(args, dest) is not None}
-    for msg in method_flags(given, numerics, args.method):
+    for msg in method_flags(given, method):
         print(f"alefsi: warning: {msg}", file=sys.stderr)
+    if resume:
+        _checked(case, numerics, method, resume=True)
     printed = _warn_up_front(case, numerics, args.quiet) if args.quiet else None
-    kw = {"resume": resume, "overwrite": args.overwrite} if args.method == "time" else \
-        {"overwrite": args.overwrite}
-    run = entry(args.method)                      # imports dolfin
     try:
-        res = run(case, numerics, out=out, quiet=args.quiet, compare=not args.no_compare,
-                  theory=args.theory, **kw)
+        res = methods.run(method, case, numerics, out=out, quiet=args.quiet,   # imports dolfin
+                          compare=not args.no_compare, theory=args.theory, resume=resume,
+                          overwrite=args.overwrite)
     except (*USER_ERRORS, OSError):           # the user's: exit 2, one line (exitcodes)
         raise
     except (SolverError, NewtonError) as exc:     # the run failed (time domain, harmonic balance)
@@ -294,5 +303,5 @@ def _cmd_simulate(args):
         return 1
     if res.run_dir is None and out is not None:       # an MPI rank other than 0: rank 0 reports
         return 0
-    _report(res, args.method, case, printed)
+    _report(res, method, case, printed)
     return 0

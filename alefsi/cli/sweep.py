@@ -9,7 +9,7 @@ from alefsi.config.numerics import Numerics
 from alefsi.config.presets import PRESETS, preset
 from alefsi.errors import CLIError
 from alefsi.pipeline.executors import ENGINES
-from alefsi.pipeline.methods import METHODS
+from alefsi.config.methods import METHODS, spec
 from alefsi.pipeline.sweep import SWEEP_INPUT, count_rows, read_inputs, sweep
 
 from .inputs import RANGE_HELP, finite_positive, jobs_count, open_unit, output_dir, parse_range
@@ -27,7 +27,8 @@ def add_sweep_parser(sub):
                                    "OUT/sweep_profiles.npz and OUT/sweep_map.png/.pdf (RMSE of theory "
                                    "vs FEM over the grid, the paper's cases marked).")
     p.add_argument("--method", choices=list(METHODS), default=None,
-                   help="perturbation (default: the O(beta) FEM, ~1 s per case) or time (time domain)")
+                   help="; ".join(f"{k}: {m.summary}" for k, m in METHODS.items())
+                   + " (default perturbation)")
     p.add_argument("--Wo", default=None, help=f"Womersley numbers: {RANGE_HELP}")
     p.add_argument("--gamma", default=None, help=f"elastoviscous numbers: {RANGE_HELP}")
     p.add_argument("--beta", type=float, default=None, help="compliance number (default 0.0034)")
@@ -35,7 +36,8 @@ def add_sweep_parser(sub):
                    help="aspect ratio eps_f = eps_s (default: the paper's h0/l at each gamma)")
     p.add_argument("--preset", default=None, help="numerics preset (default fast)")
     p.add_argument("--control", choices=["pressure", "flow"], default=None,
-                   help="inlet condition (flow: Appendix B, perturbation method only)")
+                   help="inlet condition (flow: Appendix B; methods: " + ", ".join(
+                       k for k, m in METHODS.items() if m.solves("flow")) + ")")
     p.add_argument("--out", default=None, help="output folder (required unless --resume)")
     p.add_argument("--resume", metavar="DIR", default=None,
                    help="continue the interrupted sweep in DIR: only the cases its sweep.csv lacks "
@@ -66,9 +68,11 @@ def _new(args) -> dict:
     open_unit("--beta", v["beta"])
     if v["eps"] is not None:
         open_unit("--eps", v["eps"])
-    if v["control"] == "flow" and v["method"] != "perturbation":
-        raise CLIError("--control flow needs --method perturbation")
-    if args.jobs > 1 and v["method"] == "time":
+    m = spec(v["method"])
+    if not m.solves(v["control"]):
+        raise CLIError(f"--control {v['control']}: --method {v['method']} solves "
+                       f"{' and '.join(m.controls)} control only")
+    if args.jobs > 1 and m.problem is None:
         raise CLIError("--jobs needs a frequency-domain method (time-domain sweeps run one case at a "
                        "time)")
     return dict(Wos=Wos, gammas=gammas, method=v["method"], numerics=preset(v["preset"]),

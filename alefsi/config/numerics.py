@@ -15,11 +15,12 @@ from typing import Callable, Optional, Tuple
 
 from alefsi.errors import InputError
 
-__all__ = ["Numerics", "Opt", "METHODS", "options", "choices"]
+from .methods import NAMES as METHODS
 
-METHODS = ("time", "perturbation", "harmonic-balance")
+__all__ = ["Numerics", "Opt", "METHODS", "options", "choices", "HB_OPTIONS"]
+
 TIME = ("time",)
-FREQUENCY = ("perturbation", "harmonic-balance")
+HB = ("harmonic-balance",)
 
 
 @dataclass(frozen=True)
@@ -151,7 +152,7 @@ class Numerics:
     init: str = _f("rest", "choice", "start from rest (the paper's), from the theory's periodic "
                    "primary state, from the perturbation FEM's state at T = 0 (first harmonic + mean) "
                    "or from the periodic state by harmonic balance (a finite-beta check then needs "
-                   "one or two cycles)", choices=("rest", "theory", "perturbation", "periodic"),
+                   "one or two cycles)", choices=("rest", "theory", "perturbation", "harmonic-balance"),
                    methods=TIME)
     grade_z: float = _f(0.0, "grade", "structured mesh: axial grading toward inlet/outlet, a in "
                         "[0, 1) (end cells (1-a)/(1+a) of the middle ones)", needs=_GRADED)
@@ -198,8 +199,20 @@ class Numerics:
                                              "scheme's error)", lo=4, optional=True)
     harmonics: Optional[int] = _f(None, "int", "harmonic balance: the harmonics K of the periodic "
                                   "state (N = 2K+1 phases; default chosen by beta, "
-                                  "docs/harmonic-balance.md)", lo=1, optional=True,
-                                  methods=("harmonic-balance",))
+                                  "docs/harmonic-balance.md)", lo=1, optional=True, methods=HB)
+    # ---- harmonic balance's solver (alefsi.harmonic.balance.HarmonicBalance: the same names
+    # without hb_; docs/harmonic-balance.md)
+    hb_tol: float = _f(1e-10, "positive", methods=HB)
+    hb_max_newton: int = _f(15, "int", lo=1, methods=HB)
+    hb_restart: int = _f(40, "int", lo=1, methods=HB)
+    hb_max_krylov: int = _f(400, "int", lo=1, methods=HB)
+    hb_eta_max: float = _f(1e-2, "unit", methods=HB)
+    hb_precond: str = _f("rest", "choice", choices=("rest", "mean"), methods=HB)
+    hb_jacobian: str = _f("auto", "choice", choices=("auto", "chord", "frozen", "newton"), methods=HB)
+    hb_chord_ratio: float = _f(0.2, "unit", methods=HB)
+    hb_anderson: int = _f(5, "int", lo=0, methods=HB)
+    hb_oversample: int = _f(2, "int", lo=1, methods=HB)
+    hb_max_continuation: int = _f(12, "int", lo=0, methods=HB)
 
     def __post_init__(self):
         for f in fields(self):
@@ -223,6 +236,10 @@ class Numerics:
     def n_steps(self) -> int:
         return self.steps_per_cycle * self.cycles
 
+    def hb_options(self) -> dict:
+        """The harmonic-balance solver's options (HarmonicBalance's keyword names)."""
+        return {name[3:]: getattr(self, name) for name in HB_OPTIONS}
+
     def with_(self, **kw) -> "Numerics":
         return replace(self, **kw)
 
@@ -242,6 +259,9 @@ class Numerics:
         if "xdmf_phases" in kw:
             kw["xdmf_phases"] = tuple(kw["xdmf_phases"])
         return cls(**kw)
+
+
+HB_OPTIONS = tuple(f.name for f in fields(Numerics) if f.name.startswith("hb_"))
 
 
 def options() -> dict:

@@ -25,8 +25,12 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 import theory
+from alefsi.errors import InputError
 
-__all__ = ["Check", "verdict", "model_checks", "theory_P1_max", "dynamic_pressure_numbers", "resolution_checks", "pre_run_checks",
+from . import methods as registry
+from .numerics import options
+
+__all__ = ["Check", "check_run", "verdict", "model_checks", "theory_P1_max", "dynamic_pressure_numbers", "resolution_checks", "pre_run_checks",
            "resolution_warnings", "theory_range_warnings", "SEVERITIES",
            "BETA_MAX_THEORY", "MIN_CELLS_STOKES", "MIN_CELLS_WAVE", "MIN_STEPS_PER_CYCLE",
            "EPS_WO2_MAX", "MIN_STATIONS_WAVE"]
@@ -231,3 +235,52 @@ def pre_run_checks(case, numerics) -> list:
 def resolution_warnings(case, numerics) -> list:
     """The messages of pre_run_checks (empty when the setting is in range and resolves the physics)."""
     return [c.message for c in pre_run_checks(case, numerics)]
+
+
+# --------------------------------------------------------------------------- what a method can honour
+SERIAL_LU = ("umfpack", "superlu", "petsc", "default")
+
+
+def check_run(case, numerics, method: str, ranks: int = 1, resume: bool = False) -> None:
+    """Refuse (InputError, before anything is written) a run that `method` cannot honour: a control it
+    does not solve, a setting it cannot use (a Numerics field whose Opt.methods leaves it out with
+    elsewhere="refuse", at a value other than the default), a setting the chosen options ignore
+    (Opt.needs), a time-domain start from a method that cannot solve the case, a resume of a method
+    without checkpoints, and what a method cannot do on `ranks` MPI ranks.  The CLI and the Python
+    API (alefsi.pipeline.methods.run) refuse the same; the messages name the Numerics fields (the CLI
+    names its flags)."""
+    try:
+        m = registry.spec(method)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    if not m.solves(case.control):
+        who = [n for n, s in registry.METHODS.items() if s.solves(case.control)]
+        raise InputError(f"control {case.control!r}: method {method!r} solves "
+                         f"{' and '.join(m.controls)} control only (methods that solve "
+                         f"{case.control} control: {', '.join(who)})")
+    opts, defaults = options(), type(numerics)()
+    for name, opt in opts.items():
+        value = getattr(numerics, name)
+        if method not in opt.methods and opt.elsewhere == "refuse" and value != getattr(defaults, name):
+            raise InputError(f"{name} is for method {' or '.join(opt.methods)}: method {method!r} cannot "
+                             f"honour it (got {value!r})")
+        if method in opt.methods and opt.needs is not None and value != getattr(defaults, name):
+            dep, values, instead = opt.needs
+            if getattr(numerics, dep) not in values:
+                raise InputError(f"{name} is ignored with {dep} {getattr(numerics, dep)!r}: {instead}")
+    if numerics.init in registry.METHODS and method in ("time",):
+        start = registry.spec(numerics.init)
+        if not start.solves(case.control):
+            raise InputError(f"init {numerics.init!r}: that method solves {' and '.join(start.controls)}"
+                             f" control only, not this case's {case.control} control")
+    if resume and not m.resume:
+        raise InputError(f"method {method!r} has no time steps to resume (run it again)")
+    if ranks > 1:
+        if m.parallel == "serial":
+            raise InputError(f"method {method!r} is serial: run it without mpirun, or many cases at "
+                             f"once with `mpiexec -n N alefsi sweep --engine mpi`")
+        if numerics.newton == "reuse-lu" and numerics.lu_method in SERIAL_LU:
+            raise InputError(f"lu_method {numerics.lu_method!r} is a serial LU package: under MPI use "
+                             f"lu_method='mumps'")
+        if numerics.xdmf_phases:
+            raise InputError("xdmf_phases (full-field XDMF output) is serial only: drop it under MPI")

@@ -104,11 +104,24 @@ class ChannelProblem:
         return W, Vm, Layout("quasi-direct", v=W.sub(0), p=W.sub(1), uhat=Vm, vp_space=W, u_space=Vm)
 
     def monolithic(self):
-        """(M, Layout): (v, p, uhat) in one mixed space M."""
+        """(M, Layout): (v, p, uhat) in one mixed space M (built once per channel problem: every
+        monolithic state of this mesh lives in the same space)."""
         import dolfin
-        V_el, Q_el = self._elements()
-        M = dolfin.FunctionSpace(self.cm.mesh, dolfin.MixedElement([V_el, Q_el, V_el]))
-        return M, Layout("monolithic", v=M.sub(0), p=M.sub(1), uhat=M.sub(2), vp_space=M, u_space=M)
+        if not hasattr(self, "_monolithic"):
+            V_el, Q_el = self._elements()
+            M = dolfin.FunctionSpace(self.cm.mesh, dolfin.MixedElement([V_el, Q_el, V_el]))
+            self._monolithic = M, Layout("monolithic", v=M.sub(0), p=M.sub(1), uhat=M.sub(2),
+                                         vp_space=M, u_space=M)
+        return self._monolithic
+
+    def monolithic_fields(self, x) -> tuple:
+        """(v, p, uhat) of a dof vector x of the monolithic space, as deep-copied Functions."""
+        import dolfin
+        M, _ = self.monolithic()
+        f = dolfin.Function(M)
+        f.vector().set_local(np.asarray(x, dtype=float))
+        f.vector().apply("insert")
+        return f.split(deepcopy=True)
 
     # ------------------------------------------------------------------ sub-domains
     def solid_interior(self):
@@ -136,20 +149,36 @@ class ChannelProblem:
         inlet = (dolfin.DirichletBC(layout.p, p_in, facets, Ids.INLET)
                  if num.inlet == "dirichlet-p" else None)
         U = layout.uhat
-        if num.mesh_bc == "slip":           # normal component only: y on the bottom, z at the ends
-            fixed = [dolfin.DirichletBC(U.sub(1), zero, facets, Ids.BOTTOM)] + [
-                dolfin.DirichletBC(U.sub(0), zero, facets, i) for i in (Ids.INLET, Ids.OUTLET)]
-        else:
-            fixed = [dolfin.DirichletBC(U, zero2, facets, i) for i in (Ids.BOTTOM, Ids.INLET, Ids.OUTLET)]
+        fixed = self._mesh_fixed(U)
         if us_target is not None:
             return BoundaryConditions(walls=walls, pressure_pin=pin, inlet_pressure=inlet,
                                       mesh_fixed=fixed,
                                       mesh_solid=dolfin.DirichletBC(U, us_target, self.solid_closure(),
                                                                     "pointwise"))
-        clamped = tuple(dolfin.DirichletBC(U, zero2, facets, i)
-                        for i in (Ids.SOLID_LEFT, Ids.SOLID_RIGHT, Ids.SOLID_TOP))
         return BoundaryConditions(walls=walls, pressure_pin=pin, inlet_pressure=inlet, mesh_fixed=fixed,
-                                  mesh_clamped=clamped)
+                                  mesh_clamped=self._clamped(U))
+
+    def _mesh_fixed(self, U) -> list:
+        """uhat = 0 on the bottom, inlet and outlet (mesh_bc="fixed"), or its normal component only
+        (mesh_bc="slip": y on the bottom, z at the ends)."""
+        import dolfin
+        facets, zero, zero2 = self.cm.facets, dolfin.Constant(0.0), dolfin.Constant((0.0, 0.0))
+        if self.num.mesh_bc == "slip":
+            return [dolfin.DirichletBC(U.sub(1), zero, facets, Ids.BOTTOM)] + [
+                dolfin.DirichletBC(U.sub(0), zero, facets, i) for i in (Ids.INLET, Ids.OUTLET)]
+        return [dolfin.DirichletBC(U, zero2, facets, i) for i in (Ids.BOTTOM, Ids.INLET, Ids.OUTLET)]
+
+    def _clamped(self, U) -> tuple:
+        """uhat = 0 on the clamped solid sides and top."""
+        import dolfin
+        zero2 = dolfin.Constant((0.0, 0.0))
+        return tuple(dolfin.DirichletBC(U, zero2, self.cm.facets, i)
+                     for i in (Ids.SOLID_LEFT, Ids.SOLID_RIGHT, Ids.SOLID_TOP))
+
+    def mesh_at_rest(self, layout: Layout) -> list:
+        """The conditions that hold uhat = 0 in any state (mesh_fixed and the clamped solid sides),
+        for a state set by hand (an initial state)."""
+        return [*self._mesh_fixed(layout.uhat), *self._clamped(layout.uhat)]
 
     def check_conditions(self, bcs: BoundaryConditions) -> None:
         """The pointwise conditions found their vertices (collective)."""

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from alefsi.config import launcher
 from alefsi.fem.parallel import Par
 
 
@@ -120,11 +121,9 @@ def _mshr_cache(geom):
 
 def _generate_in_subprocess(geom, path) -> None:
     """Run this module serially (outside the MPI job) to write the mesh; atomic rename of both files."""
-    import os
     import subprocess
     import sys
-    env = {k: v for k, v in os.environ.items()
-           if not k.startswith(("OMPI_", "PMIX_", "PMI_", "HYDRA_", "MPI_LOCALRANK"))}
+    env = launcher.without_launcher()
     path.parent.mkdir(parents=True, exist_ok=True)
     r = subprocess.run([sys.executable, "-m", "alefsi.fem.mesh", str(path), *map(repr, geom)],
                        env=env, capture_output=True, text=True)

@@ -262,17 +262,9 @@ class MonolithicProblem:
         """The reduced samples (P, UY, UZ, Q_in, Q_out) of one state, scaled as every method's."""
         return self.sampler.reduced(x, x, self.case)
 
-    def function(self, x):
-        """One state as a dolfin Function of M."""
-        import dolfin
-        f = dolfin.Function(self.M)
-        f.vector().set_local(np.asarray(x, dtype=float))
-        f.vector().apply("insert")
-        return f
-
     def fields(self, x) -> tuple:
         """(v, p, uhat) of one state as deep-copied dolfin Functions (XDMF, snapshots)."""
-        return self.function(x).split(deepcopy=True)
+        return self.channel.monolithic_fields(x)
 
     def snapshot(self, x, t) -> dict:
         """Vertex fields of one state (snapshot_T0.npz)."""

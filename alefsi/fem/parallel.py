@@ -8,9 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from alefsi.errors import InputError
 
-__all__ = ["Par", "check_mpi"]
+__all__ = ["Par"]
 
 
 class Par:
@@ -88,14 +87,3 @@ class Par:
             return vec.get_local()
         l2g = function.function_space().dofmap().tabulate_local_to_global_dofs()
         return vec.gather(l2g.astype(np.intc))
-
-
-def check_mpi(numerics, nranks: int, resume: bool = False) -> None:
-    """Every restriction of a run under MPI, in one place (InputError naming the flag)."""
-    if nranks <= 1:
-        return
-    if numerics.newton == "reuse-lu" and numerics.lu_method != "mumps":
-        raise InputError(f"lu_method {numerics.lu_method!r} is a serial LU package: under MPI use "
-                         f"lu_method='mumps' (--lu-method mumps)")
-    if numerics.xdmf_phases:
-        raise InputError("xdmf_phases (full-field XDMF output) is serial only: drop it under MPI")

@@ -18,6 +18,7 @@ from importlib import metadata
 from pathlib import Path
 
 from alefsi import __version__
+from alefsi.config import launcher
 
 __all__ = ["provenance", "version_line", "git_commit", "package_version", "add_version_flag"]
 
@@ -71,13 +72,7 @@ def _head_commit(gitdir: Path) -> str | None:
 
 def _under_mpi_launcher() -> bool:
     """A process started by mpirun: spawning `git` there can hang the job (fork after MPI_Init)."""
-    for k in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE"):
-        try:
-            if int(os.environ.get(k, "1")) > 1:
-                return True
-        except ValueError:
-            continue
-    return False
+    return launcher.ranks() > 1
 
 
 def _dirty(root: Path) -> bool | None:

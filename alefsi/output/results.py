@@ -15,7 +15,8 @@ import numpy as np
 
 from .si import si_summary
 
-__all__ = ["RunResult", "reduce_series", "reduced_arrays", "SCALINGS", "cycle_mean", "first_harmonic"]
+__all__ = ["RunResult", "reduce_series", "reduced_arrays", "SCALINGS", "cycle_mean", "first_harmonic",
+           "ARRAY_NAMES", "load_result"]
 
 SCALINGS = {"P": "p/p0 (height-averaged over the reference line)",
             "U": "u/(beta h0) at y = h0", "Q": "q l mu_f/(p0 h0^3)",
@@ -23,6 +24,23 @@ SCALINGS = {"P": "p/p0 (height-averaged over the reference line)",
             "Q1_in_sim": "<q>/(beta p0 h0^3/(l mu_f)) at the inlet, last cycle (theory: <Q1>)",
             "si": "the same arrays in Pa, m, m^2/s per unit width; <q> also in uL/min per mm of "
                   "width (cases given in physical units)"}
+
+
+# One quantity, its three names: RunResult attribute, summary.json key(s), alefsi.data.archive.Reduced
+# field (the published layout and bundles are read into Reduced; figures and compare use it)
+ARRAY_NAMES = (
+    # RunResult   summary.json                  Reduced    meaning
+    ("Z",        ("Z",),                        "Z",       "stations z/l"),
+    ("P1_sim",   ("P1_sim",),                   "P1",      "<P>/beta, last cycle"),
+    ("P0_sim",   ("P0_sim_re", "P0_sim_im"),    "P0",      "complex first harmonic of P/p0"),
+    ("UY1_sim",  ("UY1_sim",),                  "UY1",     "<U_Y>/beta"),
+    ("UZ1_sim",  ("UZ1_sim",),                  "UZ1",     "<U_Z>/beta"),
+    ("UY_T0",    ("UY_T0_sim",),                "UY_T0",   "U_Y at T = 0"),
+    ("UZ_T0",    ("UZ_T0_sim",),                "UZ_T0",   "U_Z at T = 0"),
+    (None,       ("Q_in_harmonic",),            "Q0_in",   "first harmonic of Q at the inlet"),
+    (None,       ("Q1_in_sim",),                "Q1_in",   "<Q>/beta at the inlet"),
+)
+SERIES = ("P", "UY", "UZ", "Q_in", "Q_out")      # RunResult = series.npz names: the sampled series
 
 
 def cycle_mean(series: np.ndarray, steps_per_cycle: int, cycle: int = -1) -> np.ndarray:
@@ -96,3 +114,21 @@ def reduced_arrays(result: RunResult, case) -> dict:
         # the same in SI units (a case given in physical units only; else None)
         "si": si_summary(case, result, q_in_h, q_out_h, q1_in, q1_out),
     }
+
+
+def load_result(run_dir) -> "RunResult":
+    """The RunResult of a finished run folder (any method): the arrays of its summary.json
+    (ARRAY_NAMES) and series.npz, exactly as the run returned them; the summary itself as
+    `summary`.  InputError naming the file when the folder holds no finished run."""
+    from .rundir import load_run
+    d = load_run(run_dir)
+    s = {k: v for k, v in d.items() if not k.startswith("series_") and k not in ("snapshot", "run_dir")}
+    r = RunResult(run_dir=Path(run_dir), summary=s, Z=np.asarray(d["Z"], dtype=float),
+                  times=d["series_times"], steps_per_cycle=int(d["numerics"]["steps_per_cycle"]),
+                  **{k: d[f"series_{k}"] for k in SERIES})
+    for attr, keys, _, _ in ARRAY_NAMES:
+        if attr is None or attr == "Z":
+            continue
+        v = [np.asarray(d[k], dtype=float) for k in keys]
+        setattr(r, attr, v[0] if len(v) == 1 else v[0] + 1j * v[1])
+    return r

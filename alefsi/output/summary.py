@@ -9,6 +9,8 @@ alefsi.output.validity; its messages are the warnings).  No dolfin import.
 """
 from __future__ import annotations
 
+from alefsi.config.methods import METHODS
+
 from .provenance import provenance
 from .results import reduced_arrays
 from .rmse import compare_with_theory
@@ -19,16 +21,8 @@ CORE_KEYS = ("method", "case", "numerics", "key", "mesh", "provenance", "steps",
              "wall_time_s", "setup_time_s", "scalings", "Z", "P1_sim", "P0_sim_re", "P0_sim_im",
              "UY1_sim", "UZ1_sim", "UY_T0_sim", "UZ_T0_sim", "Q_in_harmonic", "Q_out_harmonic",
              "Q1_in_sim", "Q1_out_sim", "si", "rmse", "validity")
-# the keys each method adds to the core (tests/test_run_writer.py checks both lists)
-EXTRAS = {
-    "time": ("cycles_completed", "stopped_early", "cycle_change_P", "loop_time_s", "resumed_from_step",
-             "checkpoints_written", "recoveries", "min_det_F", "wall_per_step_s", "iterations",
-             "scheme", "newton", "factorizations", "residual_scale", "residual_roundoff_floor"),
-    "perturbation": ("timings", "phases_of_the_mean", "amplitude_s", "tau_M_dt", "control",
-                     "inlet_pressure", "P1_spatial_sim", "note"),
-    "harmonic-balance": ("harmonics", "phases", "tau_M_dt", "control", "reduce_time_s", "convergence",
-                         "P_harmonics_re", "P_harmonics_im", "note"),
-}
+# the keys each method adds to the core: the method registry's (tests/test_run_writer.py checks them)
+EXTRAS = {name: m.extras for name, m in METHODS.items()}
 
 
 def time_extras(run: dict, series: dict, numerics, solver: dict) -> dict:

@@ -25,7 +25,7 @@ __all__ = ["RunWriter"]
 class RunWriter:
     """The run folder of one run (module docstring)."""
 
-    def __init__(self, out, case, numerics, method: str = "time", *, quiet: bool = False,
+    def __init__(self, out, case, numerics, method: str, *, quiet: bool = False,
                  root: bool = True, compare: bool = True, theory: str = "paper"):
         self.case, self.numerics, self.method = case, numerics, method
         self.out = Path(out) if out is not None else None        # every rank

@@ -18,7 +18,7 @@ from alefsi.output.writer import RunWriter
 
 from .solver import AMPLITUDE, N_PHASES, Perturbation, PerturbationSolver
 
-__all__ = ["simulate_perturbation"]
+__all__ = ["simulate_perturbation", "periodic_state"]
 
 NOTE = ("order-beta solution: first harmonic and cycle mean (no second harmonic); the series and the "
         "T = 0 values are their sum on the cycle's phases")
@@ -79,3 +79,10 @@ def _run(case, num, pb, writer, comm=None):
                   snapshot=lambda: pb.snapshot(pert.w1.real + pert.w2, times[-1]))
     writer.log(f"[alefsi] perturbation: {mesh['cells']} cells, {wall:.2f} s")
     return result
+
+
+def periodic_state(case: Case, numerics: Numerics, channel) -> tuple:
+    """The perturbation FEM's state at T = 0, Re[w1] + <w2>, as a dof vector of the monolithic layout
+    on `channel` (a time-domain run's initial state, init="perturbation") and what was done."""
+    sol = PerturbationSolver(MonolithicProblem(case, numerics, channel=channel)).solve()
+    return np.real(sol.w1) + sol.w2, {"init": "perturbation"}

@@ -8,29 +8,18 @@ machine, warm form cache); they are estimates for planning, not claims about ano
 """
 from __future__ import annotations
 
+from alefsi.config.methods import METHODS
 from alefsi.output.progress import fmt_duration
 
 __all__ = ["SECONDS_PER_STEP", "SETUP_SECONDS", "FIRST_COMPILE_SECONDS", "GRID_SECONDS",
            "estimate_seconds", "describe_plan"]
 
-# preset -> (seconds per step, where it was measured); docs/simulation.md
-SECONDS_PER_STEP = {
-    "fast": (0.15, "0.10-0.17 s/step at 10 240 cells (docs/simulation.md, Fast path)"),
-    "coarse": (0.88, "354 s for 400 steps (docs/simulation.md, Measurements)"),
-    "quick": (0.18, "~27 s for 150 steps (docs/simulation.md, Measurements)"),
-    "tiny": (0.055, "17.6 s cold of which 15 s setup, 48 steps (docs/simulation.md)"),
-    "paper": (4.8, "4.8 s/step serial at 187 911 cells (bench/results/published.md)"),
-    "paper-text": (54.0, "54 s/step at 187 884 cells (docs/simulation.md, Measurements)"),
-}
+# the time domain's cost per step by preset, and each frequency-domain method's cost per case of a
+# grid: the method registry's (alefsi.config.methods: `cost`, with where each was measured)
+SECONDS_PER_STEP = METHODS["time"].cost[1]
 SETUP_SECONDS = 2.0         # mesh, forms (warm cache), probe, sampling operators of a ~1e4-cell case
 FIRST_COMPILE_SECONDS = 15.0
-# one case of a frequency-domain grid (a sweep; its mesh shared) -> (seconds, what it is)
-GRID_SECONDS = {
-    "perturbation": (1.1, "perturbation-FEM cases (periodic state; bench/results/perturbation.md: "
-                          "96 in 104 s)"),
-    "harmonic-balance": (4.7, "harmonic-balance cases (finite amplitude; bench/results/"
-                              "harmonic_balance.md: 72 in 168 s on 2 processes)"),
-}
+GRID_SECONDS = {name: m.cost[1] for name, m in METHODS.items() if m.cost[0] == "case"}
 
 
 def estimate_seconds(preset_name: str, numerics) -> tuple:

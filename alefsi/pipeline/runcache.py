@@ -23,6 +23,7 @@ from alefsi.errors import CheckpointError, InputError
 from alefsi.output.progress import eta_text
 from alefsi.output.rundir import CHECKPOINT, SUMMARY, load_run, run_key
 
+from . import methods
 from . import sweep as sweeps
 
 __all__ = ["RunCache", "SimulationFailed"]
@@ -32,38 +33,39 @@ class SimulationFailed(RuntimeError):
     """A simulation the figures need failed (the message says which and where its run.log is)."""
 
 
-def _compute(case, num, run_dir, quiet: bool, comm=None) -> None:
-    """Run into run_dir; a run killed earlier (checkpoint.npz of the same inputs) is resumed."""
-    from alefsi.timedomain.loop import simulate  # dolfin only now
+def _compute(case, num, run_dir, quiet: bool, comm=None, method: str = "time") -> None:
+    """Run into run_dir (alefsi.pipeline.methods.run); a run killed earlier (checkpoint.npz of the
+    same inputs) is resumed."""
     if (Path(run_dir) / CHECKPOINT).exists():
         try:
-            simulate(case, num, out=run_dir, quiet=quiet, resume=True, comm=comm)
+            methods.run(method, case, num, out=run_dir, quiet=quiet, resume=True, comm=comm)
             return
         except CheckpointError as exc:
             print(f"[reproduce] cannot resume {run_dir} ({exc}); starting again", file=sys.stderr,
                   flush=True)
             # the cache's own folder: its unusable checkpoint is replaced (said above)
-            simulate(case, num, out=run_dir, quiet=quiet, overwrite=True, comm=comm)
+            methods.run(method, case, num, out=run_dir, quiet=quiet, overwrite=True, comm=comm)
             return
-    simulate(case, num, out=run_dir, quiet=quiet, comm=comm)
+    methods.run(method, case, num, out=run_dir, quiet=quiet, comm=comm)
 
 
 def _grid_one(cache: dict, grid: dict) -> int:
     """One grid into the cache on an MPI worker (every dolfin object on its MPI.comm_self): the
     number of rows."""
-    runs = RunCache(cache["root"], preset=cache["preset"], progress=False, solid=cache["solid"])
+    runs = RunCache(cache["root"], preset=cache["preset"], progress=False, solid=cache["solid"],
+                    method=cache["method"])
     return len(runs.grid(**grid, comm_self=True))
 
 
 def _simulate_one(Wo: float, gamma: float, preset_name: str, solid: str, run_dir: str,
-                  quiet: bool, comm_self: bool = False) -> str:
+                  quiet: bool, comm_self: bool = False, method: str = "time") -> str:
     """One cached run (a top-level function so that a process pool or an MPI worker can call it;
     comm_self: every dolfin object on this rank's MPI.comm_self)."""
     comm = None
     if comm_self:
         import dolfin
         comm = dolfin.MPI.comm_self
-    _compute(Case.paper(Wo, gamma), _preset(preset_name, solid=solid), run_dir, quiet, comm)
+    _compute(Case.paper(Wo, gamma), _preset(preset_name, solid=solid), run_dir, quiet, comm, method)
     return run_dir
 
 
@@ -71,8 +73,9 @@ class RunCache:
     """Simulation results keyed by a hash of (case metadata, numerics); computed on demand."""
 
     def __init__(self, root, preset: str = "fast", progress=True, label: str = "reproduce",
-                 solid: str = None, jobs: int = 1):
+                 solid: str = None, jobs: int = 1, method: str = "time"):
         self.root = Path(root)
+        self.method = method              # of the simulations (`get`; any method of the registry)
         self.jobs = jobs                  # processes for the simulations and the perturbation grids
         self.preset = preset
         self.solid = solid or _preset(preset).solid    # the solid law of the runs (default: the preset's)
@@ -88,11 +91,12 @@ class RunCache:
     def key(self, Wo: float, gamma: float):
         """(case, numerics, the run key's first 16 characters: the one a run's run.json holds)."""
         case, num = Case.paper(Wo, gamma), self.numerics()
-        return case, num, run_key(case, num)[:16]
+        return case, num, run_key(case, num, self.method)[:16]
 
     def run_dir(self, Wo: float, gamma: float) -> Path:
         h = self.key(Wo, gamma)[2]
-        return self.root / f"Wo{Wo:g}_gamma{gamma:g}_{self.preset}_{h}"
+        method = "" if self.method == "time" else f"_{self.method.replace('-', '_')}"
+        return self.root / f"Wo{Wo:g}_gamma{gamma:g}_{self.preset}{method}_{h}"
 
     def _note(self, d: Path, computed: bool) -> None:
         lst = self.computed if computed else self.reused
@@ -133,7 +137,7 @@ class RunCache:
         self.say(f"{n} simulations, {jobs} at a time (preset {self.preset})")
         with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
             futs = {pool.submit(_simulate_one, Wo, g, self.preset, self.solid, str(self.run_dir(Wo, g)),
-                                True):
+                                True, False, self.method):
                     (Wo, g) for Wo, g in todo}
             for k, f in enumerate(as_completed(futs)):
                 Wo, g = futs[f]
@@ -157,7 +161,7 @@ class RunCache:
         else:
             if announce:
                 self.say(f"simulating Wo={Wo:g} gamma={gamma:g} (preset {self.preset}) -> {d}")
-            _compute(case, num, d, quiet=not self.progress)
+            _compute(case, num, d, quiet=not self.progress, method=self.method)
             self._note(d, True)
         data = load_run(d)
         self._mem[(Wo, gamma)] = data
@@ -225,7 +229,7 @@ class RunCache:
             case, num, _ = self.key(Wo, g)
             d = self.run_dir(Wo, g)
             if not (d / SUMMARY).exists():
-                _compute(case, num, d, quiet=not self.progress)
+                _compute(case, num, d, quiet=not self.progress, method=self.method)
             return
         self.grid(**task.grid, engine="mpi" if mpi else "local")
 
@@ -233,7 +237,8 @@ class RunCache:
         """The tasks on an MPI pool (alefsi.pipeline.executors.mpi_root), each on one worker's
         MPI.comm_self; [(task, error or None)] in the order they finish, progress on rank 0."""
         futs, out, t0 = {}, [], time.monotonic()
-        cache = {"root": str(self.root), "preset": self.preset, "solid": self.solid}
+        cache = {"root": str(self.root), "preset": self.preset, "solid": self.solid,
+                 "method": self.method}
         for t in tasks:
             if self.task_done(t):
                 if t.kind == "simulation":
@@ -241,7 +246,7 @@ class RunCache:
                 continue
             if t.kind == "simulation":
                 f = pool.submit(_simulate_one, *t.args, self.preset, self.solid,
-                                str(self.run_dir(*t.args)), True, True)
+                                str(self.run_dir(*t.args)), True, True, self.method)
             else:
                 f = pool.submit(_grid_one, cache, t.grid)
             futs[f] = t

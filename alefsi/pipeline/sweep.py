@@ -30,6 +30,7 @@ import numpy as np
 from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
+from alefsi.config.validate import check_run
 from alefsi.errors import InputError, RunExistsError
 from alefsi.output.lock import FolderLock
 from alefsi.output.provenance import provenance
@@ -172,6 +173,18 @@ def _done_rows(folder, grid) -> dict:
     return done
 
 
+def _check_method(grid, method, num, beta, eps, control) -> None:
+    """What the method cannot honour (alefsi.config.validate.check_run) is refused before any case
+    runs, on the first case of the grid that can be built (a case that cannot gets its row)."""
+    for Wo, g in grid:
+        try:
+            case = _case(Wo, g, beta, eps, control)
+        except ValueError:
+            continue
+        check_run(case, num, method)
+        return
+
+
 def sweep(Wos, gammas, *, method="perturbation", numerics=None, beta=0.0034, eps=None, out=None,
           log=print, control="pressure", jobs: int = 1, resume: bool = False,
           overwrite: bool = False, engine: str = "local", comm_self: bool = False) -> list:
@@ -194,13 +207,12 @@ def sweep(Wos, gammas, *, method="perturbation", numerics=None, beta=0.0034, eps
 def _sweep(Wos, gammas, method, numerics, beta, eps, out, log, control, jobs, resume, overwrite,
            pool=None, comm=None) -> list:
     num = preset("fast") if numerics is None else numerics
-    if method not in methods.METHODS:
-        raise InputError(f"method must be one of {sorted(methods.METHODS)} (got {method!r})")
     if jobs < 1:
         raise InputError(f"jobs must be >= 1 (got {jobs})")
     grid = _grid(Wos, gammas)
     if len(set(grid)) != len(grid):
         raise InputError("the sweep's grid repeats a (Wo, gamma) case: give each value once")
+    _check_method(grid, method, num, beta, eps, control)
     inputs = _inputs(Wos, gammas, method, num, beta, eps, control)
     if out is None:
         return _compute(grid, inputs, {}, None, jobs, log, pool, comm)

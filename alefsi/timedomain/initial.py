@@ -11,13 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 import theory
-from alefsi.fem.mesh import Ids
-from alefsi.fem.monolithic import MonolithicProblem
-from alefsi.periodic.harmonic_balance import solve_periodic
-from alefsi.perturbation.solver import PerturbationSolver
 from theory.womersley import profiles
 
-__all__ = ["theory_fields", "set_theory_state", "set_monolithic_state", "set_frequency_domain_state"]
+__all__ = ["theory_fields", "set_theory_state", "set_monolithic_state"]
 
 
 def theory_fields(case, coords):
@@ -55,41 +51,24 @@ def _fill(vec, space, subs, coords, values) -> None:
 
 
 def set_theory_state(solver) -> None:
-    """Set the solver's current level (vp, uhat) to the theory state; Dirichlet values enforced."""
-    import dolfin
+    """Set the solver's current level (vp, uhat) to the theory state; Dirichlet values enforced (the
+    mesh's: uhat = 0 where the channel problem holds it, ChannelProblem.mesh_at_rest)."""
     case, W, Vm = solver.case, solver.W, solver.Vm
     values = lambda X: theory_fields(case, X)
     X = W.tabulate_dof_coordinates().reshape(-1, 2)
     _fill(solver.vp.vector(), W, ((W.sub(0).sub(0), 2), (W.sub(0).sub(1), 3), (W.sub(1), 4)), X, values)
     Xm = Vm.tabulate_dof_coordinates().reshape(-1, 2)
     _fill(solver.uhat.vector(), Vm, ((Vm.sub(0), 0), (Vm.sub(1), 1)), Xm, values)
-    zero2 = dolfin.Constant((0.0, 0.0))
-    for i in (Ids.BOTTOM, Ids.INLET, Ids.OUTLET, Ids.SOLID_LEFT, Ids.SOLID_RIGHT, Ids.SOLID_TOP):
-        dolfin.DirichletBC(Vm, zero2, solver.cm.facets, i).apply(solver.uhat.vector())
+    for bc in solver.channel.mesh_at_rest(solver.layout):
+        bc.apply(solver.uhat.vector())
     for bc in (*solver.bcs.walls, solver.bcs.pressure_pin):     # not the inlet pressure (p_in = 0 now)
         bc.apply(solver.vp.vector())
 
 
-def set_monolithic_state(solver, pb, x) -> None:
-    """Set the solver's current level (vp, uhat) to the state x (a dof vector of the monolithic space
-    of `pb`, a MonolithicProblem on the solver's own channel problem); Dirichlet values enforced."""
-    import dolfin
-    v, p, u = pb.fields(x)
-    dolfin.FunctionAssigner(solver.W, [v.function_space(), p.function_space()]).assign(solver.vp, [v, p])
-    dolfin.FunctionAssigner(solver.Vm, u.function_space()).assign(solver.uhat, u)
+def set_monolithic_state(solver, x) -> None:
+    """Set the solver's current level (vp, uhat) to the state x (a dof vector of the monolithic layout
+    on the solver's own channel problem); Dirichlet values enforced."""
+    v, p, u = solver.channel.monolithic_fields(x)
+    solver.levels.assign(v, p, u)
     for bc in (*solver.bcs.walls, solver.bcs.pressure_pin):     # not the inlet pressure (p_in = 0 now)
         bc.apply(solver.vp.vector())
-
-
-def set_frequency_domain_state(solver, which: str) -> dict:
-    """init="perturbation": the perturbation FEM's state at T = 0, Re[w1] + <w2>; init="periodic":
-    the harmonic-balance state at T = 0 -- both on the solver's mesh, with its numerics (tau_M's dt
-    of the run).  Returns what was done (for the log and the summary)."""
-    pb = MonolithicProblem(solver.case, solver.num, channel=solver.channel)
-    if which == "perturbation":
-        sol = PerturbationSolver(pb).solve()
-        set_monolithic_state(solver, pb, np.real(sol.w1) + sol.w2)
-        return {"init": which}
-    state, _ = solve_periodic(solver.case, solver.num, K=solver.num.harmonics, problem=pb)
-    set_monolithic_state(solver, pb, state.W[0])
-    return {"init": which, "harmonics": state.K, "newton_iterations": state.record["newton_iterations"]}

@@ -44,6 +44,13 @@ class TimeLevels:
         self.uhat.vector().axpy(1.0, self.uhat_old.vector())
         self.uhat.vector().axpy(-1.0, self.uhat_old2.vector())
 
+    def assign(self, v, p, uhat) -> None:
+        """The current level (vp, uhat) from Functions v, p, uhat of the same mesh (e.g. the fields of
+        a monolithic state)."""
+        import dolfin
+        dolfin.FunctionAssigner(self.W, [v.function_space(), p.function_space()]).assign(self.vp, [v, p])
+        dolfin.FunctionAssigner(self.Vm, uhat.function_space()).assign(self.uhat, uhat)
+
     def copies(self, names) -> dict:
         return {k: self.functions[k].vector().copy() for k in names}
 

@@ -1,7 +1,7 @@
 """The time-domain run of one case: steps, step recovery, checkpoints, cycle stop, reductions, outputs.
 
-Public API: `simulate(case, numerics=None, out=None, quiet=False, compare=True, resume=False,
-overwrite=False, theory="paper") -> RunResult` and `resume(run_dir)`.
+Entry point (the method registry's, alefsi.config.methods): `simulate(case, numerics=None, out=None,
+quiet=False, compare=True, resume=False, overwrite=False, theory="paper") -> RunResult`.
 
 Per step n (t_n = n dt):
   1. the state before the step is kept in memory;
@@ -29,26 +29,25 @@ from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
 from alefsi.config.validate import Check
-from alefsi.errors import CheckpointError, InputError, SolverError
-from alefsi.fem.parallel import check_mpi
+from alefsi.errors import CheckpointError, SolverError
 from alefsi.fem.snapshot import vertex_fields
 from alefsi.output.progress import Bar, eta_text
 from alefsi.output.results import RunResult, reduce_series
-from alefsi.output.rundir import read_run_input, refuse_to_overwrite
+from alefsi.output.rundir import refuse_to_overwrite
 from alefsi.output.summary import time_extras
 from alefsi.output.writer import RunWriter
 
 from .checkpoint import load_checkpoint, save_checkpoint
-from .initial import set_frequency_domain_state, set_theory_state
-from .published import PublishedLayout
+from .initial import set_monolithic_state, set_theory_state
+from .published import PublishedFiles
 from .solver import FSISolver
 
-__all__ = ["simulate", "resume"]
+__all__ = ["simulate"]
 
 
 def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,
              compare: bool = True, resume: bool = False, overwrite: bool = False,
-             theory: str = "paper", comm=None) -> RunResult:
+             theory: str = "paper", comm=None, initial=None) -> RunResult:
     """Run the ALE-FSI model for `case` with `numerics` (default: preset 'fast', as the CLI).
 
     out: run directory (run.json, summary.json, series.npz, snapshot_T0.npz, run.log, checkpoint.npz
@@ -61,6 +60,11 @@ def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = Fals
          RunExistsError unless overwrite=True (then their files are removed first).
     comm: the MPI communicator of the run (default every rank of the job; MPI.comm_self: a case of
          its own among independent ones, alefsi.pipeline.executors).
+    initial: for init = another method's name ("perturbation", "harmonic-balance"): that method's
+         periodic state, a function (case, numerics, channel) -> (x, info) with x a dof vector of the
+         monolithic layout at T = 0 (the registry's `state`; alefsi.pipeline.methods.run supplies it).
+    The rules of which inputs go together are checked by alefsi.pipeline.methods.run
+    (alefsi.config.validate.check_run), the one entry of every method.
     Any failure of the run is also written to out/run.log (with the traceback of an unexpected one)."""
     import dolfin
     if not isinstance(case, Case):
@@ -69,29 +73,21 @@ def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = Fals
     if not isinstance(num, Numerics):
         raise TypeError(f"numerics must be an alefsi.case.Numerics (got {type(num).__name__})")
     if resume and out is None:
-        raise InputError("resume=True needs the run directory (out)")
+        raise ValueError("resume=True needs the run directory (out)")
     if case.control != "pressure":
-        raise InputError("flow-rate control is solved by the frequency-domain methods only (--method "
-                         "perturbation); the time-domain model imposes the inlet pressure")
+        raise ValueError("the time domain imposes the inlet pressure: control must be 'pressure'")
+    if num.init in ("perturbation", "harmonic-balance") and initial is None and not resume:
+        raise ValueError(f"init={num.init!r} needs that method's periodic state (initial=...): run "
+                         f"through alefsi.simulate or alefsi.pipeline.methods.run, which supply it")
     dolfin.set_log_level(dolfin.LogLevel.WARNING)
     comm = dolfin.MPI.comm_world if comm is None else comm
-    check_mpi(num, dolfin.MPI.size(comm), resume)
     root = dolfin.MPI.rank(comm) == 0
     # under MPI only rank 0 writes and prints; all ranks compute the same reduced outputs
     if out is not None and root and not resume:
         refuse_to_overwrite(out, overwrite)
     with RunWriter(out, case, num, "time", quiet=quiet, root=root, compare=compare,
                    theory=theory) as writer:
-        return TimeDomainRun(case, num, writer, resume, comm).run()
-
-
-def resume(run_dir, quiet: bool = False, compare: bool = True) -> RunResult:
-    """Continue a killed run from run_dir/checkpoint.npz with the inputs of run_dir/run.json."""
-    case, num, method = read_run_input(run_dir)
-    if method != "time":
-        raise CheckpointError(f"{run_dir} holds a {method} run: it has no time steps to resume (run "
-                              f"it again)")
-    return simulate(case, num, out=run_dir, quiet=quiet, compare=compare, resume=True)
+        return TimeDomainRun(case, num, writer, resume, comm, initial).run()
 
 
 class Series:
@@ -144,17 +140,18 @@ class TimeDomainRun:
     """One time-domain run, set up completely by the constructor (solver, sampler, series, the
     initial or resumed state), then `run()`: the loop and the outputs."""
 
-    def __init__(self, case: Case, num: Numerics, writer: RunWriter, resume: bool, comm=None):
+    def __init__(self, case: Case, num: Numerics, writer: RunWriter, resume: bool, comm=None,
+                 initial=None):
         self.case, self.num, self.writer = case, num, writer
         self.t_start = time.time()
         writer.start(resume)                        # checks, the lock, run.log, warnings, run.json
         self.solver = solver = FSISolver(case, num, comm=comm)
         self.sampler = solver.channel.sampler(solver.layout, num.n_stations)
-        self.layout = None
+        self.published = None
         if num.write_published_layout:
-            self.layout = PublishedLayout(solver, writer.path, root=solver.par.root)
-            if self.layout.dir is not None:
-                writer.log(f"[alefsi] published layout: the last cycle's files go to {self.layout.dir}")
+            self.published = PublishedFiles(solver, writer.path, root=solver.par.root)
+            if self.published.dir is not None:
+                writer.log(f"[alefsi] published layout: the last cycle's files go to {self.published.dir}")
         self.series = Series(num.n_steps, num.n_stations)
         self.book = Bookkeeping()
         if resume:
@@ -163,8 +160,9 @@ class TimeDomainRun:
             self.n_start = 0
             if num.init == "theory":
                 set_theory_state(solver)
-            elif num.init in ("perturbation", "periodic"):
-                done = set_frequency_domain_state(solver, num.init)
+            elif initial is not None:
+                x, done = initial(case, num, solver.channel)
+                set_monolithic_state(solver, x)
                 writer.log(f"[alefsi] initial state: {done}")
             else:
                 solver.apply_initial_conditions()
@@ -241,13 +239,13 @@ class TimeDomainRun:
         """The published files: steps n >= N - spc (one cycle, both ends, as the published scripts),
         or a rolling window of spc + 1 files when the run may stop early."""
         num = self.num
-        if self.layout is None:
+        if self.published is None:
             return
         if num.stop_tol is None:
             if n >= num.n_steps - num.steps_per_cycle:
-                self.layout.write(n)
+                self.published.write(n)
         else:
-            self.layout.write(n, keep=num.steps_per_cycle + 1)
+            self.published.write(n, keep=num.steps_per_cycle + 1)
 
     def _eta(self, n: int) -> str:
         N = self.num.n_steps
@@ -366,7 +364,7 @@ class TimeDomainRun:
         if num.stop_tol is None or stopped_early:
             return
         last = self.book.cycle_change[-1] if self.book.cycle_change else float("nan")
-        self.writer.add_check(Check("periodic", "caution", (
+        self.writer.add_check(Check("transient", "caution", (
             f"not periodic yet: the cycle-averaged pressure still changed by {last:.3e} p0 in the "
             f"last cycle (stop_tol {num.stop_tol:g}) after {N // num.steps_per_cycle} cycles; the "
             f"streaming results carry that transient (raise cycles)")))

@@ -29,7 +29,7 @@ from alefsi.fem.forms import Kinematics, Measures
 from alefsi.fem.sampling import point_operator
 from alefsi.output.rundir import write_json_atomic
 
-__all__ = ["folder_name", "PublishedLayout", "N_STATIONS", "N_PROFILE"]
+__all__ = ["folder_name", "PublishedFiles", "N_STATIONS", "N_PROFILE"]
 
 N_STATIONS = 500          # pmean stations along z, points per height average, interface points
 N_PROFILE = 351           # points of each velocity profile
@@ -48,7 +48,7 @@ def folder_name(case) -> str:
     return f"FSIGm{_number(g.gamma)}Wo{round(g.Wo, 3):g}"
 
 
-class PublishedLayout:
+class PublishedFiles:
     """Operators and writer of the published files for one solver (collective under MPI)."""
 
     def __init__(self, solver, run_dir, root: bool = True):

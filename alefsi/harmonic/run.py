@@ -14,32 +14,31 @@ from alefsi.fem.monolithic import MonolithicProblem
 from alefsi.output.rundir import refuse_to_overwrite
 from alefsi.output.writer import RunWriter
 
-from .harmonic_balance import reduce_periodic, solve_periodic
+from .balance import reduce_periodic, solve_periodic
 
-__all__ = ["simulate_harmonic_balance"]
+__all__ = ["simulate_harmonic_balance", "periodic_state"]
 
 
 def simulate_harmonic_balance(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,
                               compare: bool = True, problem: MonolithicProblem = None,
-                              theory: str = "paper", overwrite: bool = False, comm=None, **options):
+                              theory: str = "paper", overwrite: bool = False, comm=None):
     """The periodic state of `case` by harmonic balance (numerics.harmonics harmonics, default by
     beta) -> alefsi.output.results.RunResult with the other methods' reduced arrays.  problem: a
-    MonolithicProblem of the same mesh to reuse (sweeps); options: HarmonicBalance's (tol, restart,
-    jacobian, ...)."""
+    MonolithicProblem of the same mesh to reuse (sweeps); the solver's options are numerics.hb_*."""
     num = preset("fast") if numerics is None else numerics
     if out is not None:
         refuse_to_overwrite(out, overwrite)
     with RunWriter(out, case, num, "harmonic-balance", quiet=quiet, compare=compare,
                    theory=theory) as writer:
         writer.start()
-        return _run(case, num, problem, writer, comm, options)
+        return _run(case, num, problem, writer, comm)
 
 
-def _run(case, num, pb, writer, comm, options):
+def _run(case, num, pb, writer, comm):
     t0 = time.perf_counter()
     pb = MonolithicProblem(case, num, comm=comm) if pb is None else pb.for_case(case)
     t_setup = time.perf_counter() - t0
-    state, _ = solve_periodic(case, num, K=num.harmonics, problem=pb, **options)
+    state, _ = solve_periodic(case, num, K=num.harmonics, problem=pb, **num.hb_options())
     K, rec = state.K, state.record
     t1 = time.perf_counter()
     result, series, times, _, P_harm = reduce_periodic(state, pb, num.steps_per_cycle)
@@ -57,3 +56,13 @@ def _run(case, num, pb, writer, comm, options):
     writer.log(f"[alefsi] harmonic balance K={K}: {rec['newton_iterations']} Newton, "
                f"{rec['gmres_iterations']} GMRES iterations, {wall:.2f} s")
     return result
+
+
+def periodic_state(case: Case, numerics: Numerics, channel) -> tuple:
+    """The harmonic-balance state at T = 0 as a dof vector of the monolithic layout on `channel` (a
+    time-domain run's initial state, init="harmonic-balance") and what was done."""
+    pb = MonolithicProblem(case, numerics, channel=channel)
+    state, _ = solve_periodic(case, numerics, K=numerics.harmonics, problem=pb,
+                              **numerics.hb_options())
+    return state.W[0], {"init": "harmonic-balance", "harmonics": state.K,
+                        "newton_iterations": state.record["newton_iterations"]}
