@@ -58,9 +58,10 @@ class CheckpointError(InputError):
     """A checkpoint or run.json that cannot be used to resume (missing, other inputs, corrupt)."""
 
 
-class RunExistsError(FileExistsError):
+class RunExistsError(InputError, FileExistsError):
     """A new run into a folder that holds a finished run (summary.json) or a resumable checkpoint,
-    without overwrite: nothing a user made is replaced unless asked (the CLI exits with 2)."""
+    without overwrite: nothing a user made is replaced unless asked (a user's input: the CLI exits
+    with 2)."""
 
 
 class RunLockedError(RuntimeError):

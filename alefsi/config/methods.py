@@ -72,7 +72,7 @@ METHODS = {
         summary="the O(beta) perturbation FEM: periodic primary state and streaming mean, no steps",
         entry="alefsi.perturbation.run:simulate_perturbation", problem=_MONOLITHIC,
         state="alefsi.perturbation.run:periodic_state",
-        controls=("pressure", "flow"), parallel="serial", resume=False, inits=(), xdmf=False,
+        controls=("pressure", "flow"), parallel="serial", resume=False, inits=(), xdmf=True,
         extras=("timings", "phases_of_the_mean", "amplitude_s", "tau_M_dt", "control",
                 "inlet_pressure", "P1_spatial_sim", "note"),
         cost=("case", (1.1, "perturbation-FEM cases (periodic state; bench/results/perturbation.md: "
@@ -82,7 +82,7 @@ METHODS = {
         summary="the periodic state at finite amplitude by harmonic balance (--harmonics K)",
         entry="alefsi.harmonic.run:simulate_harmonic_balance", problem=_MONOLITHIC,
         state="alefsi.harmonic.run:periodic_state",
-        controls=("pressure",), parallel="serial", resume=False, inits=(), xdmf=False,
+        controls=("pressure",), parallel="serial", resume=False, inits=(), xdmf=True,
         extras=("harmonics", "phases", "tau_M_dt", "control", "reduce_time_s", "convergence",
                 "P_harmonics_re", "P_harmonics_im", "note"),
         cost=("case", (4.7, "harmonic-balance cases (finite amplitude; bench/results/"

@@ -83,7 +83,8 @@ class Numerics:
           or "mshr" (unstructured, solid as a fitted subdomain; `resolution` = mshr resolution).
     stop_tol: stop early when max_Z |<P>_c - <P>_{c-1}| / p0 < stop_tol (None: run all cycles).
     newton_atol / coupling_atol are relative to the norm of the inlet load vector at p_in = p0.
-    xdmf_phases: phases T in [0, 2 pi) at which full fields are written (every cycle).
+    xdmf_phases: phases T in [0, 2 pi) at which full fields are written (the time domain: every cycle;
+            the frequency-domain methods: the periodic state at each phase and its cycle mean).
     scheme: time discretisation of every time derivative, "be" (backward Euler, the paper's) or
             "bdf2" (second order, one BE start-up step); see alefsi.timedomain.schemes.
     newton: "faithful" (dolfin's Newton, a new LU factorisation every iteration) or "reuse-lu"
@@ -129,8 +130,9 @@ class Numerics:
     newton_max_iter: int = _f(20, "int", lo=1, methods=TIME)
     n_stations: int = _f(201, "int", "sampling stations along Z", lo=2, flag="--stations")
     xdmf_phases: Tuple[float, ...] = _f((), "phases", "comma-separated phases T in [0, 2pi) for "
-                                        "full XDMF fields (every cycle)", parse=_phases,
-                                        methods=TIME, elsewhere="refuse")
+                                        "full XDMF fields (time domain: every cycle; perturbation, "
+                                        "harmonic balance: the periodic state at each phase and its "
+                                        "cycle mean, on the deformed mesh)", parse=_phases)
     progress_every: int = _f(0, "int", "progress line every N steps (0: one line per cycle)",
                              arithmetic=False, methods=TIME)
     linear_solver: str = _f("default", "str", methods=TIME)

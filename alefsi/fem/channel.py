@@ -210,19 +210,19 @@ class ChannelProblem:
         """The station operators of the reduced outputs on `layout`'s dof vectors."""
         return Sampler(self.cm, layout, n_stations)
 
-    def sizes(self, *spaces) -> dict:
-        """Cells (fluid, solid), dofs of the given spaces, h, ranks (collective)."""
+    def sizes(self, *blocks) -> dict:
+        """summary["mesh"], the same keys for every method: cells (fluid, solid), vertices, the dofs
+        of the method's unknowns (in all, and by block: `blocks` are (name, space) pairs), the layout,
+        h, ranks (collective)."""
         mesh, par, cells = self.cm.mesh, self.par, self.cm.cells.array()
-        out = {"cells": par.isum(mesh.num_cells()),
-               "cells_fluid": par.isum(np.sum(cells == Ids.FLUID)),
-               "cells_solid": par.isum(np.sum(cells == Ids.SOLID))}
-        for name, V in spaces:
-            out[name] = V.dim()
-        out.update({"hmin": par.min(mesh.hmin()), "hmax": -par.min(-mesh.hmax()),
-                    "mpi_ranks": par.size})
-        if par.serial:
-            out["vertices"] = mesh.num_vertices()
-        return out
+        by_block = {name: V.dim() for name, V in blocks}
+        return {"cells": par.isum(mesh.num_cells()),
+                "cells_fluid": par.isum(np.sum(cells == Ids.FLUID)),
+                "cells_solid": par.isum(np.sum(cells == Ids.SOLID)),
+                "vertices": mesh.num_entities_global(0),
+                "dofs": sum(by_block.values()), "dofs_by_block": by_block,
+                "hmin": par.min(mesh.hmin()), "hmax": -par.min(-mesh.hmax()),
+                "mpi_ranks": par.size}
 
     def load_scale(self, inlet_load, p_in, fcp) -> float:
         """The scale of every residual tolerance: the l2 norm of the inlet load vector at p_in = p0."""

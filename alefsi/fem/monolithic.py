@@ -266,6 +266,21 @@ class MonolithicProblem:
         """(v, p, uhat) of one state as deep-copied dolfin Functions (XDMF, snapshots)."""
         return self.channel.monolithic_fields(x)
 
+    def deformed_fields(self, x) -> tuple:
+        """(v, p, uhat) of one state on a copy of the mesh moved by its uhat (the spatial
+        configuration x = y + uhat; XDMF for ParaView), named velocity, pressure, displacement."""
+        import dolfin
+        v, p, u = self.fields(x)
+        mesh = dolfin.Mesh(self.cm.mesh)
+        moved = []
+        for f, name in ((v, "velocity"), (p, "pressure"), (u, "displacement")):
+            g = dolfin.Function(dolfin.FunctionSpace(mesh, f.function_space().ufl_element()), name=name)
+            g.vector().set_local(f.vector().get_local())        # same element, same dof numbering
+            g.vector().apply("insert")
+            moved.append(g)
+        dolfin.ALE.move(mesh, moved[2])
+        return tuple(moved)
+
     def snapshot(self, x, t) -> dict:
         """Vertex fields of one state (snapshot_T0.npz)."""
         v, p, u = self.fields(x)
@@ -322,4 +337,4 @@ class MonolithicProblem:
 
     def sizes(self) -> dict:
         """summary["mesh"]: cells, dofs, h, ranks (ChannelProblem.sizes, as every method)."""
-        return self.channel.sizes(("dofs", self.M))
+        return self.channel.sizes(("monolithic", self.M))

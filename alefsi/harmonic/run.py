@@ -7,14 +7,15 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+
 from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
 from alefsi.fem.monolithic import MonolithicProblem
-from alefsi.output.rundir import refuse_to_overwrite
 from alefsi.output.writer import RunWriter
 
-from .balance import reduce_periodic, solve_periodic
+from .balance import reduce_periodic, solve_periodic, trig_interpolate
 
 __all__ = ["simulate_harmonic_balance", "periodic_state"]
 
@@ -26,10 +27,8 @@ def simulate_harmonic_balance(case: Case, numerics: Numerics = None, out=None, q
     beta) -> alefsi.output.results.RunResult with the other methods' reduced arrays.  problem: a
     MonolithicProblem of the same mesh to reuse (sweeps); the solver's options are numerics.hb_*."""
     num = preset("fast") if numerics is None else numerics
-    if out is not None:
-        refuse_to_overwrite(out, overwrite)
     with RunWriter(out, case, num, "harmonic-balance", quiet=quiet, compare=compare,
-                   theory=theory) as writer:
+                   theory=theory, overwrite=overwrite) as writer:
         writer.start()
         return _run(case, num, problem, writer, comm)
 
@@ -51,6 +50,8 @@ def _run(case, num, pb, writer, comm):
     writer.summary(result, mesh=pb.sizes(), steps=0, wall_time_s=wall, setup_time_s=t_setup,
                    extras=extras)
     result.P_harmonics = P_harm
+    writer.write_periodic_fields(lambda T: trig_interpolate(state.W, np.array([T]))[0],
+                                 state.harmonics[0].real, pb.deformed_fields)
     writer.finish(result, series={"Z": pb.Z, "times": times, **series},
                   snapshot=lambda: pb.snapshot(state.W[0], times[-1]))
     writer.log(f"[alefsi] harmonic balance K={K}: {rec['newton_iterations']} Newton, "

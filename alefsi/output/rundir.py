@@ -297,6 +297,27 @@ class RunDir:
         for f in functions:
             self._xdmf.write(f, t)
 
+    def write_fields_checkpoint(self, name: str, functions, t: float) -> Path:
+        """`name`.xdmf (+ .h5): the mesh of the Functions (XDMFFile.read reads it) and the Functions at
+        time t in dolfin's checkpoint format (XDMFFile.read_checkpoint reads each back by its name),
+        written in a temporary sub-folder and then moved in (the .xdmf refers to its .h5 by name: both
+        move together)."""
+        import dolfin
+        tmp = Path(tempfile.mkdtemp(prefix=f".{name}.", dir=str(self.path)))
+        try:
+            f = dolfin.XDMFFile(dolfin.MPI.comm_self, str(tmp / f"{name}.xdmf"))
+            f.write(functions[0].function_space().mesh())
+            for fn in functions:
+                f.write_checkpoint(fn, fn.name(), t, dolfin.XDMFFile.Encoding.HDF5, True)
+            f.close()
+            for part in sorted(tmp.iterdir(), key=lambda p: p.suffix != ".h5"):   # .h5 first
+                os.replace(part, self.path / part.name)
+        finally:
+            for part in tmp.iterdir():
+                part.unlink()
+            tmp.rmdir()
+        return self.path / f"{name}.xdmf"
+
     def close(self) -> None:
         if self._xdmf is not None:
             self._xdmf.close()

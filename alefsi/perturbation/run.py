@@ -13,7 +13,6 @@ from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
 from alefsi.fem.monolithic import MonolithicProblem
 from alefsi.output.results import reduce_series
-from alefsi.output.rundir import refuse_to_overwrite
 from alefsi.output.writer import RunWriter
 
 from .solver import AMPLITUDE, N_PHASES, Perturbation, PerturbationSolver
@@ -31,10 +30,8 @@ def simulate_perturbation(case: Case, numerics: Numerics = None, out=None, quiet
     `problem`: a MonolithicProblem of the same mesh to reuse (sweeps); out: the run folder (None
     writes nothing; a finished run there is replaced only with overwrite=True)."""
     num = preset("fast") if numerics is None else numerics
-    if out is not None:
-        refuse_to_overwrite(out, overwrite)
     with RunWriter(out, case, num, "perturbation", quiet=quiet, compare=compare,
-                   theory=theory) as writer:
+                   theory=theory, overwrite=overwrite) as writer:
         writer.start()
         return _run(case, num, problem, writer, comm)
 
@@ -75,6 +72,8 @@ def _run(case, num, pb, writer, comm=None):
     backflow_P1 = None if part is None else pb.sample(part)["P"] / case.beta
     writer.summary(result, mesh=mesh, steps=0, wall_time_s=wall, setup_time_s=t_setup, extras=extras,
                    backflow_P1=backflow_P1)
+    writer.write_periodic_fields(lambda T: np.real(pert.w1 * np.exp(1j * T)) + pert.w2, pert.w2,
+                                 pb.deformed_fields)
     writer.finish(result, series={"Z": pb.Z, "times": times, **series},
                   snapshot=lambda: pb.snapshot(pert.w1.real + pert.w2, times[-1]))
     writer.log(f"[alefsi] perturbation: {mesh['cells']} cells, {wall:.2f} s")

@@ -36,8 +36,8 @@ def run(method: str, case, numerics, *, resume: bool = False, **kw):
     """One run of `method` -> RunResult: check_run (InputError for a combination the method cannot
     honour, before anything is written), then its entry point.  A time-domain run with init =
     another method's name starts from that method's periodic state (its registry `state`)."""
-    m = spec(method)
     check_run(case, numerics, method, ranks=_ranks(kw.get("comm")), resume=resume)
+    m = spec(method)
     if m.resume:
         kw["resume"] = resume
     if method == "time" and numerics.init in METHODS and not resume:

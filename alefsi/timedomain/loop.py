@@ -33,7 +33,6 @@ from alefsi.errors import CheckpointError, SolverError
 from alefsi.fem.snapshot import vertex_fields
 from alefsi.output.progress import Bar, eta_text
 from alefsi.output.results import RunResult, reduce_series
-from alefsi.output.rundir import refuse_to_overwrite
 from alefsi.output.summary import time_extras
 from alefsi.output.writer import RunWriter
 
@@ -57,7 +56,8 @@ def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = Fals
     resume: continue the killed run in `out` from its checkpoint (case and numerics must be those of
          its run.json; `alefsi.resume(out)` reads them for you).
     overwrite: a new run into a folder holding a finished run or a resumable checkpoint raises
-         RunExistsError unless overwrite=True (then their files are removed first).
+         RunExistsError unless overwrite=True (then the new run replaces them when it has finished:
+         alefsi.output.writer).
     comm: the MPI communicator of the run (default every rank of the job; MPI.comm_self: a case of
          its own among independent ones, alefsi.pipeline.executors).
     initial: for init = another method's name ("perturbation", "harmonic-balance"): that method's
@@ -83,10 +83,8 @@ def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = Fals
     comm = dolfin.MPI.comm_world if comm is None else comm
     root = dolfin.MPI.rank(comm) == 0
     # under MPI only rank 0 writes and prints; all ranks compute the same reduced outputs
-    if out is not None and root and not resume:
-        refuse_to_overwrite(out, overwrite)
     with RunWriter(out, case, num, "time", quiet=quiet, root=root, compare=compare,
-                   theory=theory) as writer:
+                   theory=theory, overwrite=overwrite, resume=resume) as writer:
         return TimeDomainRun(case, num, writer, resume, comm, initial).run()
 
 
@@ -144,7 +142,7 @@ class TimeDomainRun:
                  initial=None):
         self.case, self.num, self.writer = case, num, writer
         self.t_start = time.time()
-        writer.start(resume)                        # checks, the lock, run.log, warnings, run.json
+        writer.start()                 # checks, the lock, the folder's rule, run.log, warnings, run.json
         self.solver = solver = FSISolver(case, num, comm=comm)
         self.sampler = solver.channel.sampler(solver.layout, num.n_stations)
         self.published = None
@@ -170,7 +168,7 @@ class TimeDomainRun:
         self.t_loop = None
         writer.log(f"[alefsi] {case.label or 'case'}: Wo={case.groups.Wo:.4g} gamma={case.groups.gamma:.4g} "
                    f"beta={case.beta:.4g}; mesh {num.mesh} {solver.sizes['cells']} cells, "
-                   f"{solver.sizes['dofs_fs']} fs dofs; dt=2pi/{num.steps_per_cycle}, {num.cycles} "
+                   f"{solver.sizes['dofs_by_block']['fluid_structure']} fs dofs; dt=2pi/{num.steps_per_cycle}, {num.cycles} "
                    f"cycles; setup {self.t_setup:.1f} s"
                    + (f"; RESUMED from step {self.n_start}" if resume else ""))
 
@@ -193,11 +191,7 @@ class TimeDomainRun:
         solver.set_counters(info.get("factorizations", {}))
         self.series.load(arrays, n_start)
         self.book = Bookkeeping.from_info(info, n_start)
-        rd = self.writer.rd
-        if rd is not None:
-            rd.fields_name = f"fields_resumed_step{n_start}.xdmf"
-            for tmp in rd.path.glob(".*.tmp"):            # half-written files of the killed run
-                tmp.unlink()
+        self.writer.resumed_from(n_start)
         return n_start
 
     # ------------------------------------------------------------------ loop
@@ -218,10 +212,10 @@ class TimeDomainRun:
             self._write_layout(n)
             n_done = n
             bar.update(n - n_start)
-            if writer.rd is not None and xdmf_steps and (n % spc) in xdmf_steps:
+            if writer.path is not None and xdmf_steps and (n % spc) in xdmf_steps:
                 v_f, p_f = solver.vp.split(deepcopy=True)
                 v_f.rename("v", "velocity"); p_f.rename("p", "pressure")
-                writer.rd.write_fields(t, [v_f, p_f, solver.uhat])
+                writer.write_fields(t, [v_f, p_f, solver.uhat])
             if num.progress_every and n % num.progress_every == 0 and n % spc:
                 writer.log(f"  step {n}/{N} t={t:.4f} coupling {info['coupling']} newton "
                            f"{info['newton_fs']}+{info['newton_mesh']}; {self._eta(n)}")
@@ -287,16 +281,18 @@ class TimeDomainRun:
 
         first: the failure of the full step (its time and residual history are reported); last: the
         failure of the last retry with 2^max_retries sub-steps (None when no retry was made)."""
-        num, rd = self.num, self.writer.rd
+        num, writer = self.num, self.writer
         where = ""
-        if rd is not None:
+        if writer.path is not None:
             z = self.series.upto(n - 1)
-            rd.write_series(Z=self.sampler.Z, times=num.dt * np.arange(1, n), failed_step=n,
-                            residual_history=np.array(first.history), **z)
-            if before is not None:
+            writer.write_partial(Z=self.sampler.Z, times=num.dt * np.arange(1, n), failed_step=n,
+                                 residual_history=np.array(first.history), **z)
+            if before is not None and writer.resumable:
                 path = self._save(n - 1, before, z, failed_step=n)
                 where = (f"; last good state (step {n - 1}) saved in {path}: `alefsi simulate --resume "
-                         f"{rd.path} --max-retries K` tries more halvings, other numerics start anew")
+                         f"{writer.out} --max-retries K` tries more halvings, other numerics start anew")
+            elif writer.staged:
+                where = f"; the finished run in {writer.out} is kept (this --overwrite run is discarded)"
         elif before is not None and not self.solver.par.serial:
             self._save(n - 1, before, self.series.upto(n - 1), failed_step=n)   # collective
         msg = first.reason
@@ -342,11 +338,12 @@ class TimeDomainRun:
     def _save(self, n: int, state: dict, series: dict, **extra):
         """checkpoint.npz of step n (global vectors, written by rank 0; collective under MPI)."""
         full = self.solver.levels.global_state(state)
-        if self.writer.rd is None:
+        if self.writer.path is None:
             return None
         info = self.book.info(time.time() - self.t_loop, self.solver.factorizations,
                               self.solver.par.size, **extra)
-        return save_checkpoint(self.writer.rd.path, self.writer.key, n, full, series, info)
+        return self.writer.checkpoint(lambda folder: save_checkpoint(folder, self.writer.key, n, full,
+                                                                     series, info))
 
     def _checkpoint(self, n: int) -> None:
         # renewed kept factors at every checkpoint, written or not: the arithmetic of a run does not

@@ -19,6 +19,7 @@ A case given only by its groups has no SI units: the paper's units stand in (ale
 """
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,7 @@ import scipy.sparse as sp
 from alefsi.data.archive import PROFILE_STATIONS, PUBLISHED_FILES
 from alefsi.fem.forms import Kinematics, Measures
 from alefsi.fem.sampling import point_operator
-from alefsi.output.rundir import write_json_atomic
+from alefsi.output.rundir import write_bytes_atomic, write_json_atomic
 
 __all__ = ["folder_name", "PublishedFiles", "N_STATIONS", "N_PROFILE"]
 
@@ -101,8 +102,10 @@ class PublishedFiles:
         if not self.written:
             self._write_metadata()
         c = n - 1
-        for name, arr in data.items():
-            np.savetxt(self.dir / f"{name}{c:06d}.csv", arr, fmt=FORMAT, delimiter=",")
+        for name, arr in data.items():                 # each file atomically (temp + rename)
+            buf = io.BytesIO()
+            np.savetxt(buf, arr, fmt=FORMAT, delimiter=",")
+            write_bytes_atomic(self.dir / f"{name}{c:06d}.csv", buf.getvalue())
         self.written.append(c)
         if keep is not None:
             while len(self.written) > keep:

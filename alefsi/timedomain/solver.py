@@ -64,7 +64,7 @@ class FSISolver:
         self._newtons()
         self.r_floor = self._roundoff_floor()
         self.health = MeshHealth(self.cm, self.Vm, self.par)
-        self.sizes = ch.sizes(("dofs_fs", self.W), ("dofs_mesh", self.Vm))
+        self.sizes = ch.sizes(("fluid_structure", self.W), ("mesh", self.Vm))
 
     # ------------------------------------------------------------------ set-up
     def _newtons(self) -> None:
