@@ -44,7 +44,9 @@ def test_amplitude_table_marks_failed_cases():
     t = amplitude_table(rows)
     assert [x["Wo"] for x in t] == [1.0, 2.0]
     assert t[0]["failed"] == [0.1] and t[0]["beta_2x"] is None
-    assert 0.01 < t[1]["beta_2x"] < 0.1
+    # 2 x 0.02 = 0.04 is crossed between (0.01, 0.03) and (0.1, 0.08): log-log interpolation
+    s = math.log(0.04 / 0.03) / math.log(0.08 / 0.03)
+    assert t[1]["beta_2x"] == pytest.approx(0.01 * 10.0 ** s, rel=1e-12)
     assert t[1]["p0_2x_Pa"] == pytest.approx(device_pressure(t[1]["beta_2x"]))
     text = markdown(t)
     assert "failed" in text and "unknown (failed case)" in text and "kPa" in text

@@ -192,12 +192,19 @@ def test_cli_simulate_writes_run_directory(tmp_path, capsys):
     assert printed["steps"] == 24
 
 
-def test_stop_criterion_ends_run_after_two_cycles():
+def test_stop_criterion_ends_the_run_at_the_first_cycle_below_it():
+    """The cycle changes of a run without the criterion, c2 > c3 (the transient decays); with
+    stop_tol between them the run goes on after cycle 2 and stops after cycle 3, with the same
+    changes (the criterion does not touch the arithmetic)."""
     case = Case.paper(2.0, 1.0)
-    res = alefsi.simulate(case, preset("tiny", cycles=4, stop_tol=1.0), compare=False, quiet=True)
+    ref = alefsi.simulate(case, preset("tiny", cycles=3), compare=False, quiet=True)
+    c2, c3 = ref.summary["cycle_change_P"]
+    assert c3 < c2
+    res = alefsi.simulate(case, preset("tiny", cycles=5, stop_tol=(c2 * c3) ** 0.5), compare=False,
+                          quiet=True)
     s = res.summary
-    assert s["stopped_early"] and s["cycles_completed"] == 2 and s["steps"] == 48
-    assert len(s["cycle_change_P"]) == 1 and s["cycle_change_P"][0] < 1.0
+    assert s["stopped_early"] and s["cycles_completed"] == 3 and s["steps"] == 72
+    assert s["cycle_change_P"] == pytest.approx([c2, c3], rel=1e-12)
 
 
 def test_graded_structured_mesh():

@@ -38,13 +38,21 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _writable_home() -> None:
-    """The form compiler caches under $HOME/.cache; under `docker run --user UID` HOME may be read-only."""
+CACHE_VARIABLES = ("DIJITSO_CACHE_DIR", "XDG_CACHE_HOME", "MPLCONFIGDIR")   # forms, meshes, matplotlib
+
+
+def _writable_caches() -> None:
+    """The form compiler (dijitso), the mesh cache (alefsi.fem.mesh) and matplotlib write under
+    $HOME/.cache; under `docker run --user UID` HOME may be read-only: then each cache that the user
+    has not placed explicitly goes under the temporary folder (its variable set, HOME untouched)."""
     home = os.environ.get("HOME", "")
-    if not home or not os.access(home, os.W_OK):
-        new = os.path.join(tempfile.gettempdir(), f"alefsi-home-{os.getuid()}")
-        os.makedirs(new, exist_ok=True)
-        os.environ["HOME"] = new
+    if home and os.access(home, os.W_OK):
+        return
+    base = os.path.join(tempfile.gettempdir(), f"alefsi-cache-{os.getuid()}")
+    for var, sub in zip(CACHE_VARIABLES, ("dijitso", "", "matplotlib")):
+        if not os.environ.get(var):
+            os.makedirs(os.path.join(base, sub), exist_ok=True)
+            os.environ[var] = os.path.join(base, sub)
 
 
 def main(argv=None) -> int:
@@ -73,7 +81,7 @@ def _main_mpi(argv) -> int:
 
 
 def _main(argv=None) -> int:
-    _writable_home()
+    _writable_caches()
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

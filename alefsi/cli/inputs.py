@@ -27,7 +27,7 @@ import numpy as np
 from alefsi.config.numerics import options
 from alefsi.errors import CLIError
 
-__all__ = ["path_of", "output_dir", "output_file", "input_path", "finite_positive", "open_unit", "poisson",
+__all__ = ["path_of", "output_dir", "output_file", "input_path", "resume_folder", "finite_positive", "open_unit", "poisson",
            "nonnegative", "jobs_count", "ignored_flags", "flag_message", "fmt", "parse_range"]
 
 
@@ -63,12 +63,17 @@ def output_dir(path, flag: str) -> Path:
     what = f"{flag} {p}"
     if p.exists() and not p.is_dir():
         raise CLIError(f"{what} is a file, not a folder")
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise CLIError(f"{what}: cannot create the folder ({exc.strerror or exc})") from None
-    _probe_write(p, what)
+    _writable_folder(p, what, "the folder")
     return p
+
+
+def _writable_folder(folder: Path, what: str, which: str) -> None:
+    """Create `folder` (with parents) and try a real write in it (CLIError naming `what`)."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CLIError(f"{what}: cannot create {which} ({exc.strerror or exc})") from None
+    _probe_write(folder, what)
 
 
 def output_file(path, flag: str, *, overwrite: bool | None = None) -> Path:
@@ -84,12 +89,17 @@ def output_file(path, flag: str, *, overwrite: bool | None = None) -> Path:
     parent = p.parent
     if parent.exists() and not parent.is_dir():
         raise CLIError(f"{what}: {parent} is a file, not a folder")
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise CLIError(f"{what}: cannot create the folder {parent} ({exc.strerror or exc})") from None
-    _probe_write(parent, what)
+    _writable_folder(parent, what, f"the folder {parent}")
     return p
+
+
+def resume_folder(path, what: str) -> Path:
+    """The folder --resume names: an existing folder (CLIError otherwise, `what` it should hold)."""
+    d = Path(path)
+    if not d.is_dir():
+        raise CLIError(f"--resume {d}: no such folder" if not d.exists() else
+                       f"--resume {d} is a file, not a {what}")
+    return d
 
 
 def input_path(path, what: str, *, kind: str = "any") -> Path:

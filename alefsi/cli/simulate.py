@@ -12,7 +12,6 @@ import json
 import sys
 import typing
 from dataclasses import fields
-from pathlib import Path
 
 from alefsi.config import launcher
 from alefsi.config.case import Case
@@ -177,10 +176,7 @@ def _resumed(args):
     if given or args.preset != "fast":
         raise CLIError(f"--resume takes the case and numerics from DIR/run.json; drop "
                        f"{' '.join(given) or '--preset'}")
-    d = Path(args.resume)
-    if not d.is_dir():
-        raise CLIError(f"--resume {d}: no such folder" if not d.exists() else
-                       f"--resume {d} is a file, not a run folder")
+    d = inputs.resume_folder(args.resume, "run folder")
     if (d / SUMMARY).is_file():
         return None
     refuse_to_overwrite(d, overwrite=True)              # only the lock: a live writer refuses

@@ -3,7 +3,6 @@ by the runs only."""
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import PRESETS, preset
@@ -12,7 +11,15 @@ from alefsi.pipeline.executors import ENGINES
 from alefsi.config.methods import METHODS, spec
 from alefsi.pipeline.sweep import SWEEP_INPUT, count_rows, read_inputs, sweep
 
-from .inputs import RANGE_HELP, finite_positive, jobs_count, open_unit, output_dir, parse_range
+from .inputs import (
+    RANGE_HELP,
+    finite_positive,
+    jobs_count,
+    open_unit,
+    output_dir,
+    parse_range,
+    resume_folder,
+)
 
 __all__ = ["add_sweep_parser"]
 
@@ -84,10 +91,7 @@ def _resumed(args) -> dict:
     if given or args.overwrite:
         raise CLIError(f"--resume takes the grid and inputs from DIR/{SWEEP_INPUT}; drop "
                        f"{' '.join(given or ['--overwrite'])}")
-    d = Path(args.resume)
-    if not d.is_dir():
-        raise CLIError(f"--resume {d}: no such folder" if not d.exists() else
-                       f"--resume {d} is a file, not a sweep folder")
+    d = resume_folder(args.resume, "sweep folder")
     old = read_inputs(d)
     return dict(Wos=old["Wo"], gammas=old["gamma"], method=old["method"],
                 numerics=Numerics.from_dict(old["numerics"]), beta=old["beta"], eps=old["eps"],

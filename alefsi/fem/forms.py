@@ -21,7 +21,8 @@ from ufl import Identity, Jacobian, det, dot, grad, inner, inv, sqrt, sym, tr
 from .mesh import Ids
 
 __all__ = ["neo_hookean_S", "svk_S", "mesh_motion_S", "SOLID_LAWS", "Kinematics", "Material",
-           "Measures", "fluid_residual", "fluid_sum", "FLUID_PIECES", "solid_residual", "mesh_residual"]
+           "Measures", "fluid_residual", "fluid_sum", "FLUID_PIECES", "solid_residual", "mesh_residual",
+           "fluid_structure"]
 
 
 # --------------------------------------------------------------------------- material laws
@@ -215,3 +216,15 @@ def fluid_sum(pieces: dict, backflow: bool = True):
     for t in terms[1:]:
         R = R + t
     return R
+
+
+def fluid_structure(mat: Material, dm: Measures, numerics, v, p, uhat, dvdt, vhat, u_s, w, q, p_in,
+                    dt_stab, split: bool = False) -> tuple:
+    """eq:fluid-solid residual, the part every method shares: (pieces, R_f, R_s) with the fluid
+    residual's named pieces on the mesh map x = y + uhat (fluid_residual, numerics.end_bc; split:
+    the finer pieces), their sum R_f (fluid_sum, numerics.backflow) and the solid residual R_s with
+    the solid displacement u_s (solid_residual: uhat in the monolithic layout, the time scheme's
+    u_s(v) in the quasi-direct one)."""
+    pieces = fluid_residual(Kinematics(uhat), mat, dm, v, p, dvdt, vhat, w, q, p_in, dt_stab,
+                            end_bc=numerics.end_bc, split=split)
+    return pieces, fluid_sum(pieces, numerics.backflow), solid_residual(mat, dm, u_s, dvdt, w)

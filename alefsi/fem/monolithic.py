@@ -31,15 +31,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .channel import ChannelProblem
-from .forms import (
-    Kinematics,
-    Material,
-    Measures,
-    fluid_residual,
-    fluid_sum,
-    mesh_residual,
-    solid_residual,
-)
+from .forms import Material, Measures, fluid_structure, mesh_residual
 from .sampling import line_average_operator
 from .snapshot import vertex_fields
 
@@ -102,10 +94,9 @@ class MonolithicProblem:
         dvdt, _, vhat = ufl.split(self.wdot)
         w, q, w_m = dolfin.TestFunctions(self.M)
         dt_stab = dolfin.Constant(self.num.stab_dt)
-        fl = fluid_residual(Kinematics(uhat), self.mat, dm, v, p, dvdt, vhat, w, q, self.p_in, dt_stab,
-                            end_bc=self.num.end_bc, split=self.parts == "pieces")
-        fluid = fluid_sum(fl, self.num.backflow)
-        solid, mesh = solid_residual(self.mat, dm, uhat, dvdt, w), mesh_residual(dm, uhat, w_m)
+        fl, fluid, solid = fluid_structure(self.mat, dm, self.num, v, p, uhat, dvdt, vhat, uhat, w, q,
+                                           self.p_in, dt_stab, split=self.parts == "pieces")
+        mesh = mesh_residual(dm, uhat, w_m)
         R = fluid + solid + mesh
         self.R = dolfin.Form(R, form_compiler_parameters=self.fcp)
         # the inflow rate int_inlet v.(-n) as a linear functional of w (flow control)

@@ -8,15 +8,7 @@ from dataclasses import dataclass
 
 import ufl
 
-from alefsi.fem.forms import (
-    Kinematics,
-    Material,
-    Measures,
-    fluid_residual,
-    fluid_sum,
-    mesh_residual,
-    solid_residual,
-)
+from alefsi.fem.forms import Material, Measures, fluid_structure, mesh_residual
 
 from .schemes import solid_displacement, time_derivative
 
@@ -54,9 +46,9 @@ def time_domain_forms(cm, case, numerics, W, Vm, levels: dict, a, dt, p_in) -> F
 
     # tau_M's time step: the step's own (it follows the recovery's sub-steps) or a fixed one
     dt_stab = dt if numerics.stab_steps_per_cycle is None else dolfin.Constant(numerics.stab_dt)
-    fluid = fluid_residual(Kinematics(uhat), mat, dm, v, p, dvdt, vhat, w, q, p_in, dt_stab,
-                           end_bc=numerics.end_bc)
-    R_fs = fluid_sum(fluid, numerics.backflow) + solid_residual(mat, dm, u_s, dvdt, w)
+    fluid, R_f, R_s = fluid_structure(mat, dm, numerics, v, p, uhat, dvdt, vhat, u_s, w, q, p_in,
+                                      dt_stab)
+    R_fs = R_f + R_s
     R_mesh = mesh_residual(dm, uhat, dolfin.TestFunction(Vm))
     return FSIForms(R_fs=R_fs, J_fs=dolfin.derivative(R_fs, levels["vp"]), R_mesh=R_mesh,
                     J_mesh=dolfin.derivative(R_mesh, uhat), inlet_load=fluid["inlet_traction"])
