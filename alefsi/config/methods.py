@@ -53,12 +53,12 @@ METHODS = {
     "time": MethodSpec(
         name="time", summary="time stepping (the paper's model)",
         entry="alefsi.timedomain.loop:simulate", problem=None, state=None,
-        controls=("pressure",), parallel="ranks", resume=True,
+        controls=("pressure", "flow"), parallel="ranks", resume=True,
         inits=("rest", "theory", "perturbation", "harmonic-balance"), xdmf=True,
         extras=("cycles_completed", "stopped_early", "cycle_change_P", "loop_time_s",
                 "resumed_from_step", "checkpoints_written", "recoveries", "min_det_F",
                 "wall_per_step_s", "iterations", "scheme", "newton", "factorizations",
-                "residual_scale", "residual_roundoff_floor"),
+                "residual_scale", "residual_roundoff_floor", "control", "inlet_pressure"),
         cost=("step", {
             "fast": (0.15, "0.10-0.17 s/step at 10 240 cells (docs/simulation.md, Fast path)"),
             "coarse": (0.88, "354 s for 400 steps (docs/simulation.md, Measurements)"),

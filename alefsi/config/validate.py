@@ -258,6 +258,13 @@ def check_run(case, numerics, method: str, ranks: int = 1, resume: bool = False)
         raise InputError(f"control {case.control!r}: method {method!r} solves "
                          f"{' and '.join(m.controls)} control only (methods that solve "
                          f"{case.control} control: {', '.join(who)})")
+    if method == "time" and case.control == "flow":
+        if numerics.newton != "reuse-lu":
+            raise InputError("control 'flow' in the time domain: the inlet pressure is an unknown of "
+                             "the kept-LU Newton (newton='reuse-lu'; the fast preset's)")
+        if numerics.inlet != "neumann":
+            raise InputError("control 'flow' in the time domain takes the inlet traction (inlet="
+                             "'neumann'), not a Dirichlet inlet pressure")
     opts, defaults = options(), type(numerics)()
     for name, opt in opts.items():
         value = getattr(numerics, name)

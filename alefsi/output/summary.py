@@ -9,13 +9,15 @@ alefsi.output.validity; its messages are the warnings).  No dolfin import.
 """
 from __future__ import annotations
 
+import numpy as np
+
 from alefsi.config.methods import METHODS
 
 from .provenance import provenance
-from .results import reduced_arrays
+from .results import cycle_mean, first_harmonic, reduced_arrays
 from .rmse import compare_with_theory
 
-__all__ = ["build_summary", "CORE_KEYS", "EXTRAS", "time_extras"]
+__all__ = ["build_summary", "CORE_KEYS", "EXTRAS", "time_extras", "inlet_pressure"]
 
 CORE_KEYS = ("method", "case", "numerics", "key", "mesh", "provenance", "steps", "warnings",
              "wall_time_s", "setup_time_s", "scalings", "Z", "P1_sim", "P0_sim_re", "P0_sim_im",
@@ -25,11 +27,26 @@ CORE_KEYS = ("method", "case", "numerics", "key", "mesh", "provenance", "steps",
 EXTRAS = {name: m.extras for name, m in METHODS.items()}
 
 
-def time_extras(run: dict, series: dict, numerics, solver: dict) -> dict:
+def inlet_pressure(case, amplitude, mean) -> dict:
+    """summary["inlet_pressure"] of every method: the inlet pressure p_in ~ Re[A e^{iT}] + <p_in>
+    (scaled units) as A/p_c (1 under pressure control; under flow control the pressure the inflow
+    q0 cos T needs) and <p_in>/(beta p_c) (theory: <P1>(0))."""
+    a = complex(amplitude)
+    return {"amplitude_over_p_c": [a.real / case.p0, a.imag / case.p0],
+            "mean_over_beta_p_c": float(mean) / (case.p0 * case.beta)}
+
+
+def time_extras(run: dict, series: dict, numerics, solver: dict, case) -> dict:
     """The time domain's extras: loop bookkeeping (run), iteration counts of the sampled series,
-    the scheme, the Newton and its factorizations, the residual scale and round-off floor."""
-    its = series["coupling_its"]
+    the scheme, the Newton and its factorizations, the residual scale and round-off floor, the
+    control and the inlet pressure of the last cycle."""
+    its, spc = series["coupling_its"], numerics.steps_per_cycle
+    times = numerics.dt * np.arange(1, len(its) + 1)
+    p_in = series["P_in"]
     return {**run, "wall_per_step_s": run["loop_time_s"] / len(its),
+            "control": case.control,
+            "inlet_pressure": inlet_pressure(case, case.p0 * first_harmonic(p_in, times, spc),
+                                             case.p0 * cycle_mean(p_in, spc)),
             "iterations": {"coupling_total": int(its.sum()), "coupling_max": int(its.max()),
                            "coupling_mean": float(its.mean()),
                            "newton_fs_total": int(series["newton_fs"].sum()),

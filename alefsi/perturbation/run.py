@@ -13,6 +13,7 @@ from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
 from alefsi.fem.monolithic import MonolithicProblem
 from alefsi.output.results import reduce_series
+from alefsi.output.summary import inlet_pressure
 from alefsi.output.writer import RunWriter
 
 from .solver import AMPLITUDE, N_PHASES, Perturbation, PerturbationSolver
@@ -64,9 +65,7 @@ def _run(case, num, pb, writer, comm=None):
     mesh = pb.sizes()
     extras = {"timings": pert.timings, "phases_of_the_mean": N_PHASES, "amplitude_s": AMPLITUDE,
               "tau_M_dt": num.stab_dt, "control": case.control,
-              "inlet_pressure": {"amplitude_over_p_c": [pert.p_in[0].real / case.p0,
-                                                        pert.p_in[0].imag / case.p0],
-                                 "mean_over_beta_p_c": pert.p_in[1] / (case.p0 * case.beta)},
+              "inlet_pressure": inlet_pressure(case, *pert.p_in),
               "P1_spatial_sim": P1_spatial, "note": NOTE}
     part = solver.backflow_part(pert)
     backflow_P1 = None if part is None else pb.sample(part)["P"] / case.beta

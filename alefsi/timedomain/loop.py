@@ -74,8 +74,6 @@ def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = Fals
         raise TypeError(f"numerics must be an alefsi.case.Numerics (got {type(num).__name__})")
     if resume and out is None:
         raise ValueError("resume=True needs the run directory (out)")
-    if case.control != "pressure":
-        raise ValueError("the time domain imposes the inlet pressure: control must be 'pressure'")
     if num.init in ("perturbation", "harmonic-balance") and initial is None and not resume:
         raise ValueError(f"init={num.init!r} needs that method's periodic state (initial=...): run "
                          f"through alefsi.simulate or alefsi.pipeline.methods.run, which supply it")
@@ -90,11 +88,14 @@ def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = Fals
 
 class Series:
     """Reduced outputs per step, preallocated for the whole run."""
-    names = ("P", "UY", "UZ", "Q_in", "Q_out", "coupling_its", "newton_fs", "newton_mesh", "substeps")
+    names = ("P", "UY", "UZ", "Q_in", "Q_out", "P_in", "coupling_its", "newton_fs", "newton_mesh",
+             "substeps")
 
-    def __init__(self, N: int, nst: int):
+    def __init__(self, N: int, nst: int, dt: float):
         self.P, self.UY, self.UZ = (np.zeros((N, nst)) for _ in range(3))
         self.Q_in, self.Q_out = np.zeros(N), np.zeros(N)
+        self.P_in = np.zeros(N)              # the inlet pressure / p_c (flow control: the unknown)
+        self.dt = dt
         self.coupling_its, self.newton_fs, self.newton_mesh, self.substeps = (
             np.zeros(N, dtype=int) for _ in range(4))
 
@@ -102,6 +103,8 @@ class Series:
         return {k: getattr(self, k)[:n] for k in self.names}
 
     def load(self, arrays: dict, n: int) -> None:
+        if "P_in" not in arrays:            # a checkpoint of an earlier version: pressure control
+            arrays = {**arrays, "P_in": np.cos(self.dt * np.arange(1, n + 1))}
         for k in self.names:
             if k not in arrays or len(arrays[k]) != n:
                 raise CheckpointError(f"checkpoint series {k!r} missing or of the wrong length")
@@ -150,7 +153,7 @@ class TimeDomainRun:
             self.published = PublishedFiles(solver, writer.path, root=solver.par.root)
             if self.published.dir is not None:
                 writer.log(f"[alefsi] published layout: the last cycle's files go to {self.published.dir}")
-        self.series = Series(num.n_steps, num.n_stations)
+        self.series = Series(num.n_steps, num.n_stations, num.dt)
         self.book = Bookkeeping()
         if resume:
             self.n_start = self._load_checkpoint()
@@ -309,6 +312,7 @@ class TimeDomainRun:
         s.coupling_its[i], s.newton_fs[i], s.newton_mesh[i] = (info["coupling"], info["newton_fs"],
                                                                 info["newton_mesh"])
         s.substeps[i] = info.get("substeps", 1)
+        s.P_in[i] = float(solver.p_in) / self.case.p0
         self.book.min_det_F = min(self.book.min_det_F, info["min_det_F"])
         red = smp.reduced(smp.values(solver.vp), smp.values(solver.uhat), self.case)
         for k, v in red.items():
@@ -383,7 +387,7 @@ class TimeDomainRun:
                "recoveries": book.recoveries, "min_det_F": book.min_det_F}
         extras = time_extras(run, z, num, {"factorizations": solver.factorizations,
                                            "residual_scale": solver.r_scale,
-                                           "residual_roundoff_floor": solver.r_floor})
+                                           "residual_roundoff_floor": solver.r_floor}, case)
         self.writer.summary(result, mesh=solver.sizes, steps=N, wall_time_s=wall,
                             setup_time_s=self.t_setup, extras=extras)
         snap = vertex_fields(solver.cm, solver.vp, solver.uhat, solver.par)      # collective

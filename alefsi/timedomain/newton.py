@@ -27,7 +27,7 @@ import numpy as np
 from alefsi.errors import NewtonError
 
 __all__ = ["Newton", "DolfinNewton", "ReusedLUNewton", "make_newton", "NewtonError",
-           "mismatch_norm"]
+           "mismatch_norm", "FlowBorder"]
 
 
 def mismatch_norm(weights, x) -> float:
@@ -43,10 +43,37 @@ def mismatch_norm(weights, x) -> float:
     return math.sqrt(total)
 
 
+class FlowBorder:
+    """Flow-rate control in a Newton solve (paper Appendix B): the inlet pressure p_in is one more
+    unknown and the inflow its equation, c . x = q (c the inflow functional int_inlet v.(-n_y) of the
+    state x, q the target: q0 cos t at the step's time).  With g = dF/dp_in (the inlet load per
+    unit p_in at the current mesh) the bordered Newton system
+        [J  g] [dx]     [F        ]
+        [c' 0] [ds] = - [c . x - q]
+    is solved with the factors of J: J du = F, J y = g, ds = (c . x - q - c . du)/(c . y),
+    dx = -du - ds y; after every iteration c . x = q exactly (the constraint is linear), whatever J's
+    accuracy (kept factors)."""
+
+    def __init__(self, p_in, unit_load, inflow, fcp, q_scale: float):
+        import dolfin
+        self.p_in = p_in
+        self.unit_load = dolfin.Form(unit_load, form_compiler_parameters=fcp)
+        self.c = dolfin.assemble(dolfin.Form(inflow, form_compiler_parameters=fcp))
+        self.target = 0.0
+        self.tol = 1e-12 * q_scale      # the constraint holds to round-off after one iteration
+
+    def mismatch(self, x) -> float:
+        return float(self.c.inner(x)) - self.target
+
+    def holds(self, x) -> bool:
+        return abs(self.mismatch(x)) <= self.tol
+
+
 class Newton:
     """The interface (see the module docstring); subclasses implement it."""
     atol: float
     factorizations = None
+    border = None              # FlowBorder (flow-rate control), ReusedLUNewton only
 
     def __init__(self, F, J, u, bcs, fcp):
         import dolfin
@@ -143,9 +170,10 @@ class ReusedLUNewton(Newton):
     """Modified Newton with a kept LU factorisation (see the module docstring)."""
 
     def __init__(self, F, J, u, bcs, fcp=None, *, lu_method="mumps", rtol=1e-8, atol=1e-10,
-                 max_iter=25, refactor_ratio=0.3, mismatch_weights=None):
+                 max_iter=25, refactor_ratio=0.3, mismatch_weights=None, border: FlowBorder = None):
         import dolfin
         super().__init__(F, J, u, bcs, fcp)
+        self.border = border           # flow-rate control: p_in one more unknown (FlowBorder)
         self.J_form = dolfin.Form(J, form_compiler_parameters=self.fcp)
         # Dirichlet rows, found once (pointwise conditions search the mesh on every apply); the
         # homogeneous conditions on residuals are then a cheap indexed assignment
@@ -185,6 +213,17 @@ class ReusedLUNewton(Newton):
         self.lu.set_operator(self.A)
         self.fresh = True
         self.factorizations += 1
+        self.y = None                         # J^-1 g of these factors, when a border asks for it
+
+    def _bordering(self):
+        """y = J^-1 g with the current factors (FlowBorder; once per factorisation)."""
+        import dolfin
+        if getattr(self, "y", None) is None:
+            g = dolfin.assemble(self.border.unit_load)
+            self._zero_bc_rows(g)
+            self.y = dolfin.PETScVector(self.comm)
+            self.lu.solve(self.y, g)
+        return self.y
 
     def _zero_bc_rows(self, b) -> None:
         if len(self.bc_rows):
@@ -213,18 +252,25 @@ class ReusedLUNewton(Newton):
                  tol0: float = None) -> int:
         """Newton iterations from residual norm r until |F| <= tol (before the first iteration:
         <= tol0, default tol); NewtonError after max_iter."""
-        x = self.u.vector()
+        x, border = self.u.vector(), self.border
         history = [r]
         if not math.isfinite(r):
             raise NewtonError("residual is not finite", history)
-        if r <= (tol if tol0 is None else tol0):
+        if r <= (tol if tol0 is None else tol0) and (border is None or border.holds(x)):
             return 0
         prev = r
         for k in range(1, max_iter + 1):
             if refactor_always or not self.fresh:
                 self._factor()
             self.lu.solve(self.du, self.b)
-            x.axpy(-1.0, self.du)
+            if border is None:
+                x.axpy(-1.0, self.du)
+            else:                              # the bordered step (FlowBorder)
+                y = self._bordering()
+                ds = (border.mismatch(x) - float(border.c.inner(self.du))) / float(border.c.inner(y))
+                x.axpy(-1.0, self.du)
+                x.axpy(-ds, y)
+                border.p_in.assign(float(border.p_in) + ds)
             r = self.residual()
             history.append(r)
             self.n_iterations += 1
@@ -269,14 +315,16 @@ class ReusedLUNewton(Newton):
 
 
 def make_newton(numerics, F, J, u, bcs, fcp, *, rtol, atol, criterion="residual",
-                mismatch_weights=None) -> Newton:
+                mismatch_weights=None, border: FlowBorder = None) -> Newton:
     """The Newton of `numerics.newton`: "faithful" (DolfinNewton) or "reuse-lu" (ReusedLUNewton;
     it always tests the residual, whatever `criterion`; mismatch_weights: dolfin's relative test,
-    see ReusedLUNewton)."""
+    see ReusedLUNewton; border: flow-rate control, reuse-lu only)."""
     if numerics.newton == "reuse-lu":
         return ReusedLUNewton(F, J, u, bcs, fcp, lu_method=numerics.lu_method, rtol=rtol, atol=atol,
                               max_iter=numerics.newton_max_iter,
                               refactor_ratio=numerics.refactor_ratio,
-                              mismatch_weights=mismatch_weights)
+                              mismatch_weights=mismatch_weights, border=border)
+    if border is not None:
+        raise ValueError("flow-rate control needs the kept-LU Newton (numerics.newton='reuse-lu')")
     return DolfinNewton(F, J, u, bcs, fcp, rtol=rtol, atol=atol, max_iter=numerics.newton_max_iter,
                         linear_solver=numerics.linear_solver, criterion=criterion)

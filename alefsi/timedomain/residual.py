@@ -22,6 +22,8 @@ class FSIForms:
     R_mesh: object        # mesh-motion residual (unknown uhat)
     J_mesh: object
     inlet_load: object    # the inlet-traction piece alone (the scale of the residuals)
+    inlet_unit: object    # the same per unit inlet pressure: dR_fs/dp_in (flow-rate control)
+    inflow: object        # the inflow rate int_inlet v.(-n_y) as a linear functional of (v, p)
 
 
 def time_domain_forms(cm, case, numerics, W, Vm, levels: dict, a, dt, p_in) -> FSIForms:
@@ -51,4 +53,6 @@ def time_domain_forms(cm, case, numerics, W, Vm, levels: dict, a, dt, p_in) -> F
     R_fs = R_f + R_s
     R_mesh = mesh_residual(dm, uhat, dolfin.TestFunction(Vm))
     return FSIForms(R_fs=R_fs, J_fs=dolfin.derivative(R_fs, levels["vp"]), R_mesh=R_mesh,
-                    J_mesh=dolfin.derivative(R_mesh, uhat), inlet_load=fluid["inlet_traction"])
+                    J_mesh=dolfin.derivative(R_mesh, uhat), inlet_load=fluid["inlet_traction"],
+                    inlet_unit=ufl.replace(fluid["inlet_traction"], {p_in: dolfin.Constant(1.0)}),
+                    inflow=dolfin.derivative(dolfin.dot(v, -dm.n_y) * dm.ds_in, levels["vp"]))

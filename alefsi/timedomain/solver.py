@@ -22,7 +22,7 @@ from alefsi.fem.channel import ChannelProblem
 from alefsi.fem.health import MeshHealth
 
 from .levels import TimeLevels
-from .newton import make_newton, mismatch_norm
+from .newton import FlowBorder, make_newton, mismatch_norm
 from .residual import time_domain_forms
 from .schemes import SCHEMES, solid_displacement
 
@@ -94,8 +94,12 @@ class FSISolver:
             # matches it to 1.5e-6 (docs/published-pipeline.md)
             fs_w = [(bc, 1.0) for bc in self.bcs.fs]
             mesh_w = [(bc, 1.0) for bc in self.bcs.mesh]
+        # flow-rate control (Appendix B): p_in is one more unknown of the fluid-structure Newton
+        self.border = (FlowBorder(self.p_in, self.forms.inlet_unit, self.forms.inflow, self.fcp,
+                                  abs(case.q0)) if case.control == "flow" else None)
         self.fs_newton = make_newton(num, self.forms.R_fs, self.forms.J_fs, self.vp, self.bcs.fs,
-                                     self.fcp, rtol=rtol, atol=fs_atol, mismatch_weights=fs_w)
+                                     self.fcp, rtol=rtol, atol=fs_atol, mismatch_weights=fs_w,
+                                     border=self.border)
         self.mesh_newton = make_newton(num, self.forms.R_mesh, self.forms.J_mesh, self.uhat,
                                        self.bcs.mesh, self.fcp, rtol=rtol, atol=self.mesh_atol,
                                        criterion=mesh_criterion, mismatch_weights=mesh_w)
@@ -107,10 +111,12 @@ class FSISolver:
         state is reset afterwards.  Tolerances below 10x this level would stall (seen on stiff
         solids), so the Newton/coupling absolute floors never go below it."""
         self.p_in.assign(self.case.p0)
+        border, self.fs_newton.border = self.fs_newton.border, None     # the plain Newton here
         try:
             self.fs_newton.probe(3)
             floor = self.fs_newton.residual()
         finally:
+            self.fs_newton.border = border
             self.p_in.assign(0.0)                   # back to rest: no load, zero history
             self.levels.vp.vector().zero()
             self.levels.vp_old.vector().zero()
@@ -160,9 +166,17 @@ class FSISolver:
                 c.assign(v)
             self.fs_newton.invalidate()            # the Jacobian changed (a0 enters it)
 
+    def set_inlet(self, t: float) -> None:
+        """The inlet condition at time t: p_in = p0 cos t (pressure control), or the inflow target
+        q0 cos t with p_in the Newton's unknown, started from its last value (flow control)."""
+        if self.border is None:
+            self.p_in.assign(self.case.p0 * math.cos(t))
+        else:
+            self.border.target = self.case.q0 * math.cos(t)
+
     def step(self, n: int, t: float) -> dict:
         """Advance from t - dt to t; returns iteration counts, the residual history and min det F."""
-        self.p_in.assign(self.case.p0 * math.cos(t))
+        self.set_inlet(t)
         self._set_coefficients(self.scheme.coefficients(n))
         self.levels.shift()
         if n > 1 and self.num.mesh_predictor == "extrapolate":
@@ -187,7 +201,7 @@ class FSISolver:
         try:
             for j in range(1, m + 1):
                 tj = t0 + j * dt / m
-                self.p_in.assign(self.case.p0 * math.cos(tj))
+                self.set_inlet(tj)
                 self.levels.shift()
                 if j > 1 and self.num.mesh_predictor == "extrapolate":
                     self.levels.extrapolate_mesh()
