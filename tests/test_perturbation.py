@@ -170,7 +170,7 @@ def test_flow_rate_control_against_appendix_b():
     """Flow control (Appendix B): the inlet pressure is the unknown that gives the inlet flow rate
     q0 cos T and a zero mean flux; the FEM follows the theory's flow-control P0a (eq:
     Pa0_soln_q_control) and <P1> (eq:P1_avg_q_control): measured RMSE 2.3 % and 1.2 % of their
-    maxima on this mesh; the time-domain solver refuses flow control (it imposes the pressure)."""
+    maxima on this mesh (the time domain's flow control: tests/test_flow_control.py)."""
     case = Case.from_dimensionless(2.0, 1.0, control="flow")
     res = simulate_perturbation(case, preset("fast", nz=64, ny_fluid=6, ny_solid=4, n_stations=65),
                                 quiet=True)
@@ -183,8 +183,6 @@ def test_flow_rate_control_against_appendix_b():
     st = theory.streaming(d.Wo, d.gamma, d.theta, d.vartheta, control="flow", Z=res.Z)
     assert rms(res.P0_sim - pr.P0a) < 0.05 * np.abs(pr.P0a).max()
     assert rms(res.P1_sim - st.P1) < 0.03 * np.abs(st.P1).max()
-    with pytest.raises(ValueError, match="perturbation"):
-        alefsi.simulate(case, preset("tiny"), quiet=True)
 
 
 def test_a_sweep_on_one_mesh_does_not_grow_in_memory():
