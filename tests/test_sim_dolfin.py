@@ -164,7 +164,7 @@ def test_cli_simulate_writes_run_directory(tmp_path, capsys):
     from alefsi.cli import main
     out = tmp_path / "run"
     rc = main(["simulate", "--Wo", "2", "--gamma", "1", "--preset", "tiny", "--cycles", "1",
-               "--xdmf-phases", "0,3.1416", "--out", str(out), "--quiet", "--no-compare"])
+               "--xdmf-phases", "0,3.1416", "--out", str(out), "--quiet", "--no-compare", "--json"])
     assert rc == 0
     s = json.loads((out / "summary.json").read_text())
     assert s["steps"] == 24 and s["numerics"]["cycles"] == 1

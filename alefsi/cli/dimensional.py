@@ -29,7 +29,8 @@ DIMENSIONAL_FLAGS = {
     "mu-f": ("mu_f", "fluid viscosity [Pa s]"),
     "omega": ("omega", "angular frequency of the inlet pressure [rad/s]"),
     "p0": ("p0", "inlet pressure amplitude [Pa]"),
-    "q0": ("q0", "flow-rate amplitude per unit width [m^2/s] (flow control; theory only)"),
+    "q0": ("q0", "flow-rate amplitude per unit width [m^2/s] (flow control, Appendix B: instead of "
+                 "--p0)"),
     "rho-s": ("rho_s", "solid density [kg/m^3] (default 1000)"),
 }
 _REQUIRED = ("h0", "b0", "l", "nu", "rho-f", "mu-f", "omega")
@@ -62,10 +63,18 @@ def given_dimensional(args) -> list:
 
 def physical_case(args, *, flow: bool = False):
     """The PhysicalCase of the dimensional flags, or None when none is given (--nu alone is not a
-    device).  Missing or bad values are a CLIError naming the flags."""
+    device).  Missing or bad values are a CLIError naming the flags; so is a --control that
+    contradicts the load given (--control flow takes --q0, --control pressure --p0)."""
     if not given_dimensional(args):
         return None
     val = {flag: getattr(args, _dest(flag), None) for flag in DIMENSIONAL_FLAGS}
+    control = getattr(args, "control", None)
+    if control == "flow" and val["p0"] is not None and val.get("q0") is None:
+        raise CLIError("--control flow imposes the flow rate: give its amplitude --q0 [m^2/s per unit "
+                       "width] instead of --p0 (or drop --control flow for pressure control)")
+    if control == "pressure" and val.get("q0") is not None:
+        raise CLIError("--control pressure imposes the inlet pressure: give --p0 [Pa] instead of --q0 "
+                       "(or --control flow)")
     missing = [f"--{f}" for f in _REQUIRED if val[f] is None]
     if (val["E"] is None) == (val["G"] is None):
         missing.append("exactly one of --E, --G" if val["E"] is not None else "--E or --G")

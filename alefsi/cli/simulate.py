@@ -8,10 +8,13 @@ same table.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 import typing
 from dataclasses import fields
+
+import numpy as np
 
 from alefsi.config import launcher
 from alefsi.config.case import Case
@@ -79,16 +82,18 @@ def add_simulate_parser(sub):
                    help="aspect ratio eps_f = eps_s (default: the paper's h0/l at this gamma)")
     p.add_argument("--method", choices=list(METHODS), default="time",
                    help="; ".join(f"{k}: {m.summary}" for k, m in METHODS.items()) + " (default time)")
-    p.add_argument("--control", choices=["pressure", "flow"], default="pressure",
-                   help="inlet condition: pressure amplitude p0 (the paper's) or flow-rate amplitude "
-                        "q0 (Appendix B; methods: " + ", ".join(
-                            k for k, m in METHODS.items() if m.solves("flow")) + "; --beta is then "
-                        "C_W mu_f q0/(eps h0^3))")
+    p.add_argument("--control", choices=["pressure", "flow"], default=None,
+                   help="inlet condition: pressure amplitude p0 (the paper's; a device: --p0) or "
+                        "flow-rate amplitude q0 (Appendix B; a device: --q0 [m^2/s per unit width]; "
+                        "methods: " + ", ".join(k for k, m in METHODS.items() if m.solves("flow"))
+                        + "; --beta is then C_W mu_f q0/(eps h0^3))")
     p.add_argument("--theory", choices=["paper", "published-script"], default="paper",
                    help="the RMSEs against the paper's equations (default) or the published script's "
                         "theory (no vartheta term)")
-    p.add_argument("--preset", default="fast",
-                   help="numerics preset: fast (default: BDF2, kept LU factors, ~1e4 cells, stops on "
+    p.add_argument("--preset", default=None,
+                   help="numerics preset: device (the default for a device in SI units: fast with "
+                        "the model's ends, no backflow term, do-nothing end condition), "
+                        "fast (the default otherwise: BDF2, kept LU factors, ~1e4 cells, stops on "
                         "cycle convergence), paper (the published, faithful setting), coarse, quick, tiny")
     for dest, f, opt in numerics_flags():
         flag = "--" + dest.replace("_", "-") if opt.flag is None else opt.flag
@@ -107,16 +112,20 @@ def add_simulate_parser(sub):
                    help="replace a finished run or a resumable checkpoint in --out (never done "
                         "without this flag)")
     p.add_argument("--no-compare", action="store_true", help="skip the theory comparison")
+    p.add_argument("--json", action="store_true",
+                   help="print the result as one JSON object alone on stdout (progress on stderr)")
     p.add_argument("--quiet", action="store_true",
                    help="no progress on the terminal (the warnings known before the run, and errors, "
                         "still go to stderr)")
-    add_dimensional_flags(p, skip=("nu",), title="a device in physical units (SI; instead of --Wo "
+    add_dimensional_flags(p, skip=("nu",), flow=True, title="a device in physical units (SI; instead of --Wo "
                           "--gamma --beta --eps; --nu is the layer's Poisson ratio)")
     p.set_defaults(func=_cmd_simulate)
     return p
 
 
 def _numerics(args):
+    if args.preset is None:              # a device in SI units: the model's ends (presets.py)
+        args.preset = "device" if given_dimensional(args) else "fast"
     if args.preset not in PRESETS:
         raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {args.preset!r})")
     given = {f.name: getattr(args, dest) for dest, f, _ in numerics_flags()
@@ -134,7 +143,7 @@ def _numerics(args):
 
 
 def _case(args):
-    pc = physical_case(args)
+    pc = physical_case(args, flow=True)
     if pc is not None:
         clash = [f"--{k}" for k in ("Wo", "gamma", "beta", "eps") if getattr(args, k) is not None]
         if clash:
@@ -173,7 +182,7 @@ def _resumed(args):
              if flags.get(k) not in free and getattr(args, k) is not None]
     given += given_dimensional(args) + (["--overwrite"] if args.overwrite else [])
     given += [f"--method {args.method}"] if args.method != "time" else []
-    if given or args.preset != "fast":
+    if given or args.preset is not None:
         raise CLIError(f"--resume takes the case and numerics from DIR/run.json; drop "
                        f"{' '.join(given) or '--preset'}")
     d = inputs.resume_folder(args.resume, "run folder")
@@ -245,24 +254,52 @@ def _rank0() -> bool:
     return dolfin.MPI.rank(dolfin.MPI.comm_world) == 0
 
 
-def _report(res, method: str, case, printed: list) -> None:
-    """The run on stdout (JSON: folder, method, sizes, <Q>/beta, RMSEs, the verdict, and for a device
-    in physical units its numbers in Pa, uL/min per mm and um); the warnings --quiet kept back on
-    stderr."""
+def _device_lines(res, case) -> tuple:
+    """(the JSON block, the terminal lines) of a device's numbers in SI units (alefsi.output.si):
+    the model's answer, and where the outlet backflow stabilisation was on, what it says about it
+    (the perturbation method splits its part off exactly; the others cannot)."""
+    s, pc = res.summary, case.physical
+    d = si_digest(pc, case.beta, res.Z, res.P1_sim, s["Q1_in_sim"], res.UY1_sim, res.UY_T0, res.P0_sim)
+    block = {"model": {k: (float(f"{v:.6g}") if isinstance(v, float) else v) for k, v in d.items()}}
+    where = f"device (beta = {case.beta:.4g})"
+    part = s.get("backflow_part")
+    if not s["numerics"]["backflow"]:
+        return block, [f"{where}: {si_text(d)}"]
+    if part is None:
+        return block, [f"{where}, computed with the outlet backflow stabilisation (a numerical term the "
+                       f"model does not have; the verdict says how much it may carry): {si_text(d)}; "
+                       f"the model's answer: run without it (--no-backflow)"]
+    model = si_digest(pc, case.beta, res.Z, res.P1_sim - np.asarray(part["P1_sim"]),
+                      s["Q1_in_sim"] - part["Q1_in_sim"], res.UY1_sim, res.UY_T0, res.P0_sim)
+    block = {"model": {k: (float(f"{v:.6g}") if isinstance(v, float) else v) for k, v in model.items()},
+             "with_backflow_term": block["model"]}
+    return block, [f"{where}, the model's answer (the outlet backflow term's part removed): "
+                   f"{si_text(model)}",
+                   f"{where}, with the backflow term's part (what this run's weak form computes): "
+                   f"{si_text(d)}"]
+
+
+def _report(res, method: str, case, printed: list, as_json: bool) -> None:
+    """The run on stdout: folder, method, sizes, <Q>/beta, RMSEs, the verdict and, for a device in
+    physical units, its numbers in SI units (_device_lines); as lines, or as one JSON object alone
+    (--json).  The warnings --quiet kept back go to stderr."""
     s = res.summary
     rm = {k: v for k, v in s.get("rmse", {}).items() if k.startswith("rmse") and isinstance(v, float)}
     out = {"run_dir": str(res.run_dir), "method": method, "steps": s["steps"],
            "cells": s["mesh"]["cells"], "wall_time_s": round(s["wall_time_s"], 2),
            "Q1_sim": s["Q1_in_sim"], "rmse": rm, "validity": s["validity"]["verdict"]}
+    lines = [f"run: {res.run_dir} ({method}, {out['cells']} cells, {out['wall_time_s']:g} s); "
+             f"validity: {out['validity']}",
+             f"<Q>/beta = {s['Q1_in_sim']:.6g}" + "".join(
+                 f"; {k} {rm[k]:.4g}" for k in ("rmse_P1", "rmse_P0a_harmonic", "rmse_P") if k in rm)
+             + (" (against the theory; all RMSEs: --json or summary.json)" if rm else "")]
     if case.physical is not None:
-        d = si_digest(case.physical, case.beta, res.Z, res.P1_sim, s["Q1_in_sim"], res.UY1_sim,
-                      res.UY_T0, res.P0_sim)
-        out["si"] = {k: float(f"{v:.6g}") for k, v in d.items()}
-        print(f"device: {si_text(d)}", file=sys.stderr)
+        out["si"], more = _device_lines(res, case)
+        lines += more
     for msg in s["warnings"]:
         if printed is not None and msg not in printed:
             print(f"alefsi: warning: {msg}", file=sys.stderr)
-    print(json.dumps(out, indent=1))
+    print(json.dumps(out, indent=1) if as_json else "\n".join(lines))
 
 
 def _cmd_simulate(args):
@@ -282,9 +319,11 @@ def _cmd_simulate(args):
         _checked(case, numerics, method, resume=True)
     printed = _warn_up_front(case, numerics, args.quiet) if args.quiet else None
     try:
-        res = methods.run(method, case, numerics, out=out, quiet=args.quiet,   # imports dolfin
-                          compare=not args.no_compare, theory=args.theory, resume=resume,
-                          overwrite=args.overwrite)
+        # --json: stdout holds the JSON alone, the run's progress lines go to stderr
+        with contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext():
+            res = methods.run(method, case, numerics, out=out, quiet=args.quiet,   # imports dolfin
+                              compare=not args.no_compare, theory=args.theory, resume=resume,
+                              overwrite=args.overwrite)
     except (*USER_ERRORS, OSError):           # the user's: exit 2, one line (exitcodes)
         raise
     except (SolverError, NewtonError) as exc:     # the run failed (time domain, harmonic balance)
@@ -299,5 +338,5 @@ def _cmd_simulate(args):
         return 1
     if res.run_dir is None and out is not None:       # an MPI rank other than 0: rank 0 reports
         return 0
-    _report(res, method, case, printed)
+    _report(res, method, case, printed, args.json)
     return 0

@@ -37,7 +37,9 @@ def add_theory_parser(sub):
                        help="foundation parameter theta = eps_s^2 C_I/C_W (default: the paper's geometry at this gamma)")
         q.add_argument("--vartheta", type=float, default=None,
                        help="foundation parameter vartheta = eps_f eps_s C_H/C_W (default: paper's geometry)")
-        q.add_argument("--control", choices=["pressure", "flow"], default="pressure")
+        q.add_argument("--control", choices=["pressure", "flow"], default=None,
+                       help="inlet condition: pressure (default; a device: --p0) or flow rate (Appendix "
+                            "B; a device: --q0)")
         q.add_argument("--tension", type=float, default=0.0,
                        help="tension coefficient of Appendix C (0 = plain combined foundation)")
         q.add_argument("--nz", type=int, default=None,
@@ -151,8 +153,15 @@ def _device(args):
     return pc
 
 
+def _control(args) -> None:
+    """--control's default (pressure) once the device, if any, has set it."""
+    if args.control is None:
+        args.control = "pressure"
+
+
 def _cmd_theory_streaming(args):
     pc = _device(args)
+    _control(args)
     Wo, gamma = _grid(args)
     theta, vartheta = _foundation(args, gamma)
     single = Wo.size == 1
@@ -200,6 +209,7 @@ def _cmd_theory_streaming(args):
 
 
 def _cmd_theory_primary(args):
+    _control(args)
     Wo, gamma = _grid(args)
     if Wo.size != 1:
         raise CLIError("primary takes a single (Wo, gamma); use 'theory streaming' for sweeps")

@@ -74,7 +74,7 @@ METHODS = {
         state="alefsi.perturbation.run:periodic_state",
         controls=("pressure", "flow"), parallel="serial", resume=False, inits=(), xdmf=True,
         extras=("timings", "phases_of_the_mean", "amplitude_s", "tau_M_dt", "control",
-                "inlet_pressure", "P1_spatial_sim", "note"),
+                "inlet_pressure", "P1_spatial_sim", "backflow_part", "note"),
         cost=("case", (1.1, "perturbation-FEM cases (periodic state; bench/results/perturbation.md: "
                             "96 in 104 s)"))),
     "harmonic-balance": MethodSpec(

@@ -46,6 +46,14 @@ PRESETS = {
                      n_stations=33),
 }
 
+# A device given in SI units (the CLI's default for one, issue 25): the fast path with the
+# model's ends, so that no numerical term carries the answer: no outlet backflow stabilisation
+# (on the glycerol-PDMS device of docs/validity.md it carried 59 % of <q>: 1.153 instead of the
+# theory's 0.4774 uL/min per mm) and the do-nothing end condition (developed flow satisfies it;
+# the traction condition's end layer shifts <P>/beta by -0.0153 N).  The time domain runs stably
+# without the backflow term at the measured devices (docs/validity.md); --backflow puts it back.
+PRESETS["device"] = replace(PRESETS["fast"], backflow=False, end_bc="do-nothing")
+
 
 def preset(name: str, **overrides) -> Numerics:
     """A named Numerics preset, optionally with fields replaced."""

@@ -9,7 +9,25 @@ import numpy as np
 
 from theory.params import flux_uL_per_min_per_mm
 
-__all__ = ["si_summary", "si_digest", "si_text"]
+__all__ = ["si_summary", "si_digest", "si_text", "readable"]
+
+# unit -> the prefixed units a person reads: (smallest value shown in it, factor, name), largest first
+_PREFIXES = {"m": ((1e-3, 1e-3, "mm"), (1e-6, 1e-6, "um"), (1e-9, 1e-9, "nm"), (0.0, 1e-12, "pm")),
+             "Pa": ((1e3, 1e3, "kPa"), (1.0, 1.0, "Pa"), (1e-3, 1e-3, "mPa"), (0.0, 1e-6, "uPa")),
+             "uL/min per mm": ((1e-2, 1.0, "uL/min per mm"), (1e-5, 1e-3, "nL/min per mm"),
+                               (0.0, 1e-6, "pL/min per mm"))}
+
+
+def readable(value: float, unit: str) -> str:
+    """value [unit] with the prefix that reads, 4 significant digits: readable(8.9e-11, "m") is
+    '89 pm' (not '8.9e-05 um'), readable(-8.412, "Pa") '-8.412 Pa'; zero in the unit itself."""
+    v = float(value)
+    if v == 0.0:
+        return f"0 {unit}"
+    for smallest, factor, name in _PREFIXES[unit]:
+        if abs(v) >= smallest:
+            return f"{v / factor:.4g} {name}"
+    return f"{v:.4g} {unit}"              # a NaN
 
 
 def si_summary(case, result, Q_in_harmonic, Q_out_harmonic, Q1_in: float, Q1_out: float):
@@ -51,6 +69,7 @@ def si_digest(pc, beta: float, Z, P1, Q1: float, UY1=None, UY_T0=None, P0=None) 
     i = int(np.argmax(np.abs(P1)))
     p, u, q = pc.pressure_scale, pc.displacement_scale, pc.flux_scale
     out = {"P_mean_max_Pa": float(P1[i]) * beta * p, "at_z_m": float(np.asarray(Z)[i]) * pc.l,
+           "P_mean_extreme": "max" if P1[i] >= 0 else "min",
            "Q_mean_m2_s": Q1 * beta * q, "Q_mean_uL_min_per_mm": flux_uL_per_min_per_mm(Q1 * beta * q)}
     if UY1 is not None:
         out["UY_mean_max_um"] = float(np.max(np.abs(np.asarray(UY1)))) * beta * u * 1e6
@@ -62,11 +81,14 @@ def si_digest(pc, beta: float, Z, P1, Q1: float, UY1=None, UY_T0=None, P0=None) 
 
 
 def si_text(d: dict) -> str:
-    """si_digest as one line."""
-    parts = [f"max <p> = {d['P_mean_max_Pa']:.4g} Pa at z = {d['at_z_m'] * 1e3:.4g} mm",
-             f"<q> = {d['Q_mean_uL_min_per_mm']:.4g} uL/min per mm ({d['Q_mean_m2_s']:.4g} m^2/s)"]
+    """si_digest as one line: the extreme of <p> named as what it is (max or min), each quantity in
+    a unit that reads (readable)."""
+    parts = [f"{d.get('P_mean_extreme', 'max')} <p> = {readable(d['P_mean_max_Pa'], 'Pa')} at "
+             f"z = {readable(d['at_z_m'], 'm')}",
+             f"<q> = {readable(d['Q_mean_uL_min_per_mm'], 'uL/min per mm')} "
+             f"({d['Q_mean_m2_s']:.4g} m^2/s)"]
     if "UY_mean_max_um" in d:
-        parts.append(f"max <u_y> = {d['UY_mean_max_um']:.4g} um")
+        parts.append(f"max |<u_y>| = {readable(d['UY_mean_max_um'] * 1e-6, 'm')}")
     if "UY_T0_max_um" in d:
-        parts.append(f"max |u_y| at T = 0: {d['UY_T0_max_um']:.4g} um")
+        parts.append(f"max |u_y| at T = 0: {readable(d['UY_T0_max_um'] * 1e-6, 'm')}")
     return "; ".join(parts)

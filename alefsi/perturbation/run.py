@@ -68,7 +68,15 @@ def _run(case, num, pb, writer, comm=None):
               "inlet_pressure": inlet_pressure(case, *pert.p_in),
               "P1_spatial_sim": P1_spatial, "note": NOTE}
     part = solver.backflow_part(pert)
-    backflow_P1 = None if part is None else pb.sample(part)["P"] / case.beta
+    backflow_P1 = None
+    if part is not None:          # the mean the outlet backflow term drives (exact: a linear solve)
+        smp = pb.sample(part)
+        backflow_P1 = smp["P"] / case.beta
+        extras["backflow_part"] = {"P1_sim": backflow_P1, "Q1_in_sim": float(smp["Q_in"]) / case.beta,
+                                   "note": "the part of <P>/beta and <Q>/beta the outlet backflow "
+                                           "term drives; the model's answer is the total minus it"}
+    else:
+        extras["backflow_part"] = None
     writer.summary(result, mesh=mesh, steps=0, wall_time_s=wall, setup_time_s=t_setup, extras=extras,
                    backflow_P1=backflow_P1)
     writer.write_periodic_fields(lambda T: np.real(pert.w1 * np.exp(1j * T)) + pert.w2, pert.w2,
