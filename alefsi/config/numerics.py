@@ -20,6 +20,7 @@ from .methods import NAMES as METHODS
 __all__ = ["Numerics", "Opt", "METHODS", "options", "choices", "HB_OPTIONS"]
 
 TIME = ("time",)
+RAMP_BETA = 0.05          # above it a start from rest ramps the load by default (Numerics.ramp)
 HB = ("harmonic-balance",)
 
 
@@ -28,6 +29,7 @@ class Opt:
     """What the package knows about one Numerics field.
 
     kind:   "choice" (one of `choices`), "int" (an integer >= lo), "positive" (finite > 0),
+            "nonneg" (finite >= 0),
             "unit" (in the open interval (0, 1)), "grade" (in [0, 1)), "bool", "phases" (a tuple
             of phases in [0, 2 pi)), "checkpoints" (None, 0 or an integer >= 1), "str";
             optional=True also allows None.
@@ -164,6 +166,10 @@ class Numerics:
                                          "once per cycle; 0: none)", optional=True, methods=TIME)
     max_retries: int = _f(3, "int", "time-step halvings tried on a failed step before giving up",
                           arithmetic=False, methods=TIME)
+    ramp_cycles: Optional[float] = _f(None, "nonneg", "cycles over which the inlet amplitude ramps up "
+                                      "from 0 (a start without a load jump; default: 1 when a run "
+                                      "starts from rest at beta > 0.05, else 0)", optional=True,
+                                      methods=TIME)
     # ---- the published scripts' settings (preset paper; docs/published-pipeline.md)
     mshr_units: str = _f("scaled", "choice", "mshr meshes generated in scaled units or in metres "
                          "(si, the published scripts': mshr is not scale-invariant), then scaled",
@@ -234,6 +240,12 @@ class Numerics:
         """Steps between checkpoints (0: never)."""
         return self.steps_per_cycle if self.checkpoint_every is None else self.checkpoint_every
 
+    def ramp(self, beta: float) -> float:
+        """The cycles of the inlet ramp (ramp_cycles; None: 1 from rest at beta > 0.05, else 0)."""
+        if self.ramp_cycles is not None:
+            return float(self.ramp_cycles)
+        return 1.0 if self.init == "rest" and beta > RAMP_BETA else 0.0
+
     @property
     def n_steps(self) -> int:
         return self.steps_per_cycle * self.cycles
@@ -295,6 +307,8 @@ def _check(name: str, v, opt: Opt) -> None:
         raise InputError(f"{name} must be an integer >= {opt.lo} (got {v!r})")
     if kind == "positive" and not (_is_real(v) and math.isfinite(v) and v > 0):
         raise InputError(f"{name} must be finite and > 0 (got {v!r})")
+    if kind == "nonneg" and not (_is_real(v) and math.isfinite(v) and v >= 0):
+        raise InputError(f"{name} must be finite and >= 0 (got {v!r})")
     if kind == "unit" and not (_is_real(v) and 0.0 < v < 1.0):
         raise InputError(f"{name} must lie in (0, 1){' or be None' if opt.optional else ''} "
                          f"(got {v!r})")

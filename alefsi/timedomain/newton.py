@@ -215,6 +215,27 @@ class ReusedLUNewton(Newton):
         self.factorizations += 1
         self.y = None                         # J^-1 g of these factors, when a border asks for it
 
+    def _solve_linear(self, out, rhs) -> None:
+        """out = J^-1 rhs with the kept factors; a failed factorisation (a singular or non-finite
+        Jacobian) is a NewtonError, as a diverged iteration."""
+        try:
+            self.lu.solve(out, rhs)
+        except RuntimeError as exc:
+            lines = [ln for ln in str(exc).splitlines() if "Reason" in ln]
+            raise NewtonError(f"the linear solve failed ({lines[0].strip() if lines else exc})") from None
+
+    def _step(self, x, border) -> None:
+        """x <- x - J^-1 F (the bordered step with a FlowBorder) with the kept factors."""
+        self._solve_linear(self.du, self.b)
+        if border is None:
+            x.axpy(-1.0, self.du)
+        else:
+            y = self._bordering()
+            ds = (border.mismatch(x) - float(border.c.inner(self.du))) / float(border.c.inner(y))
+            x.axpy(-1.0, self.du)
+            x.axpy(-ds, y)
+            border.p_in.assign(float(border.p_in) + ds)
+
     def _bordering(self):
         """y = J^-1 g with the current factors (FlowBorder; once per factorisation)."""
         import dolfin
@@ -222,7 +243,7 @@ class ReusedLUNewton(Newton):
             g = dolfin.assemble(self.border.unit_load)
             self._zero_bc_rows(g)
             self.y = dolfin.PETScVector(self.comm)
-            self.lu.solve(self.y, g)
+            self._solve_linear(self.y, g)
         return self.y
 
     def _zero_bc_rows(self, b) -> None:
@@ -262,15 +283,7 @@ class ReusedLUNewton(Newton):
         for k in range(1, max_iter + 1):
             if refactor_always or not self.fresh:
                 self._factor()
-            self.lu.solve(self.du, self.b)
-            if border is None:
-                x.axpy(-1.0, self.du)
-            else:                              # the bordered step (FlowBorder)
-                y = self._bordering()
-                ds = (border.mismatch(x) - float(border.c.inner(self.du))) / float(border.c.inner(y))
-                x.axpy(-1.0, self.du)
-                x.axpy(-ds, y)
-                border.p_in.assign(float(border.p_in) + ds)
+            self._step(x, border)
             r = self.residual()
             history.append(r)
             self.n_iterations += 1
@@ -305,7 +318,7 @@ class ReusedLUNewton(Newton):
         for _ in range(3 * iterations):
             if not math.isfinite(r):
                 return                    # the caller checks the residual
-            self.lu.solve(self.du, self.b)
+            self._solve_linear(self.du, self.b)
             x.axpy(-1.0, self.du)
             r_new = self.residual()
             self.n_iterations += 1

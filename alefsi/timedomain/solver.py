@@ -26,7 +26,9 @@ from .newton import FlowBorder, make_newton, mismatch_norm
 from .residual import time_domain_forms
 from .schemes import SCHEMES, solid_displacement
 
-__all__ = ["FSISolver"]
+__all__ = ["FSISolver", "PROBE_SMALL_LOAD"]
+
+PROBE_SMALL_LOAD = 1e-3     # the round-off probe's load where the full one is too large a jump
 
 
 def _newton_step(newton, what: str, n: int, t: float, history, **kw) -> int:
@@ -53,6 +55,7 @@ class FSISolver:
         self.v_m = dolfin.Function(self.Vm)              # v copied into Vm
         self.to_Vm = dolfin.FunctionAssigner(self.Vm, self.W.sub(0))
         self.dt = dolfin.Constant(numerics.dt)
+        self.ramp_cycles = numerics.ramp(case.beta)
         self.p_in = dolfin.Constant(0.0)
         self.scheme = SCHEMES[numerics.scheme]
         self.a = tuple(dolfin.Constant(c) for c in self.scheme.coefficients(1))
@@ -104,28 +107,43 @@ class FSISolver:
                                        self.bcs.mesh, self.fcp, rtol=rtol, atol=self.mesh_atol,
                                        criterion=mesh_criterion, mismatch_weights=mesh_w)
 
-    def _roundoff_floor(self) -> float:
-        """Residual level Newton can reach on this problem (conditioning-limited round-off).
-
-        Measured once: 3 full Newton iterations for the first step from rest at p_in = p0; the
-        state is reset afterwards.  Tolerances below 10x this level would stall (seen on stiff
-        solids), so the Newton/coupling absolute floors never go below it."""
-        self.p_in.assign(self.case.p0)
+    def _probe(self, s: float) -> float:
+        """The residual 3 Newton iterations reach for the first step from rest at p_in = s p0 (the
+        state is reset afterwards)."""
+        self.p_in.assign(s * self.case.p0)
         border, self.fs_newton.border = self.fs_newton.border, None     # the plain Newton here
         try:
             self.fs_newton.probe(3)
-            floor = self.fs_newton.residual()
+            return self.fs_newton.residual()
         finally:
             self.fs_newton.border = border
             self.p_in.assign(0.0)                   # back to rest: no load, zero history
             self.levels.vp.vector().zero()
             self.levels.vp_old.vector().zero()
-        if not math.isfinite(floor) or floor > 1e-3 * self.r_scale:
-            # a floor near the load's own residual would make every step "converge" at once
+
+    def _roundoff_floor(self) -> float:
+        """Residual level Newton can reach on this problem (conditioning-limited round-off).
+
+        Measured: 3 Newton iterations for the first step from rest at p_in = p0, and at p_in = s p0
+        (s = PROBE_SMALL_LOAD, where the problem is linear and Newton reaches round-off at once),
+        the latter scaled by 1/s (round-off is proportional to the state's size).  The full-load
+        level is the floor when it is within 10x of the scaled small-load one (it reached round-off);
+        otherwise the jump from rest was too large for 3 iterations (large beta: the "floor" would
+        be an unconverged residual and every step would stop there) and the scaled small-load level
+        is the floor.  Tolerances below 10x the floor would stall (seen on stiff solids), so the
+        Newton/coupling absolute floors never go below it."""
+        s = PROBE_SMALL_LOAD
+        counted = self.fs_newton.factorizations
+        small = self._probe(s)             # first: the full-load probe's factors are the ones kept
+        self.fs_newton.factorizations = counted      # (and its count), as before this probe existed
+        full = self._probe(1.0)
+        if not (math.isfinite(small) and small <= 1e-6 * self.r_scale):
+            # not at round-off even where the problem is linear: the solver cannot handle this case
             raise NewtonError(f"round-off probe of the fluid-structure Newton solver diverged "
-                               f"(residual {floor:.3g} after 3 iterations, load {self.r_scale:.3g}; "
-                               f"beta = {self.case.beta:.3g} is beyond what the solver handles)")
-        return max(floor, 1e-300)
+                              f"(residual {small:.3g} after 3 iterations at {s:g} of the load "
+                              f"{self.r_scale:.3g}; {full:.3g} at the full load)")
+        self.probe_load = 1.0 if (math.isfinite(full) and full <= 10.0 * small / s) else s
+        return max(full if self.probe_load == 1.0 else small / s, 1e-300)
 
     # ------------------------------------------------------------------ Newton counters, kept factors
     @property
@@ -166,13 +184,21 @@ class FSISolver:
                 c.assign(v)
             self.fs_newton.invalidate()            # the Jacobian changed (a0 enters it)
 
+    def load_factor(self, t: float) -> float:
+        """The ramp r(t) of the inlet amplitude: (1 - cos(pi t/t_r))/2 for t < t_r = 2 pi x the ramp's
+        cycles (Numerics.ramp), 1 afterwards: a start from rest without a load jump, smooth in t."""
+        t_r = 2 * math.pi * self.ramp_cycles
+        return 1.0 if t >= t_r else 0.5 * (1.0 - math.cos(math.pi * t / t_r))
+
     def set_inlet(self, t: float) -> None:
-        """The inlet condition at time t: p_in = p0 cos t (pressure control), or the inflow target
-        q0 cos t with p_in the Newton's unknown, started from its last value (flow control)."""
+        """The inlet condition at time t: p_in = r(t) p0 cos t (pressure control), or the inflow
+        target r(t) q0 cos t with p_in the Newton's unknown, started from its last value (flow
+        control); r the ramp (load_factor)."""
+        r = self.load_factor(t)
         if self.border is None:
-            self.p_in.assign(self.case.p0 * math.cos(t))
+            self.p_in.assign(r * self.case.p0 * math.cos(t))
         else:
-            self.border.target = self.case.q0 * math.cos(t)
+            self.border.target = r * self.case.q0 * math.cos(t)
 
     def step(self, n: int, t: float) -> dict:
         """Advance from t - dt to t; returns iteration counts, the residual history and min det F."""
