@@ -30,6 +30,7 @@ def for_case(d: "Dimensionless", Z=None, nz=None, method: str = "exact", f1_mode
     """
     if quadrature not in QUADRATURES:
         raise ValueError(f"quadrature must be one of {QUADRATURES} (got {quadrature!r})")
+    d.require_theory()                  # nu = 0.5: not defined (theory.params.INCOMPRESSIBLE_NOTE)
     if nz is None:
         nz = PUBLISHED_NZ if quadrature == "published" else 201
     pr = primary(d.Wo, d.gamma, d.theta, d.vartheta, control=d.control, Z=Z, nz=nz,

@@ -7,11 +7,19 @@ Notation follows the paper (Table I and Sec. II):
     Wo = h0 sqrt(rho_f omega/mu_f),  gamma = C_W l^2 mu_f omega/h0^3,  beta = C_W p_c/h0,
     eps_f = h0/l, eps_s = b0/l, theta = eps_s^2 C_I/C_W, vartheta = eps_f eps_s C_H/C_W.
 Pressure control: p_c = p0.  Flow-rate control (Appendix B): p_c = mu_f q0/(eps_f h0^2).
+
+An incompressible layer (nu = 1/2) is a device, not a set of the paper's groups: C_W = 0 there, so
+gamma = beta = 0 and theta = eps_s^2 C_I/C_W is infinite (the foundation model's Winkler term, the
+one its scalings rest on, vanishes; its nu -> 1/2 limit is a rigid channel at leading order).  A
+PhysicalCase takes nu = 1/2 (the FEM's mixed solid needs only 1/K = 0); its `compliance_scale`
+there is the shear compliance b0/G (C_W = (1 - 2nu) b0/(2(1 - nu)G): the factor besides
+(1 - 2nu)), so gamma, beta and U = u/(beta h0) stay finite, on that scale; the theory's own groups
+(theta, vartheta, ...) are NaN and every theory entry point refuses them (INCOMPRESSIBLE_NOTE).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import InitVar, asdict, dataclass, field
 from typing import Optional
 
 import numpy as np
@@ -19,8 +27,15 @@ import numpy as np
 __all__ = [
     "compliances", "foundation_hats", "Dimensionless", "PhysicalCase", "paper_physical",
     "paper_length", "paper_eps", "check_positive", "check_poisson", "PAPER", "flux_uL_per_min_per_mm",
-    "UL_PER_MIN_PER_MM", "ParameterError",
+    "UL_PER_MIN_PER_MM", "ParameterError", "compliance_scale", "INCOMPRESSIBLE_NOTE", "NU_HALF",
 ]
+
+NU_HALF = 0.5
+INCOMPRESSIBLE_NOTE = ("the theory is not defined at nu = 0.5: the combined foundation model's "
+                       "Winkler compliance C_W = (1 - 2 nu)/(2 (1 - nu)) b0/G vanishes, so gamma = "
+                       "beta = 0 and theta = eps_s^2 C_I/C_W is infinite (its nu -> 1/2 limit is a "
+                       "rigid channel at leading order, while the layer's deflection comes from what "
+                       "the model drops); the FEM's mixed solid takes nu = 0.5 (docs/solid.md)")
 
 
 class ParameterError(ValueError):
@@ -35,10 +50,14 @@ def check_positive(name: str, value) -> None:
         raise ParameterError(f"{name} must be finite and > 0 (got {value!r})")
 
 
-def check_poisson(nu) -> None:
+def check_poisson(nu, incompressible: bool = False) -> None:
+    """nu in [0, 0.5), or [0, 0.5] with incompressible=True (a device: the FEM takes nu = 0.5, the
+    theory's groups do not, INCOMPRESSIBLE_NOTE)."""
     arr = np.asarray(nu, dtype=float)
-    if not np.all(np.isfinite(arr)) or np.any(arr < 0) or np.any(arr >= 0.5):
-        raise ParameterError(f"nu (Poisson ratio) must lie in [0, 0.5) (got {nu!r})")
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0) or np.any(arr > NU_HALF):
+        raise ParameterError(f"nu (Poisson ratio) must lie in [0, 0.5] (got {nu!r})")
+    if not incompressible and np.any(arr == NU_HALF):
+        raise ParameterError(f"nu = 0.5 is refused here: {INCOMPRESSIBLE_NOTE}")
 
 
 def check_aspect(name: str, value) -> None:
@@ -49,14 +68,18 @@ def check_aspect(name: str, value) -> None:
 
 def check_nonnegative(name: str, value) -> None:
     arr = np.asarray(value, dtype=float)
+    if name in ("theta", "vartheta") and np.any(np.isnan(arr)):
+        # the foundation coefficients of a device at nu = 0.5 (Dimensionless.incompressible)
+        raise ParameterError(f"{name} is NaN: {INCOMPRESSIBLE_NOTE}")
     if not np.all(np.isfinite(arr)) or np.any(arr < 0):
         raise ParameterError(f"{name} must be finite and >= 0 (got {value!r})")
 
 
 # --------------------------------------------------------------------------- material laws
 def compliances(nu: float, b0: float, G: float) -> tuple[float, float, float]:
-    """(C_W, C_I, C_H) of the combined foundation model [Chandler & Vella 2020; Table I caption]."""
-    check_poisson(nu)
+    """(C_W, C_I, C_H) of the combined foundation model [Chandler & Vella 2020; Table I caption]
+    (finite at nu = 0.5, where C_W = 0)."""
+    check_poisson(nu, incompressible=True)
     check_positive("b0", b0)
     check_positive("G", G)
     s = b0 / G
@@ -66,8 +89,18 @@ def compliances(nu: float, b0: float, G: float) -> tuple[float, float, float]:
     return C_W, C_I, C_H
 
 
+def compliance_scale(nu: float, b0: float, G: float) -> float:
+    """The compliance of the displacement scale u_c = C p_c: C_W (the paper's) for nu < 0.5, the
+    shear compliance b0/G at nu = 0.5, where C_W = 0 (module docstring)."""
+    if nu == NU_HALF:
+        check_positive("b0", b0)
+        check_positive("G", G)
+        return b0 / G
+    return compliances(nu, b0, G)[0]
+
+
 def foundation_hats(nu: float) -> tuple[float, float]:
-    """(theta_hat, vartheta_hat) = (C_I/C_W, C_H/C_W): functions of nu only."""
+    """(theta_hat, vartheta_hat) = (C_I/C_W, C_H/C_W): functions of nu only (singular at 0.5)."""
     check_poisson(nu)
     theta_hat = 4 * nu * (nu - 0.25) / (3 * (1 - nu) * (1 - 2 * nu))
     vartheta_hat = 2 * (nu - 0.25) / (1 - 2 * nu)
@@ -84,6 +117,9 @@ class Dimensionless:
     """The dimensionless groups of one case (Table I), plus the foundation coefficients.
 
     `h0_over_CWG` = h0/(C_W G) multiplies eps_s f1 in U_Z (eq:UZa0_soln).
+    nu = 0.5 only for a device (PhysicalCase.dimensionless, incompressible_device=True): gamma and
+    beta on the compliance scale b0/G (compliance_scale), the foundation coefficients NaN: the
+    theory is not defined there (`incompressible`, INCOMPRESSIBLE_NOTE).
     """
     Wo: float
     gamma: float
@@ -97,16 +133,21 @@ class Dimensionless:
     theta: float = field(init=False)
     vartheta: float = field(init=False)
     h0_over_CWG: float = field(init=False)
+    incompressible_device: InitVar[bool] = False
 
-    def __post_init__(self):
+    def __post_init__(self, incompressible_device):
         check_positive("Wo", self.Wo)
         check_positive("gamma", self.gamma)
         check_positive("beta", self.beta)
-        check_poisson(self.nu)
+        check_poisson(self.nu, incompressible=incompressible_device)
         check_aspect("eps_f", self.eps_f)
         check_aspect("eps_s", self.eps_s)
         if self.control not in ("pressure", "flow"):
             raise ParameterError(f"control must be 'pressure' or 'flow' (got {self.control!r})")
+        if self.incompressible:                  # no foundation model (INCOMPRESSIBLE_NOTE)
+            for name in ("theta_hat", "vartheta_hat", "theta", "vartheta", "h0_over_CWG"):
+                object.__setattr__(self, name, math.nan)
+            return
         th, vth = foundation_hats(self.nu)
         # C_W G / b0 = (1-2nu)/(2(1-nu))  =>  h0/(C_W G) = (h0/b0) 2(1-nu)/(1-2nu)
         h0_b0 = self.eps_f / self.eps_s
@@ -115,6 +156,16 @@ class Dimensionless:
         object.__setattr__(self, "theta", self.eps_s ** 2 * th)
         object.__setattr__(self, "vartheta", self.eps_f * self.eps_s * vth)
         object.__setattr__(self, "h0_over_CWG", h0_b0 * 2 * (1 - self.nu) / (1 - 2 * self.nu))
+
+    @property
+    def incompressible(self) -> bool:
+        """nu = 0.5: the groups of a device on the compliance scale b0/G, no theory."""
+        return self.nu == NU_HALF
+
+    def require_theory(self) -> None:
+        """ParameterError (INCOMPRESSIBLE_NOTE) when the theory is not defined for these groups."""
+        if self.incompressible:
+            raise ParameterError(INCOMPRESSIBLE_NOTE)
 
     @property
     def uz_shear(self) -> float:
@@ -133,7 +184,8 @@ class Dimensionless:
 # --------------------------------------------------------------------------- physical set
 @dataclass(frozen=True)
 class PhysicalCase:
-    """Dimensional inputs (SI). Give exactly one of E, G and exactly one of p0, q0."""
+    """Dimensional inputs (SI). Give exactly one of E, G and exactly one of p0, q0.  nu = 0.5 (an
+    incompressible layer) is a device the FEM can take (module docstring)."""
     h0: float
     b0: float
     l: float
@@ -150,7 +202,7 @@ class PhysicalCase:
     def __post_init__(self):
         for name in ("h0", "b0", "l", "rho_f", "mu_f", "omega", "rho_s"):
             check_positive(name, getattr(self, name))
-        check_poisson(self.nu)
+        check_poisson(self.nu, incompressible=True)
         if (self.E is None) == (self.G is None):
             raise ParameterError("give exactly one of E (Young's modulus) and G (shear modulus)")
         if (self.p0 is None) == (self.q0 is None):
@@ -172,13 +224,25 @@ class PhysicalCase:
 
     @property
     def lame_lambda(self) -> float:
-        """lambda_s = 2 G nu/(1-2nu)."""
+        """lambda_s = 2 G nu/(1-2nu) (inf at nu = 0.5)."""
+        if self.nu == NU_HALF:
+            return math.inf
         return 2 * self.shear_modulus * self.nu / (1 - 2 * self.nu)
 
     @property
     def bulk_modulus(self) -> float:
-        """K = lambda_s + 2 mu_s/3 (plane-strain neo-Hookean of eq:2nd piola stress)."""
+        """K = lambda_s + 2 mu_s/3 (plane-strain neo-Hookean of eq:2nd piola stress; inf at 0.5)."""
         return self.lame_lambda + 2 * self.shear_modulus / 3
+
+    @property
+    def inverse_lame_lambda(self) -> float:
+        """1/lambda_s = (1-2nu)/(2 G nu): 0 at nu = 0.5, inf at nu = 0 (the mixed SVK's constraint)."""
+        return math.inf if self.nu == 0 else (1 - 2 * self.nu) / (2 * self.shear_modulus * self.nu)
+
+    @property
+    def inverse_bulk_modulus(self) -> float:
+        """1/K = 3(1-2nu)/(2 G (1+nu)): 0 at nu = 0.5 (the mixed neo-Hookean's constraint)."""
+        return 3 * (1 - 2 * self.nu) / (2 * self.shear_modulus * (1 + self.nu))
 
     @property
     def control(self) -> str:
@@ -189,6 +253,11 @@ class PhysicalCase:
         return compliances(self.nu, self.b0, self.shear_modulus)[0]
 
     @property
+    def compliance(self) -> float:
+        """The compliance of the displacement scale: C_W, or b0/G at nu = 0.5 (compliance_scale)."""
+        return compliance_scale(self.nu, self.b0, self.shear_modulus)
+
+    @property
     def pressure_scale(self) -> float:
         """p_c: p0 under pressure control, mu_f q0/(eps_f h0^2) under flow control."""
         if self.p0 is not None:
@@ -197,8 +266,8 @@ class PhysicalCase:
 
     @property
     def displacement_scale(self) -> float:
-        """u_c = beta h0 = C_W p_c [m]: U = u/u_c (Table I)."""
-        return self.C_W * self.pressure_scale
+        """u_c = beta h0 = C_W p_c [m]: U = u/u_c (Table I); b0 p_c/G at nu = 0.5."""
+        return self.compliance * self.pressure_scale
 
     @property
     def velocity_scale(self) -> float:
@@ -211,15 +280,17 @@ class PhysicalCase:
         return self.velocity_scale * self.h0
 
     def dimensionless(self) -> Dimensionless:
-        C_W = self.C_W
+        """The groups (Table I); at nu = 0.5 on the compliance scale b0/G, without the theory's."""
+        C = self.compliance
         return Dimensionless(
             Wo=self.h0 * math.sqrt(self.rho_f * self.omega / self.mu_f),
-            gamma=C_W * self.l ** 2 * self.mu_f * self.omega / self.h0 ** 3,
-            beta=C_W * self.pressure_scale / self.h0,
+            gamma=C * self.l ** 2 * self.mu_f * self.omega / self.h0 ** 3,
+            beta=C * self.pressure_scale / self.h0,
             nu=self.nu,
             eps_f=self.h0 / self.l,
             eps_s=self.b0 / self.l,
             control=self.control,
+            incompressible_device=self.nu == NU_HALF,
         )
 
     def as_dict(self) -> dict:

@@ -77,7 +77,7 @@ def physical_case(args, *, flow: bool = False):
     for flag, v in val.items():
         if v is not None and flag != "nu":
             finite_positive("--" + flag, v)
-    poisson("--nu", val["nu"])
+    poisson("--nu", val["nu"], device=True)      # an incompressible layer is a device (nu = 0.5)
     for a in ("h0", "b0"):
         if not val[a] < val["l"]:
             raise CLIError(f"--{a} {fmt(val[a])} must be smaller than --l {fmt(val['l'])} (a slender "

@@ -144,10 +144,16 @@ def jobs_count(jobs: int, flag: str = "--jobs") -> None:
               file=sys.stderr)
 
 
-def poisson(flag: str, value) -> None:
+def poisson(flag: str, value, device: bool = False) -> None:
+    """nu in [0, 0.5); device=True (a device in physical units) also takes an incompressible layer,
+    nu = 0.5 (the FEM's mixed solid; the paper's groups are not defined there: theory.params)."""
     v = float(value)
-    if not (math.isfinite(v) and 0.0 <= v < 0.5):
-        raise CLIError(f"{flag} (Poisson ratio) must lie in [0, 0.5) (got {fmt(v)})")
+    if not (math.isfinite(v) and 0.0 <= v <= 0.5):
+        raise CLIError(f"{flag} (Poisson ratio) must lie in [0, 0.5] (got {fmt(v)})")
+    if v == 0.5 and not device:
+        raise CLIError(f"{flag} 0.5 needs a device in physical units (--h0 --b0 --l --E ... --nu "
+                       f"0.5): the paper's groups degenerate at nu = 0.5 (C_W = 0, so gamma = "
+                       f"beta = 0 and theta is infinite); {flag} must lie in [0, 0.5) here")
 
 
 # --------------------------------------------------------------------------- ignored flags

@@ -5,6 +5,10 @@ pressures are in units of mu_f omega).  All conversions between physical quantit
 dimensionless groups (C_W, theta, vartheta, ...) live in `theory.params`; this module only builds a
 scaled `PhysicalCase` and checks that it reproduces the requested groups.
 
+An incompressible layer (nu = 0.5) is a case only as a device (Case.from_physical): the paper's
+groups degenerate there (theory.params.INCOMPRESSIBLE_NOTE); its displacement scale is b0 p_c/G
+(theory.params.compliance_scale), the FEM needs only 1/K = 1/lambda = 0 (docs/solid.md).
+
 No dolfin import here.
 """
 from __future__ import annotations
@@ -15,6 +19,8 @@ from typing import Optional
 
 from alefsi.errors import InputError
 from theory.params import (
+    INCOMPRESSIBLE_NOTE,
+    NU_HALF,
     PAPER,
     Dimensionless,
     PhysicalCase,
@@ -88,6 +94,11 @@ class Case:
             raise InputError(f"control must be 'pressure' or 'flow' (got {control!r})")
         for name, v in (("Wo", Wo), ("gamma", gamma), ("beta", beta), ("rho_s", rho_s)):
             check_positive(name, v)
+        if nu == NU_HALF:
+            raise InputError(f"nu = 0.5 cannot be given with the groups (Wo, gamma, beta): "
+                             f"{INCOMPRESSIBLE_NOTE}; give the device in physical units "
+                             f"(Case.from_physical; simulate --h0 --b0 --l --E --nu 0.5 --rho-f "
+                             f"--mu-f --omega --p0)")
         check_poisson(nu)
         if eps_f is None:
             eps_f = float(paper_eps(gamma))
@@ -171,6 +182,25 @@ class Case:
         return self.scaled.bulk_modulus
 
     @property
+    def inv_lambda_s(self) -> float:
+        """1/lambda_s (0 at nu = 0.5): the mixed SVK solid's constraint."""
+        return self.scaled.inverse_lame_lambda
+
+    @property
+    def inv_K_s(self) -> float:
+        """1/K_s (0 at nu = 0.5): the mixed neo-Hookean solid's constraint."""
+        return self.scaled.inverse_bulk_modulus
+
+    @property
+    def nu(self) -> float:
+        return self.scaled.nu
+
+    @property
+    def incompressible(self) -> bool:
+        """nu = 0.5: a device without the theory's groups (module docstring)."""
+        return self.scaled.nu == NU_HALF
+
+    @property
     def beta(self) -> float:
         return self.groups.beta
 
@@ -205,6 +235,12 @@ class Case:
                "density_ratio_rho_s_over_rho_f": self.rho_s / self.rho_f}
         if self.physical is not None:
             out["physical"] = self.physical.as_dict()
+        if self.incompressible:          # JSON without Infinity/NaN; the scale the outputs use
+            out["lambda_s"] = out["K_s"] = out["uz_shear"] = out["uz_grad"] = None
+            out["dimensionless"] = {k: (None if isinstance(v, float) and math.isnan(v) else v)
+                                    for k, v in out["dimensionless"].items()}
+            out["compliance_scale"] = "b0/G (nu = 0.5: C_W = 0)"
+            out["theory"] = INCOMPRESSIBLE_NOTE
         return out
 
 

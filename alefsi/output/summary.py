@@ -9,6 +9,8 @@ alefsi.output.validity; its messages are the warnings).  No dolfin import.
 """
 from __future__ import annotations
 
+from theory.params import ParameterError
+
 from .provenance import provenance
 from .results import reduced_arrays
 from .rmse import compare_with_theory
@@ -55,7 +57,7 @@ def build_summary(result, *, method: str, case, numerics, key: str, mesh: dict, 
     if compare:
         try:
             out["rmse"] = compare_with_theory(case, result, theory)
-        except ImportError as exc:        # theory not available: say so in the summary
+        except (ImportError, ParameterError) as exc:   # no theory here (e.g. nu = 0.5): say so
             if log is not None:
                 log(f"  warning: no theory comparison ({exc})")
             out["rmse"] = {"error": f"theory unavailable: {exc}"}
