@@ -42,7 +42,7 @@ CASES = {
 }
 SWEEP = ["sweep", "--Wo", "1,2", "--gamma", "0.5,1", "--preset", "tiny", "--quiet"]
 SKIP = {"wall_time_s", "setup_time_s", "loop_time_s", "wall_per_step_s", "timings", "provenance",
-        "run_dir", "wall_s"}
+        "run_dir", "wall_s", "reduce_time_s", "factor_times_s", "solve_s"}   # (timings too)
 
 
 def _flatten(prefix: str, obj, out: dict) -> None:

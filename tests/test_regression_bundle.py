@@ -28,10 +28,12 @@ TOL = 1e-4
 # predictor, fixed mesh conditions, interior coupling norm, relative Newton tolerances, dof-wise
 # solid target, no published layout; mshr_units only acts on mshr meshes); end_bc "traction" is the
 # outlet condition the bundle was made with; stab_steps_per_cycle None is tau_M with the step's own
-# dt (as then); harmonics acts on harmonic balance only.
+# dt (as then); harmonics acts on harmonic balance only; solid_form "auto" is the displacement
+# solid at the paper's nu = 0.45 (the mixed one only above 0.47).
 ADDED_LATER = {"checkpoint_every", "max_retries", "grade_z", "grade_y", "mshr_units", "mesh_bc",
                "mesh_predictor", "coupling_test", "newton_atol_si", "solid_target",
-               "write_published_layout", "backflow", "end_bc", "stab_steps_per_cycle", "harmonics"}
+               "write_published_layout", "backflow", "end_bc", "stab_steps_per_cycle", "harmonics",
+               "solid_form"}
 
 
 def test_tiny_run_matches_archived_bundle(tmp_path):

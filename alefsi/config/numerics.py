@@ -15,7 +15,7 @@ from typing import Callable, Optional, Tuple
 
 from alefsi.errors import InputError
 
-__all__ = ["Numerics", "Opt", "METHODS", "options", "choices"]
+__all__ = ["Numerics", "Opt", "METHODS", "options", "choices", "NU_MIXED"]
 
 METHODS = ("time", "perturbation", "harmonic-balance")
 TIME = ("time",)
@@ -67,6 +67,10 @@ def _phases(text: str) -> tuple:
 def _f(default, kind: str, help: str = "", **kw):
     return field(default=default, metadata={"opt": Opt(kind=kind, help=help, **kw)})
 
+
+# solid_form="auto": the mixed (u, p_s) solid above this Poisson ratio, the displacement solid at or
+# below it (the paper's nu = 0.45 keeps the paper's solid; the locking study, docs/solid.md)
+NU_MIXED = 0.47
 
 _STRUCTURED = ("mesh", ("structured",), "the mshr mesh is set by --resolution")
 _MSHR = ("mesh", ("mshr",), "the structured mesh is set by --nz, --ny-fluid, --ny-solid")
@@ -120,6 +124,10 @@ class Numerics:
                     "addition, Dirichlet p = p_in (the published scripts')",
                     choices=("neumann", "dirichlet-p"))
     solid: str = _f("neohookean", "choice", "solid law", choices=("neohookean", "svk"))
+    solid_form: str = _f("auto", "choice", "the solid's unknowns: displacement (the paper's), mixed "
+                         "(displacement and solid pressure, for a nearly incompressible or "
+                         "incompressible layer) or auto (mixed for nu > 0.47; docs/solid.md)",
+                         choices=("auto", "displacement", "mixed"))
     coupling_rtol: float = _f(1e-6, "positive", methods=TIME)
     coupling_atol: float = _f(1e-10, "positive", methods=TIME)
     coupling_max_iter: int = _f(30, "int", lo=1, methods=TIME)
@@ -204,6 +212,23 @@ class Numerics:
     def __post_init__(self):
         for f in fields(self):
             _check(f.name, getattr(self, f.name), f.metadata["opt"])
+
+    def solid_form_for(self, nu: float) -> str:
+        """The solid's form at Poisson ratio nu: "displacement" or "mixed" (solid_form "auto": mixed
+        for nu > NU_MIXED).  InputError for a pair the form cannot take: the displacement solid at
+        nu = 0.5 (lambda = K = inf), the mixed SVK solid at nu = 0 (lambda = 0: its constraint
+        tr E + p_s/lambda = 0 holds p_s = 0)."""
+        form = self.solid_form
+        if form == "auto":
+            form = "mixed" if nu > NU_MIXED else "displacement"
+        if form == "displacement" and nu >= 0.5:
+            raise InputError(f"solid_form displacement cannot take nu = {nu:g} (lambda and K are "
+                             f"infinite): use solid_form mixed or auto (--solid-form)")
+        if form == "mixed" and self.solid == "svk" and nu <= 0.0:
+            raise InputError("solid_form mixed with solid svk needs nu > 0 (its constraint "
+                             "tr E + p_s/lambda = 0 has lambda = 0 at nu = 0): use solid_form "
+                             "displacement or solid neohookean")
+        return form
 
     @property
     def dt(self) -> float:

@@ -25,8 +25,10 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 import theory
+from alefsi.config.numerics import NU_MIXED
+from theory.params import INCOMPRESSIBLE_NOTE
 
-__all__ = ["Check", "verdict", "model_checks", "theory_P1_max", "dynamic_pressure_numbers", "resolution_checks", "pre_run_checks",
+__all__ = ["Check", "verdict", "model_checks", "locking_checks", "theory_P1_max", "dynamic_pressure_numbers", "resolution_checks", "pre_run_checks",
            "resolution_warnings", "theory_range_warnings", "SEVERITIES",
            "BETA_MAX_THEORY", "MIN_CELLS_STOKES", "MIN_CELLS_WAVE", "MIN_STEPS_PER_CYCLE",
            "EPS_WO2_MAX", "MIN_STATIONS_WAVE"]
@@ -49,6 +51,11 @@ SUPG_K = 0.8 / 144           # P1 SUPG without its viscous residual: -K (Wo^2/ga
 TERM_CAUTION, TERM_OUTSIDE = 0.1, 0.5                # |estimate| / max|<P1>|
 SLENDER_CAUTION, SLENDER_OUTSIDE = 0.05, 0.1       # eps_f = h0/l, eps_s = b0/l
 NU_CAUTION, NU_OUTSIDE = 0.47, 0.49                # the foundation model's U_Z ~ 1/(1 - 2 nu)
+# rmse(<P>/beta) in % of the theory's max|<P1>| at nu = 0.48, 0.49 (Wo = gamma = 1, no backflow term;
+# the same with either solid: bench/results/locking.md)
+POISSON_RMSE = (20, 51)
+# at nu = 0.499, (gamma, Wo) = (1, 2): max|U_Y(T=0)| change from 8 to 16 solid rows (locking.md)
+LOCKING_0499_PERCENT, MIXED_0499_PERCENT = 4.5, 0.2
 
 
 @dataclass(frozen=True)
@@ -96,11 +103,57 @@ def _term_check(code, estimate, P1_max, text, fix) -> list:
                              f"{'meaningless' if sev == 'outside' else 'affected'}; {fix}")]
 
 
-def model_checks(d, backflow: bool = True, P1_max: float = None, end_bc: str = "traction") -> list:
+def _incompressible_checks(d) -> list:
+    """nu = 0.5 (a device; the groups on the compliance scale b0/G, theory.params): no theory to
+    compare with, so none of the theory's estimates; the strain scale and the slenderness."""
+    out = []
+    if d.beta >= BETA_CLOSED:
+        out.append(Check("beta", "failed", f"beta = b0 p0/(G h0) = {d.beta:.3g} >= 1 (nu = 0.5: the "
+                         f"shear compliance b0/G as the scale): strains of order one, beyond the "
+                         f"model (check the units of E or G and p0: E in Pa, p0 in Pa)"))
+    out.append(Check("poisson", "outside", f"nu = 0.5: {INCOMPRESSIBLE_NOTE}; no comparison with "
+                     f"the theory (the scaled outputs use b0 p0/G as the displacement scale)"))
+    return out
+
+
+def _poisson_check(d, solid_form) -> list:
+    """The theory's foundation model degrades as 1/(1 - 2 nu) (docs/validity.md); which solid the FEM
+    uses decides the rest of the message (None: the theory alone)."""
+    if d.nu <= NU_CAUTION:
+        return []
+    sev = "outside" if d.nu > NU_OUTSIDE else "caution"
+    msg = (f"nu = {d.nu:.4g} > {NU_CAUTION:g}: the theory's combined foundation model degrades as "
+           f"1/(1 - 2 nu) (its U_Z grows so), so the FEM departs from it (at Wo = gamma = 1, "
+           f"rmse(<P>/beta) {POISSON_RMSE[0]} % of the theory's max|<P1>| at 0.48, "
+           f"{POISSON_RMSE[1]} % at 0.49, with either solid)")
+    if solid_form == "mixed":
+        msg += "; the FEM's mixed solid does not lock there: the difference is the theory's"
+    elif solid_form == "displacement":
+        msg += ("; and the FEM's displacement-only solid locks there (the `locking` check; "
+                "--solid-form mixed)")
+    return [Check("poisson", sev, msg)]
+
+
+def locking_checks(nu: float, solid_form: str) -> list:
+    """The displacement-only solid above NU_MIXED (solid_form given as "displacement"): volumetric
+    locking of the P1 solid, measured by the locking study (docs/solid.md)."""
+    if solid_form != "displacement" or nu <= NU_MIXED:
+        return []
+    return [Check("locking", "caution", f"nu = {nu:.4g} > {NU_MIXED:g} with the displacement-only "
+                  f"solid: its P1 elements lock (at nu = 0.499 doubling the solid's rows moves "
+                  f"max|U_Y(T=0)| by {LOCKING_0499_PERCENT} % on the fast mesh, the mixed solid's by "
+                  f"{MIXED_0499_PERCENT} %): --solid-form mixed or auto (docs/solid.md)")]
+
+
+def model_checks(d, backflow: bool = True, P1_max: float = None, end_bc: str = "traction",
+                 solid_form: str = None) -> list:
     """Where the model (the FEM and the lubrication theory it is compared with) leaves the range in
     which the theory describes it, for the Dimensionless groups d (docs/validity.md).  backflow,
-    end_bc: the FEM's outlet backflow term and end condition (None for the theory alone);
-    P1_max: max|<P1>| of the theory (computed when None).  [Check], empty inside the range."""
+    end_bc, solid_form: the FEM's outlet backflow term, end condition and solid form (None for the
+    theory alone); P1_max: max|<P1>| of the theory (computed when None).  [Check], empty inside the
+    range.  nu = 0.5: no theory (_incompressible_checks)."""
+    if d.incompressible:
+        return _incompressible_checks(d)
     out = []
     if d.beta >= BETA_CLOSED:
         out.append(Check("beta", "failed", f"beta = C_W p0/h0 = {d.beta:.3g} >= 1: the wall would "
@@ -138,12 +191,7 @@ def model_checks(d, backflow: bool = True, P1_max: float = None, end_bc: str = "
                              f"lubrication theory and the foundation model drop O({name}^2) terms (at "
                              f"Wo = gamma = 1 the FEM's <P>/beta departs from the theory by 11 % of "
                              f"its size at 0.05, 57 % at 0.1)"))
-    if d.nu > NU_CAUTION:
-        sev = "outside" if d.nu > NU_OUTSIDE else "caution"
-        out.append(Check("poisson", sev, f"nu = {d.nu:.4g} > {NU_CAUTION:g}: the combined "
-                         f"foundation model's U_Z grows as 1/(1 - 2 nu) and departs from the FEM (at "
-                         f"Wo = gamma = 1, rmse(<P>/beta) 18 % of its size at 0.48, 41 % at 0.49)"))
-    return out
+    return out + _poisson_check(d, solid_form)
 
 
 def _cell_sizes(case, numerics):
@@ -203,12 +251,20 @@ def resolution_checks(case, numerics) -> list:
         out.append(Check("resolution", "caution", f"Stokes layer sqrt(2) h0/Wo = {stokes:.3g} h0 is "
                          f"resolved by {stokes / dy:.2g} fluid cells (dy = {dy:.3g} h0; want >= "
                          f"{MIN_CELLS_STOKES:g}): increase --ny-fluid (mshr: --resolution)"))
-    k = abs(complex(theory.kappa(g.Wo, g.gamma, g.theta, g.vartheta)))
+    # nu = 0.5: the theory's limit is the rigid channel (kappa -> 0), its estimates below are not made
+    k = 0.0 if g.incompressible else abs(complex(theory.kappa(g.Wo, g.gamma, g.theta, g.vartheta)))
     wave = case.length / max(k, 1.0)                # decay/oscillation length of P0a along z
     if wave / dz < MIN_CELLS_WAVE:
         out.append(Check("resolution", "caution", f"axial pressure length l/|kappa| = {wave:.3g} h0 "
                          f"(|kappa| = {k:.3g}) is resolved by {wave / dz:.2g} cells (dz = {dz:.3g} h0; "
                          f"want >= {MIN_CELLS_WAVE:g}): increase --nz (mshr: --resolution)"))
+    if numerics.steps_per_cycle < MIN_STEPS_PER_CYCLE:
+        steps = [Check("resolution", "caution", f"--steps-per-cycle {numerics.steps_per_cycle} < "
+                       f"{MIN_STEPS_PER_CYCLE}: the cycle is under-resolved in time")]
+    else:
+        steps = []
+    if g.incompressible:
+        return out + steps
     pr = theory.primary_profile(g.Wo, g.gamma, g.theta, g.vartheta, g.control)
     dP2 = float(np.max(np.abs(np.asarray(pr.dP(np.array([0.0, 1.0])))))) ** 2
     est = -SUPG_K * g.Wo ** 2 / g.gamma * (dy / case.h0) ** 2 * dP2
@@ -216,16 +272,16 @@ def resolution_checks(case, numerics) -> list:
                        f"term shifts <P>/beta by ~{est:+.3g} (dy = {dy:.3g} h0, Wo^2/gamma = "
                        f"{g.Wo ** 2 / g.gamma:.3g}; a bound: measured 29-43 % of it)",
                        "a finer --ny-fluid reduces it (it falls as dy^2)")
-    if numerics.steps_per_cycle < MIN_STEPS_PER_CYCLE:
-        out.append(Check("resolution", "caution", f"--steps-per-cycle {numerics.steps_per_cycle} < "
-                         f"{MIN_STEPS_PER_CYCLE}: the cycle is under-resolved in time"))
-    return out
+    return out + steps
 
 
 def pre_run_checks(case, numerics) -> list:
-    """Every check a run can make before its mesh is built: the model's range and the resolution."""
-    return (model_checks(case.groups, backflow=numerics.backflow, end_bc=numerics.end_bc)
-            + resolution_checks(case, numerics))
+    """Every check a run can make before its mesh is built: the model's range, the solid's form
+    (InputError for a pair it cannot take: Numerics.solid_form_for) and the resolution."""
+    form = numerics.solid_form_for(case.nu)
+    locking = locking_checks(case.nu, form) if numerics.solid_form == "displacement" else []
+    return (model_checks(case.groups, backflow=numerics.backflow, end_bc=numerics.end_bc,
+                         solid_form=form) + locking + resolution_checks(case, numerics))
 
 
 def resolution_warnings(case, numerics) -> list:

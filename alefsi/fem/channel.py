@@ -8,9 +8,16 @@ Space layouts (`Layout` names the sub-spaces of v, p and uhat in them):
                   and mesh-motion blocks, solved in turn;
     monolithic    (v, p, uhat) in M = P1^2 x P1 x P1^2: the frequency-domain methods (perturbation,
                   harmonic balance: one such space per phase).
+The mixed solid (Numerics.solid_form, alefsi.fem.forms.solid_residual) adds its pressure p_s, a P1
+scalar, as the LAST sub-space of either layout: (v, p, p_s) in W = P1^2 x P1 x P1, (v, p, uhat, p_s)
+in M (the sub-spaces of v, p, uhat keep their numbers); `Layout.p_s` is None for the displacement
+solid.
 Boundary conditions (paper Sec. "Computational model"; alefsi.fem.mesh.Ids for the boundaries):
     walls          v = 0 on the rigid bottom and the clamped solid sides and top
     pressure_pin   p = 0 at solid vertices off the interface (the pressure has no equation there)
+    solid_pressure_pin
+                   p_s = 0 at fluid vertices off the interface (mixed solid only: p_s has no
+                   equation there); p_s on the interface and in the solid is free
     inlet_pressure p = p_in on the inlet (inlet="dirichlet-p", the published scripts'), else None
     mesh_fixed     uhat = 0 on the bottom, inlet and outlet (mesh_bc="fixed"), or only the normal
                    component (mesh_bc="slip", the published scripts': the mesh slides along them)
@@ -37,13 +44,15 @@ __all__ = ["ChannelProblem", "Layout", "BoundaryConditions"]
 @dataclass(frozen=True)
 class Layout:
     """Where v, p and uhat live: the sub-spaces, and the spaces whose local dof vectors the sampling
-    operators act on (vp_space for v and p, u_space for uhat)."""
+    operators act on (vp_space for v and p, u_space for uhat); p_s: the mixed solid's pressure
+    (in vp_space's space, the last sub-space), None for the displacement solid."""
     name: str
     v: object
     p: object
     uhat: object
     vp_space: object
     u_space: object
+    p_s: object = None
 
 
 @dataclass
@@ -55,12 +64,19 @@ class BoundaryConditions:
     mesh_fixed: list
     mesh_solid: Optional[object] = None
     mesh_clamped: tuple = ()
+    solid_pressure_pin: Optional[object] = None
+
+    @property
+    def pins(self) -> list:
+        """The pressure pins: p, and p_s of the mixed solid."""
+        pin_s = self.solid_pressure_pin
+        return [self.pressure_pin] + ([pin_s] if pin_s is not None else [])
 
     @property
     def fs(self) -> list:
         """The fluid-structure block's conditions (quasi-direct)."""
         inlet = [self.inlet_pressure] if self.inlet_pressure is not None else []
-        return [*self.walls, self.pressure_pin, *inlet]
+        return [*self.walls, *self.pins, *inlet]
 
     @property
     def mesh(self) -> list:
@@ -69,14 +85,14 @@ class BoundaryConditions:
 
     def homogeneous(self) -> list:
         """Every condition of value zero (monolithic: the rows set to the identity)."""
-        return [*self.walls, self.pressure_pin, *self.mesh_clamped, *self.mesh_fixed]
+        return [*self.walls, *self.pins, *self.mesh_clamped, *self.mesh_fixed]
 
     def fs_weights(self, units) -> list:
         """(bc, weight) of the published scripts' SI norm, relative to the momentum rows (N/m):
         pressure rows in Pa (weight 1/h0[m]), velocity rows in m/s (weight 1/mu_f[Pa s])."""
         inlet = [self.inlet_pressure] if self.inlet_pressure is not None else []
         w_v, w_p = units.velocity / units.residual, units.stress / units.residual
-        return [(bc, w_v) for bc in self.walls] + [(bc, w_p) for bc in (self.pressure_pin, *inlet)]
+        return [(bc, w_v) for bc in self.walls] + [(bc, w_p) for bc in (*self.pins, *inlet)]
 
 
 class ChannelProblem:
@@ -88,6 +104,7 @@ class ChannelProblem:
         self.cm = build_mesh(case, numerics, comm) if cm is None else cm
         self.par = Par(self.cm.mesh.mpi_comm())
         self.tol = 1e-8 * (case.h0 + case.b0)       # vertex tolerance of the sub-domains
+        self.solid_form = numerics.solid_form_for(case.nu)   # "displacement" | "mixed"
 
     # ------------------------------------------------------------------ spaces
     def _elements(self):
@@ -95,20 +112,36 @@ class ChannelProblem:
         cell = self.cm.mesh.ufl_cell()
         return dolfin.VectorElement("CG", cell, 1), dolfin.FiniteElement("CG", cell, 1)
 
+    @property
+    def mixed_solid(self) -> bool:
+        return self.solid_form == "mixed"
+
     def quasi_direct(self):
-        """(W, Vm, Layout): (v, p) in W, uhat in Vm."""
+        """(W, Vm, Layout): (v, p) in W (mixed solid: (v, p, p_s)), uhat in Vm."""
         import dolfin
         V_el, Q_el = self._elements()
-        W = dolfin.FunctionSpace(self.cm.mesh, dolfin.MixedElement([V_el, Q_el]))
+        W = dolfin.FunctionSpace(self.cm.mesh, dolfin.MixedElement(
+            [V_el, Q_el, Q_el] if self.mixed_solid else [V_el, Q_el]))
         Vm = dolfin.VectorFunctionSpace(self.cm.mesh, "CG", 1)
-        return W, Vm, Layout("quasi-direct", v=W.sub(0), p=W.sub(1), uhat=Vm, vp_space=W, u_space=Vm)
+        return W, Vm, Layout("quasi-direct", v=W.sub(0), p=W.sub(1), uhat=Vm, vp_space=W, u_space=Vm,
+                             p_s=W.sub(2) if self.mixed_solid else None)
 
     def monolithic(self):
-        """(M, Layout): (v, p, uhat) in one mixed space M."""
+        """(M, Layout): (v, p, uhat) in one mixed space M (mixed solid: (v, p, uhat, p_s))."""
         import dolfin
         V_el, Q_el = self._elements()
-        M = dolfin.FunctionSpace(self.cm.mesh, dolfin.MixedElement([V_el, Q_el, V_el]))
-        return M, Layout("monolithic", v=M.sub(0), p=M.sub(1), uhat=M.sub(2), vp_space=M, u_space=M)
+        M = dolfin.FunctionSpace(self.cm.mesh, dolfin.MixedElement(
+            [V_el, Q_el, V_el, Q_el] if self.mixed_solid else [V_el, Q_el, V_el]))
+        return M, Layout("monolithic", v=M.sub(0), p=M.sub(1), uhat=M.sub(2), vp_space=M, u_space=M,
+                         p_s=M.sub(3) if self.mixed_solid else None)
+
+    @staticmethod
+    def fields(function, layout: Layout) -> dict:
+        """Deep copies of the sub-functions of a state of `layout`'s mixed space, by name (v, p and,
+        monolithic, uhat; p_s for the mixed solid)."""
+        names = ["v", "p"] + (["uhat"] if layout.name == "monolithic" else [])
+        names += ["p_s"] if layout.p_s is not None else []
+        return dict(zip(names, function.split(deepcopy=True)))
 
     # ------------------------------------------------------------------ sub-domains
     def solid_interior(self):
@@ -116,6 +149,12 @@ class ChannelProblem:
         import dolfin
         return dolfin.CompiledSubDomain("x[1] > h0 + tol", h0=self.case.h0, tol=self.tol,
                                         mpi_comm=self.cm.mesh.mpi_comm())   # its JIT is collective
+
+    def fluid_interior(self):
+        """Fluid vertices off the interface (y < h0)."""
+        import dolfin
+        return dolfin.CompiledSubDomain("x[1] < h0 - tol", h0=self.case.h0, tol=self.tol,
+                                        mpi_comm=self.cm.mesh.mpi_comm())
 
     def solid_closure(self):
         """Solid vertices, interface included (y >= h0)."""
@@ -133,6 +172,8 @@ class ChannelProblem:
         walls = [dolfin.DirichletBC(layout.v, zero2, facets, i)
                  for i in (Ids.BOTTOM, Ids.SOLID_LEFT, Ids.SOLID_RIGHT, Ids.SOLID_TOP)]
         pin = dolfin.DirichletBC(layout.p, zero, self.solid_interior(), "pointwise")
+        pin_s = (dolfin.DirichletBC(layout.p_s, zero, self.fluid_interior(), "pointwise")
+                 if layout.p_s is not None else None)
         inlet = (dolfin.DirichletBC(layout.p, p_in, facets, Ids.INLET)
                  if num.inlet == "dirichlet-p" else None)
         U = layout.uhat
@@ -145,19 +186,22 @@ class ChannelProblem:
             return BoundaryConditions(walls=walls, pressure_pin=pin, inlet_pressure=inlet,
                                       mesh_fixed=fixed,
                                       mesh_solid=dolfin.DirichletBC(U, us_target, self.solid_closure(),
-                                                                    "pointwise"))
+                                                                    "pointwise"),
+                                      solid_pressure_pin=pin_s)
         clamped = tuple(dolfin.DirichletBC(U, zero2, facets, i)
                         for i in (Ids.SOLID_LEFT, Ids.SOLID_RIGHT, Ids.SOLID_TOP))
         return BoundaryConditions(walls=walls, pressure_pin=pin, inlet_pressure=inlet, mesh_fixed=fixed,
-                                  mesh_clamped=clamped)
+                                  mesh_clamped=clamped, solid_pressure_pin=pin_s)
 
     def check_conditions(self, bcs: BoundaryConditions) -> None:
         """The pointwise conditions found their vertices (collective)."""
         pinned = self.par.isum(len(bcs.pressure_pin.get_boundary_values()))
         solid = self.par.isum(len(bcs.mesh_solid.get_boundary_values())) if bcs.mesh_solid else 1
-        if pinned == 0 or solid == 0:
+        pinned_s = (self.par.isum(len(bcs.solid_pressure_pin.get_boundary_values()))
+                    if bcs.solid_pressure_pin is not None else 1)
+        if pinned == 0 or solid == 0 or pinned_s == 0:
             raise RuntimeError(f"boundary conditions found no dofs (pressure pin {pinned}, solid "
-                               f"mesh dofs {solid})")
+                               f"mesh dofs {solid}, solid pressure pin {pinned_s})")
 
     def kinematic_pairs(self, layout: Layout, dirichlet_rows) -> tuple:
         """(kin_u, kin_v): for every solid vertex (interface included) not held by a Dirichlet row,

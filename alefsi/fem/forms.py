@@ -11,6 +11,13 @@ not built here, so one set of forms serves every time scheme (alefsi.timedomain.
 them with the scheme's coefficients) and the frequency-domain methods (d/dt an argument: the
 perturbation solves, harmonic balance's spectral derivative).
 The time step enters only the stabilisation parameter tau_M (`dt_stab`).
+
+The solid has two forms (Numerics.solid_form; docs/solid.md): the paper's displacement solid
+(S = S(F) of SOLID_LAWS) and a mixed displacement-pressure solid (MIXED_SOLID_LAWS) for a nearly
+incompressible or incompressible layer: a solid pressure p_s (positive in compression) carries the
+volumetric stress, S = S_dev(F) - p_s dV/dE, and the constraint g(F) + p_s/kappa = 0 (kappa = K or
+lambda, 1/kappa = 0 at nu = 0.5) is its own row, stabilised for the equal-order P1/P1 pair by the
+polynomial pressure projection of Dohrmann & Bochev (2004) (`pressure_projection`).
 """
 from __future__ import annotations
 
@@ -20,8 +27,10 @@ from ufl import Identity, Jacobian, det, dot, grad, inner, inv, sqrt, sym, tr
 
 from .mesh import Ids
 
-__all__ = ["neo_hookean_S", "svk_S", "mesh_motion_S", "SOLID_LAWS", "Kinematics", "Material",
-           "Measures", "fluid_residual", "fluid_sum", "solid_residual", "mesh_residual"]
+__all__ = ["neo_hookean_S", "svk_S", "mesh_motion_S", "SOLID_LAWS", "neo_hookean_S_mixed",
+           "neo_hookean_constraint", "svk_S_mixed", "svk_constraint", "MIXED_SOLID_LAWS",
+           "pressure_projection", "Kinematics", "Material", "Measures", "fluid_residual", "fluid_sum",
+           "solid_residual", "mesh_residual"]
 
 
 # --------------------------------------------------------------------------- material laws
@@ -60,6 +69,51 @@ SOLID_LAWS = {"neohookean": lambda F, mu, lam, K: neo_hookean_S(F, mu, K),
               "svk": lambda F, mu, lam, K: svk_S(F, mu, lam)}
 
 
+# --------------------------------------------------------------------------- the mixed solid's laws
+def neo_hookean_S_mixed(F, mu, p_s):
+    """eq:2nd piola stress with its volumetric part K J (J-1) C^{-1} carried by the solid pressure
+    p_s = -K (J - 1):  S = mu J^{-2/3} (I - I1/3 C^{-1}) - p_s J C^{-1}, plane strain."""
+    d = F.ufl_shape[0]
+    J = det(F)
+    C = F.T * F
+    Cinv = inv(C)
+    return mu * J ** (-2.0 / 3.0) * (Identity(d) - _I1_plane_strain(C) / 3.0 * Cinv) - p_s * J * Cinv
+
+
+def neo_hookean_constraint(F, p_s, inv_K):
+    """The mixed neo-Hookean solid's volume constraint: (J - 1) + p_s/K (= 0; 1/K = 0 at nu = 0.5)."""
+    return (det(F) - 1.0) + p_s * inv_K
+
+
+def svk_S_mixed(F, mu, p_s):
+    """St Venant-Kirchhoff with the solid pressure p_s = -lambda tr(E):  S = 2 mu E - p_s I."""
+    d = F.ufl_shape[0]
+    E = 0.5 * (F.T * F - Identity(d))
+    return 2.0 * mu * E - p_s * Identity(d)
+
+
+def svk_constraint(F, p_s, inv_lam):
+    """The mixed SVK solid's constraint: tr(E) + p_s/lambda (= 0; 1/lambda = 0 at nu = 0.5).  Its
+    incompressible limit is tr E = 0, which is det F = 1 to first order in the strain only: SVK's own
+    lambda -> infinity limit (docs/solid.md)."""
+    d = F.ufl_shape[0]
+    E = 0.5 * (F.T * F - Identity(d))
+    return tr(E) + p_s * inv_lam
+
+
+# Numerics.solid's choices -> (S(F, mu, p_s), constraint(F, p_s, 1/kappa), the Material field of 1/kappa)
+MIXED_SOLID_LAWS = {"neohookean": (neo_hookean_S_mixed, neo_hookean_constraint, "inv_K_s"),
+                    "svk": (svk_S_mixed, svk_constraint, "inv_lam_s")}
+
+
+def pressure_projection(p, q, dx):
+    """Dohrmann-Bochev polynomial pressure projection of equal-order P1 pressures on triangles:
+    int (p - Pi0 p)(q - Pi0 q) dx, Pi0 the cell mean (the L2 projection onto constants).  For P1 the
+    cell mean is the centroid value, so per cell int (p - pbar)(q - qbar) = int p q - |K| p(c) q(c):
+    the exact integral (quadrature degree 2) minus the one-point centroid rule (degree 1)."""
+    return p * q * dx(degree=2) - p * q * dx(degree=1)
+
+
 # --------------------------------------------------------------------------- ingredients
 class Kinematics:
     """The ALE map y -> x = y + uhat and the operators of the spatial frame."""
@@ -84,7 +138,8 @@ class Kinematics:
 
 @dataclass(frozen=True)
 class Material:
-    """Material constants of the case (dolfin Constants, scaled units) and the solid law."""
+    """Material constants of the case (dolfin Constants, scaled units), the solid law and its form
+    ("displacement": lam_s and K_s; "mixed": their inverses inv_lam_s, inv_K_s, 0 at nu = 0.5)."""
     rho_f: object
     mu_f: object
     rho_s: object
@@ -93,13 +148,33 @@ class Material:
     K_s: object
     C_I: object          # inverse-estimate constant of the stabilisation
     law: str
+    form: str = "displacement"
+    inv_lam_s: object = None
+    inv_K_s: object = None
 
     @classmethod
     def of(cls, case, numerics) -> "Material":
         import dolfin
         c = dolfin.Constant
+        form = numerics.solid_form_for(case.nu)
+        if form == "mixed":
+            return cls(rho_f=c(case.rho_f), mu_f=c(case.mu_f), rho_s=c(case.rho_s),
+                       mu_s=c(case.mu_s), lam_s=None, K_s=None, C_I=c(numerics.C_I),
+                       law=numerics.solid, form=form, inv_lam_s=c(case.inv_lambda_s),
+                       inv_K_s=c(case.inv_K_s))
         return cls(rho_f=c(case.rho_f), mu_f=c(case.mu_f), rho_s=c(case.rho_s), mu_s=c(case.mu_s),
                    lam_s=c(case.lambda_s), K_s=c(case.K_s), C_I=c(numerics.C_I), law=numerics.solid)
+
+    def assign(self, case) -> None:
+        """The constants of another case of the same form (a sweep on one mesh)."""
+        pairs = [(self.rho_f, case.rho_f), (self.mu_f, case.mu_f), (self.rho_s, case.rho_s),
+                 (self.mu_s, case.mu_s)]
+        if self.form == "mixed":
+            pairs += [(self.inv_lam_s, case.inv_lambda_s), (self.inv_K_s, case.inv_K_s)]
+        else:
+            pairs += [(self.lam_s, case.lambda_s), (self.K_s, case.K_s)]
+        for const, value in pairs:
+            const.assign(value)
 
 
 @dataclass(frozen=True)
@@ -167,12 +242,25 @@ def fluid_residual(kin: Kinematics, mat: Material, dm: Measures, v, p, dvdt, vha
     return pieces
 
 
-def solid_residual(mat: Material, dm: Measures, u_s, dvdt, w):
-    """eq:weak solid: rho_s dv/dt|_X . w + F S : grad_X w on the solid (X = y there)."""
+def solid_residual(mat: Material, dm: Measures, u_s, dvdt, w, p_s=None, q_s=None):
+    """eq:weak solid: rho_s dv/dt|_X . w + F S : grad_X w on the solid (X = y there).
+
+    The mixed solid (mat.form "mixed"; p_s the solid pressure, q_s its test function) adds the
+    constraint row, in stress units (times mu_s) and with the pressure projection:
+        - mu_s [g(F) + p_s/kappa] q_s - (p_s - Pi0 p_s)(q_s - Pi0 q_s)
+    (g = J - 1, kappa = K for neo-Hookean; g = tr E, kappa = lambda for SVK): the perturbed-Lagrangian
+    saddle point of W_dev(F) - p_s g(F) - p_s^2/(2 kappa), its row scaled by mu_s, with the
+    Dohrmann-Bochev term -(1/mu_s) int (p_s - Pi0 p_s)(q_s - Pi0 q_s) of the same sign as -1/kappa."""
     grad_X, dX = grad, dm.dx_s
     F = Identity(u_s.ufl_shape[0]) + grad_X(u_s)
-    S = SOLID_LAWS[mat.law](F, mat.mu_s, mat.lam_s, mat.K_s)
-    return (mat.rho_s * dot(dvdt, w) + inner(F * S, grad_X(w))) * dX
+    if mat.form != "mixed":
+        S = SOLID_LAWS[mat.law](F, mat.mu_s, mat.lam_s, mat.K_s)
+        return (mat.rho_s * dot(dvdt, w) + inner(F * S, grad_X(w))) * dX
+    stress, constraint, inverse_modulus = MIXED_SOLID_LAWS[mat.law]
+    S = stress(F, mat.mu_s, p_s)
+    momentum = (mat.rho_s * dot(dvdt, w) + inner(F * S, grad_X(w))) * dX
+    volume = -mat.mu_s * constraint(F, p_s, getattr(mat, inverse_modulus)) * q_s * dX
+    return momentum + volume - pressure_projection(p_s, q_s, dX)
 
 
 def mesh_residual(dm: Measures, uhat, w_m):

@@ -16,7 +16,7 @@ def vertex_fields(cm, vp, uhat, par, p=None):
     mesh = cm.mesh
     nv = mesh.num_vertices()
     if p is None:
-        v_f, p_f = vp.split(deepcopy=True)
+        v_f, p_f = vp.split(deepcopy=True)[:2]          # (the mixed solid's p_s last)
     else:
         v_f, p_f = vp, p
     vv = v_f.compute_vertex_values(mesh).reshape(2, nv)

@@ -138,6 +138,11 @@ def run_key(case, numerics, method: str = "time") -> str:
     defaults = {f.name: f.default for f in fields(numerics)}
     num = {k: v for k, v in numerics.as_dict().items() if k not in skip
            and json.dumps(v, default=json_default) != json.dumps(_plain(defaults[k]), default=json_default)}
+    # the solid's form as it resolves for this case ("auto" is mixed above NU_MIXED): a displacement
+    # solid adds nothing (earlier runs keep their keys), a mixed one its name, given or chosen
+    num.pop("solid_form", None)
+    if numerics.solid_form_for(case.nu) == "mixed":
+        num["solid_form"] = "mixed"
     blob = json.dumps({"case": case.metadata(), "numerics": num}, sort_keys=True,
                       default=json_default)
     key = hashlib.sha256(blob.encode()).hexdigest()

@@ -112,7 +112,7 @@ class MonolithicProblem:
         f = dolfin.Function(s.M)
         f.vector().set_local(np.asarray(x, dtype=float))
         f.vector().apply("insert")
-        v, p, u = f.split(deepcopy=True)
+        v, p, u = f.split(deepcopy=True)[:3]      # (the mixed solid's p_s last)
         snap = vertex_fields(s.cm, v, u, s.par, p=p)
         snap["t"] = np.array(t)
         return snap

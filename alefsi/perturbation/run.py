@@ -68,7 +68,7 @@ def _snapshot(solver: PerturbationSolver, pert: Perturbation, t) -> dict:
     f = dolfin.Function(solver.M)
     f.vector().set_local(pert.w1.real + pert.w2)
     f.vector().apply("insert")
-    v, p, u = f.split(deepcopy=True)
+    v, p, u = f.split(deepcopy=True)[:3]          # (the mixed solid's p_s last)
     snap = vertex_fields(solver.cm, v, u, solver.par, p=p)
     snap["t"] = np.array(t)
     return snap

@@ -124,14 +124,16 @@ class PerturbationSolver:
         import dolfin
         import ufl
         self.mat, dm = Material.of(case, self.num), Measures.of(self.cm)
-        v, p, uhat = ufl.split(self.w)
-        dvdt, _, vhat = ufl.split(self.wdot)
-        w, q, w_m = dolfin.TestFunctions(self.M)
+        v, p, uhat, *p_s = ufl.split(self.w)             # (the mixed solid's p_s last)
+        dvdt, _, vhat = ufl.split(self.wdot)[:3]
+        w, q, w_m, *q_s = dolfin.TestFunctions(self.M)
         dt_stab = dolfin.Constant(self.num.stab_dt)
         fl = fluid_residual(Kinematics(uhat), self.mat, dm, v, p, dvdt, vhat, w, q, self.p_in, dt_stab,
                             end_bc=self.num.end_bc)
         fluid = fluid_sum(fl, self.num.backflow)
-        solid, mesh = solid_residual(self.mat, dm, uhat, dvdt, w), mesh_residual(dm, uhat, w_m)
+        solid = (solid_residual(self.mat, dm, uhat, dvdt, w, p_s[0], q_s[0]) if p_s
+                 else solid_residual(self.mat, dm, uhat, dvdt, w))
+        mesh = mesh_residual(dm, uhat, w_m)
         R = fluid + solid + mesh
         self.R = dolfin.Form(R, form_compiler_parameters=self.fcp)
         # the inflow rate int_inlet v.(-n) as a linear functional of w (flow control)
@@ -177,11 +179,12 @@ class PerturbationSolver:
         for name, c in (("length", self.cm.length), ("b0", self.cm.b0)):
             if abs(getattr(case, name) - c) > 1e-12 * max(c, 1.0):
                 raise InputError(f"set_case: {name} {getattr(case, name)!r} differs from the mesh's {c!r}")
+        form = self.num.solid_form_for(case.nu)
+        if form != self.mat.form:
+            raise InputError(f"set_case: nu = {case.nu:g} takes the {form} solid, this solver's "
+                             f"forms are for the {self.mat.form} solid")
         self.case = case
-        m = self.mat
-        for const, value in ((m.rho_f, case.rho_f), (m.mu_f, case.mu_f), (m.rho_s, case.rho_s),
-                             (m.mu_s, case.mu_s), (m.lam_s, case.lambda_s), (m.K_s, case.K_s)):
-            const.assign(value)
+        self.mat.assign(case)
 
     # ------------------------------------------------------------------ the two problems
     def _residual(self, w, wdot, p_in: float, form=None) -> np.ndarray:
@@ -309,8 +312,8 @@ class PerturbationSolver:
             # LU kept ~20 MB each time)
             self._DG = DG = dolfin.FunctionSpace(self.cm.mesh, "DG", 1)
             self._w1r, self._w1i = dolfin.Function(self.M), dolfin.Function(self.M)
-            _, p_r, u_r = dolfin.split(self._w1r)
-            _, p_i, u_i = dolfin.split(self._w1i)
+            _, p_r, u_r = dolfin.split(self._w1r)[:3]      # (the mixed solid's p_s last)
+            _, p_i, u_i = dolfin.split(self._w1i)[:3]
             # <Re[u e^{iT}] . Re[grad p e^{iT}]> = (u_r . grad p_r + u_i . grad p_i) / 2
             expr = 0.5 * (dolfin.dot(u_r, dolfin.grad(p_r)) + dolfin.dot(u_i, dolfin.grad(p_i)))
             q, r = dolfin.TrialFunction(DG), dolfin.TestFunction(DG)

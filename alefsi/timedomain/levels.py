@@ -15,7 +15,8 @@ __all__ = ["TimeLevels"]
 
 
 class TimeLevels:
-    """vp, vp_old, vp_old2 in W and uhat, uhat_old, uhat_old2 in Vm (names: STATE_FIELDS)."""
+    """vp, vp_old, vp_old2 in W (v, p and the mixed solid's p_s) and uhat, uhat_old, uhat_old2 in Vm
+    (names: STATE_FIELDS)."""
 
     def __init__(self, W, Vm, mesh, par):
         import dolfin
@@ -75,7 +76,8 @@ class TimeLevels:
         """Per level, its global dof indices in the partition-independent order (module docstring).
         Collective."""
         if self._order is None:
-            w = self._vertex_order(self.W, [(0, 0), (0, 1), (1,)])
+            leaves = [(0, 0), (0, 1), (1,)] + [(2,)] * (self.W.num_sub_spaces() == 3)   # p_s
+            w = self._vertex_order(self.W, leaves)
             m = self._vertex_order(self.Vm, [(0,), (1,)])
             self._order = {f: (w if f.startswith("vp") else m) for f in STATE_FIELDS}
         return self._order

@@ -162,7 +162,7 @@ class TimeDomainRun:
         else:
             self.n_start = 0
             if num.init == "theory":
-                set_theory_state(solver)
+                writer.log(f"[alefsi] initial state: {set_theory_state(solver)}")
             elif num.init in ("perturbation", "periodic"):
                 done = set_frequency_domain_state(solver, num.init)
                 writer.log(f"[alefsi] initial state: {done}")
@@ -221,7 +221,7 @@ class TimeDomainRun:
             n_done = n
             bar.update(n - n_start)
             if writer.rd is not None and xdmf_steps and (n % spc) in xdmf_steps:
-                v_f, p_f = solver.vp.split(deepcopy=True)
+                v_f, p_f = solver.vp.split(deepcopy=True)[:2]      # (p_s of the mixed solid last)
                 v_f.rename("v", "velocity"); p_f.rename("p", "pressure")
                 writer.rd.write_fields(t, [v_f, p_f, solver.uhat])
             if num.progress_every and n % num.progress_every == 0 and n % spc:

@@ -73,7 +73,7 @@ class PublishedLayout:
             ppts = np.column_stack([np.full_like(yp, Zs * l), yp])
             self.prof[kind] = [point_operator(W.sub(0).sub(j), wc, ppts) for j in (0, 1)]
         dm = Measures.of(cm)
-        v, _ = dolfin.split(solver.vp)
+        v = dolfin.split(solver.vp)[0]
         nanson = Kinematics(solver.uhat).nanson(dm.n_y)
         self.qforms = [dolfin.Form(dolfin.dot(v, n) * ds, form_compiler_parameters=solver.fcp)
                        for ds in (dm.ds_in, dm.ds_out) for n in (dm.n_y, nanson)]

@@ -37,16 +37,18 @@ def time_domain_forms(cm, case, numerics, W, Vm, levels: dict, a, dt, p_in) -> F
     R_mesh = fictitious elasticity on the fluid region (solid region set by Dirichlet values).
 
     levels: the Functions "vp", "vp_old", "vp_old2", "uhat", "uhat_old", "uhat_old2" (t_{n+1}, t_n,
-    t_{n-1}); a = (a0, a1, a2) the scheme's coefficients (dolfin Constants, set per step):
+    t_{n-1}; vp holds (v, p, p_s) for the mixed solid: p_s joins the fluid-structure block, it has
+    no time derivative); a = (a0, a1, a2) the scheme's coefficients (dolfin Constants, set per step):
     d/dt|_y f ~ (a0 f^{n+1} + a1 f^n + a2 f^{n-1}) / dt, and the solid's u_s from the same
     coefficients (alefsi.timedomain.schemes)."""
     import dolfin
     mat, dm = Material.of(case, numerics), Measures.of(cm)
-    v, p = ufl.split(levels["vp"])
-    v_n, _ = ufl.split(levels["vp_old"])
-    v_nm1, _ = ufl.split(levels["vp_old2"])
+    mixed = mat.form == "mixed"            # (v, p, p_s) in W: the mixed solid's pressure last
+    v, p, *p_s = ufl.split(levels["vp"])
+    v_n = ufl.split(levels["vp_old"])[0]
+    v_nm1 = ufl.split(levels["vp_old2"])[0]
     uhat, uhat_n, uhat_nm1 = levels["uhat"], levels["uhat_old"], levels["uhat_old2"]
-    w, q = dolfin.TestFunctions(W)
+    w, q, *q_s = dolfin.TestFunctions(W)
 
     dvdt = time_derivative(a, dt, v, v_n, v_nm1)            # fluid acceleration dv/dt|_y
     vhat = time_derivative(a, dt, uhat, uhat_n, uhat_nm1)   # mesh velocity dx/dt|_y
@@ -56,7 +58,9 @@ def time_domain_forms(cm, case, numerics, W, Vm, levels: dict, a, dt, p_in) -> F
     dt_stab = dt if numerics.stab_steps_per_cycle is None else dolfin.Constant(numerics.stab_dt)
     fluid = fluid_residual(Kinematics(uhat), mat, dm, v, p, dvdt, vhat, w, q, p_in, dt_stab,
                            end_bc=numerics.end_bc)
-    R_fs = fluid_sum(fluid, numerics.backflow) + solid_residual(mat, dm, u_s, dvdt, w)
+    solid = (solid_residual(mat, dm, u_s, dvdt, w, p_s[0], q_s[0]) if mixed
+             else solid_residual(mat, dm, u_s, dvdt, w))
+    R_fs = fluid_sum(fluid, numerics.backflow) + solid
     R_mesh = mesh_residual(dm, uhat, dolfin.TestFunction(Vm))
     return FSIForms(R_fs=R_fs, J_fs=dolfin.derivative(R_fs, levels["vp"]), R_mesh=R_mesh,
                     J_mesh=dolfin.derivative(R_mesh, uhat), inlet_load=fluid["inlet_traction"])

@@ -221,7 +221,7 @@ class FSISolver:
     def _project_solid_target(self) -> None:
         import dolfin
         import ufl
-        v, _ = ufl.split(self.vp)
+        v = ufl.split(self.vp)[0]
         u_s = solid_displacement(self.a, self.dt, v, self.levels.uhat_old, self.levels.uhat_old2)
         self.us_target.assign(dolfin.project(u_s, self.Vm))
 
