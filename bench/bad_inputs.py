@@ -159,6 +159,16 @@ CASES = [
              "--mu-f 0.12 --omega 17951.94 --p0 7584.3 --rho-s 0 --out {new}", 2, "--rho-s 0"),
     _b("p7", "simulate --rho-s 1000 --Wo 2 --gamma 1 --out {new}", 2,
        "--rho-s with the groups (a dimensional flag alone)"),
+    # issue 25: the incompressible layer
+    _b("p8", "simulate --h0 45e-6 --b0 45e-6 --l 1.45e-3 --E 5.9e5 --nu 0.51 --rho-f 13204 "
+             "--mu-f 0.12 --omega 17951.94 --p0 7584.3 --out {new}", 2, "--nu 0.51 (a device)"),
+    _b("p9", "simulate --h0 45e-6 --b0 45e-6 --l 1.45e-3 --E 5.9e5 --nu 0.5 --rho-f 13204 "
+             "--mu-f 0.12 --omega 17951.94 --p0 7584.3 --solid-form displacement --out {new}", 2,
+       "nu = 0.5 with the displacement-only solid"),
+    _b("p10", "simulate --Wo 2 --gamma 1 --solid-form incompressible --out {new}", 2,
+       "unknown --solid-form"),
+    _b("p11", "theory streaming --h0 45e-6 --b0 45e-6 --l 1.45e-3 --E 5.9e5 --nu 0.5 --rho-f 13204 "
+              "--mu-f 0.12 --omega 17951.94 --p0 7584.3", 2, "the theory of a device at nu = 0.5"),
     # ------------------------------------------------------------------ simulate: folders, runs
     _b("o1", "simulate --Wo 2 --gamma 1 --out {file}", 2, "--out is a file"),
     _b("o2", "simulate --Wo 2 --gamma 1 --out {ro}/run", 2, "--out in a read-only folder"),

@@ -26,7 +26,7 @@ SUBSET = [
     ("s3", "--Wo"), ("s10", "--beta"), ("s12", "--eps"), ("s13", "--eps"), ("s15", "--nu"),
     ("n1", "--preset"), ("n2", "--stations"), ("n4", "--nz"), ("n11", "--inner-rtol"),
     ("n13", "--xdmf-phases"), ("n18", "--resolution"), ("n19", "--lu-method"), ("n21", "--grade-z"),
-    ("p1", "--rho-f"), ("p3", "--Wo"), ("p4", "--h0"),
+    ("p1", "--rho-f"), ("p3", "--Wo"), ("p4", "--h0"), ("p8", "--nu"), ("p9", "--solid-form"),
     ("o1", "--out"), ("o2", "--out"), ("o4", "--overwrite"), ("o5", "--resume"),
     ("r1", "--resume"), ("r4", "run.json"), ("r5", "run.json"), ("r6", "--Wo"), ("r8", "--overwrite"),
     ("f1", "figure"), ("f3", "--out"), ("f6", "--cache"), ("f8", "--jobs"), ("f12", "--check"),

@@ -149,11 +149,13 @@ def poisson(flag: str, value, device: bool = False) -> None:
     nu = 0.5 (the FEM's mixed solid; the paper's groups are not defined there: theory.params)."""
     v = float(value)
     if not (math.isfinite(v) and 0.0 <= v <= 0.5):
-        raise CLIError(f"{flag} (Poisson ratio) must lie in [0, 0.5] (got {fmt(v)})")
+        raise CLIError(f"{flag} (Poisson ratio) must lie in [0, 0.5{']' if device else ')'} "
+                       f"(got {fmt(v)})")
     if v == 0.5 and not device:
-        raise CLIError(f"{flag} 0.5 needs a device in physical units (--h0 --b0 --l --E ... --nu "
-                       f"0.5): the paper's groups degenerate at nu = 0.5 (C_W = 0, so gamma = "
-                       f"beta = 0 and theta is infinite); {flag} must lie in [0, 0.5) here")
+        raise CLIError(f"{flag} 0.5: the paper's groups degenerate at nu = 0.5 (C_W = 0, so gamma "
+                       f"= beta = 0 and theta is infinite), so {flag} must lie in [0, 0.5) here; "
+                       f"an incompressible layer is a device for the FEM: simulate --h0 --b0 --l "
+                       f"--E ... {flag} 0.5 (docs/solid.md)")
 
 
 # --------------------------------------------------------------------------- ignored flags
