@@ -367,3 +367,25 @@ def test_theory_initial_state_near_the_limit_is_the_rigid_channel():
     P = smp.pressure(s.vp.vector().get_local()) / case.p0
     assert np.abs(P - (1 - smp.Z)).max() < 1e-2
     assert "rigid" not in set_theory_state(FSISolver(Case.paper(2.0, 1.0), preset("tiny")))
+
+
+def test_mixed_svk_and_neo_hookean_converge_to_one_linear_response():
+    """At rest both mixed laws linearise to the same elasticity (same Lame constants), but their
+    pressures differ (p_s = -K tr eps against -lambda tr eps), so the projection term perturbs them
+    differently: the first-order states differ by discretisation error only, which falls >= 2.5x per
+    mesh doubling (nu = 0.4999; measured ~5x in the interior)."""
+    case = Case.from_dimensionless(2.0, 1.0, nu=0.4999)
+    diffs = []
+    for k in (1, 2, 4):
+        uy = {}
+        for law in ("neohookean", "svk"):
+            num = Numerics(mesh="structured", nz=32 * k, ny_fluid=4, ny_solid=2 * k,
+                           steps_per_cycle=24, n_stations=33, solid=law, solid_form="mixed")
+            s, pert = _perturbation(case, num)
+            uy[law] = s.sampler.interface(pert.w1.real)[0]
+        Z = s.sampler.Z
+        m = (Z > 0.15) & (Z < 0.85)
+        a, b = uy["neohookean"], uy["svk"]
+        diffs.append(np.sqrt(np.mean((a - b)[m] ** 2)) / np.sqrt(np.mean(a[m] ** 2)))
+    assert diffs[1] < diffs[0] / 2.5 and diffs[2] < diffs[1] / 2.5, diffs
+    assert diffs[2] < 5e-3, diffs

@@ -11,6 +11,7 @@ user thinks:
   - the pressure's axial decay/oscillation length (~ l/|kappa|) resolved by fewer than
     MIN_CELLS_WAVE cells along Z;
   - fewer than MIN_STEPS_PER_CYCLE time steps per cycle;
+  - the displacement-only solid forced above NU_MIXED (`locking`: its P1 elements lock);
 and, for the simulation and for `alefsi theory` alike (theory_range_warnings):
   - the reduced Reynolds number eps_f Wo^2 > EPS_WO2_MAX: the lubrication theory assumes it small
     (stress grid, bench/results/stress.md: rmse(<P>/beta) 0.016 at eps_f Wo^2 = 0.28, 0.059 at 0.56,
@@ -28,8 +29,8 @@ import theory
 from alefsi.config.numerics import NU_MIXED
 from theory.params import INCOMPRESSIBLE_NOTE
 
-__all__ = ["Check", "verdict", "model_checks", "locking_checks", "theory_P1_max", "dynamic_pressure_numbers", "resolution_checks", "pre_run_checks",
-           "resolution_warnings", "theory_range_warnings", "SEVERITIES",
+__all__ = ["Check", "verdict", "model_checks", "locking_checks", "theory_P1_max",
+           "dynamic_pressure_numbers", "resolution_checks", "pre_run_checks", "resolution_warnings", "theory_range_warnings", "SEVERITIES",
            "BETA_MAX_THEORY", "MIN_CELLS_STOKES", "MIN_CELLS_WAVE", "MIN_STEPS_PER_CYCLE",
            "EPS_WO2_MAX", "MIN_STATIONS_WAVE"]
 
