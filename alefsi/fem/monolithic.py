@@ -90,12 +90,13 @@ class MonolithicProblem:
         import dolfin
         import ufl
         self.mat, dm = Material.of(case, self.num), Measures.of(self.cm)
-        v, p, uhat = ufl.split(self.w)
-        dvdt, _, vhat = ufl.split(self.wdot)
-        w, q, w_m = dolfin.TestFunctions(self.M)
+        v, p, uhat, *p_s = ufl.split(self.w)             # (the mixed solid's p_s last)
+        dvdt, _, vhat = ufl.split(self.wdot)[:3]
+        w, q, w_m, *q_s = dolfin.TestFunctions(self.M)
         dt_stab = dolfin.Constant(self.num.stab_dt)
         fl, fluid, solid = fluid_structure(self.mat, dm, self.num, v, p, uhat, dvdt, vhat, uhat, w, q,
-                                           self.p_in, dt_stab, split=self.parts == "pieces")
+                                           self.p_in, dt_stab, split=self.parts == "pieces",
+                                           p_s=p_s[0] if p_s else None, q_s=q_s[0] if q_s else None)
         mesh = mesh_residual(dm, uhat, w_m)
         R = fluid + solid + mesh
         self.R = dolfin.Form(R, form_compiler_parameters=self.fcp)
@@ -136,21 +137,25 @@ class MonolithicProblem:
         self.I_bc = sp.csr_matrix((np.ones(len(self.bc_rows)), (self.bc_rows, self.bc_rows)), shape=(n, n))
 
     def same_mesh(self, case) -> bool:
-        """Whether `case` has this problem's geometry (l, b0; h0 = 1): set_case can take it."""
+        """Whether `case` has this problem's geometry (l, b0; h0 = 1) and solid form: set_case can
+        take it."""
         return (abs(self.cm.length - case.length) < 1e-12 * case.length
-                and abs(self.cm.b0 - case.b0) < 1e-12 * case.b0)
+                and abs(self.cm.b0 - case.b0) < 1e-12 * case.b0
+                and self.num.solid_form_for(case.nu) == self.mat.form)
 
     def set_case(self, case) -> None:
-        """Material constants and load of `case` (same mesh: same l, h0, b0; ValueError otherwise)."""
+        """Material constants and load of `case` (same mesh: same l, h0, b0, and the same solid form;
+        ValueError otherwise)."""
         for name, c in (("length", self.cm.length), ("b0", self.cm.b0)):
             if abs(getattr(case, name) - c) > 1e-12 * max(c, 1.0):
                 raise ValueError(f"set_case: {name} {getattr(case, name)!r} differs from the mesh's {c!r}")
+        form = self.num.solid_form_for(case.nu)
+        if form != self.mat.form:
+            raise ValueError(f"set_case: nu = {case.nu:g} takes the {form} solid, this problem's "
+                             f"forms are for the {self.mat.form} solid")
         self.case = case
         self._rest = None
-        m = self.mat
-        for const, value in ((m.rho_f, case.rho_f), (m.mu_f, case.mu_f), (m.rho_s, case.rho_s),
-                             (m.mu_s, case.mu_s), (m.lam_s, case.lambda_s), (m.K_s, case.K_s)):
-            const.assign(value)
+        self.mat.assign(case)
 
     def for_case(self, case) -> "MonolithicProblem":
         """This problem set to another case of its mesh (a sweep reuses the compiled forms, the
@@ -254,8 +259,10 @@ class MonolithicProblem:
         return self.sampler.reduced(x, x, self.case)
 
     def fields(self, x) -> tuple:
-        """(v, p, uhat) of one state as deep-copied dolfin Functions (XDMF, snapshots)."""
-        return self.channel.monolithic_fields(x)
+        """(v, p, uhat) of one state as deep-copied dolfin Functions (XDMF, snapshots; the mixed
+        solid's p_s: `channel.monolithic_fields`)."""
+        f = self.channel.monolithic_fields(x)
+        return f["v"], f["p"], f["uhat"]
 
     def deformed_fields(self, x) -> tuple:
         """(v, p, uhat) of one state on a copy of the mesh moved by its uhat (the spatial
@@ -289,8 +296,8 @@ class MonolithicProblem:
             # LU kept ~20 MB each time)
             DG = dolfin.FunctionSpace(self.cm.mesh, "DG", 1)
             w1r, w1i = dolfin.Function(self.M), dolfin.Function(self.M)
-            _, p_r, u_r = dolfin.split(w1r)
-            _, p_i, u_i = dolfin.split(w1i)
+            _, p_r, u_r = dolfin.split(w1r)[:3]         # (the mixed solid's p_s last)
+            _, p_i, u_i = dolfin.split(w1i)[:3]
             # <Re[u e^{iT}] . Re[grad p e^{iT}]> = (u_r . grad p_r + u_i . grad p_i) / 2
             expr = 0.5 * (dolfin.dot(u_r, dolfin.grad(p_r)) + dolfin.dot(u_i, dolfin.grad(p_i)))
             q, r = dolfin.TrialFunction(DG), dolfin.TestFunction(DG)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from alefsi.config.methods import METHODS
+from theory.params import ParameterError
 
 from .provenance import provenance
 from .results import cycle_mean, first_harmonic, reduced_arrays
@@ -66,7 +67,7 @@ def build_summary(result, *, method: str, case, numerics, key: str, mesh: dict, 
     if compare:
         try:
             out["rmse"] = compare_with_theory(case, result, theory)
-        except ImportError as exc:        # theory not available: say so in the summary
+        except (ImportError, ParameterError) as exc:   # no theory here (e.g. nu = 0.5): say so
             if log is not None:
                 log(f"  warning: no theory comparison ({exc})")
             out["rmse"] = {"error": f"theory unavailable: {exc}"}

@@ -15,7 +15,8 @@ __all__ = ["TimeLevels"]
 
 
 class TimeLevels:
-    """vp, vp_old, vp_old2 in W and uhat, uhat_old, uhat_old2 in Vm (names: STATE_FIELDS)."""
+    """vp, vp_old, vp_old2 in W (v, p and the mixed solid's p_s) and uhat, uhat_old, uhat_old2 in Vm
+    (names: STATE_FIELDS)."""
 
     def __init__(self, W, Vm, mesh, par):
         import dolfin
@@ -44,12 +45,14 @@ class TimeLevels:
         self.uhat.vector().axpy(1.0, self.uhat_old.vector())
         self.uhat.vector().axpy(-1.0, self.uhat_old2.vector())
 
-    def assign(self, v, p, uhat) -> None:
-        """The current level (vp, uhat) from Functions v, p, uhat of the same mesh (e.g. the fields of
-        a monolithic state)."""
+    def assign(self, fields: dict) -> None:
+        """The current level (vp, uhat) from Functions of the same mesh by name (v, p, uhat and the
+        mixed solid's p_s: ChannelProblem.fields of a monolithic state)."""
         import dolfin
-        dolfin.FunctionAssigner(self.W, [v.function_space(), p.function_space()]).assign(self.vp, [v, p])
-        dolfin.FunctionAssigner(self.Vm, uhat.function_space()).assign(self.uhat, uhat)
+        parts = [fields[k] for k in ("v", "p", "p_s") if k in fields]      # W's order
+        dolfin.FunctionAssigner(self.W, [g.function_space() for g in parts]).assign(self.vp, parts)
+        u = fields["uhat"]
+        dolfin.FunctionAssigner(self.Vm, u.function_space()).assign(self.uhat, u)
 
     def copies(self, names) -> dict:
         return {k: self.functions[k].vector().copy() for k in names}
@@ -82,7 +85,8 @@ class TimeLevels:
         """Per level, its global dof indices in the partition-independent order (module docstring).
         Collective."""
         if self._order is None:
-            w = self._vertex_order(self.W, [(0, 0), (0, 1), (1,)])
+            leaves = [(0, 0), (0, 1), (1,)] + [(2,)] * (self.W.num_sub_spaces() == 3)   # p_s
+            w = self._vertex_order(self.W, leaves)
             m = self._vertex_order(self.Vm, [(0,), (1,)])
             self._order = {f: (w if f.startswith("vp") else m) for f in STATE_FIELDS}
         return self._order
