@@ -95,11 +95,13 @@ def test_streaming_pressure_converges_under_mesh_refinement():
 
 
 def test_cli_perturbation_run_and_sweep(tmp_path):
-    r = subprocess.run([ALEFSI, "simulate", "--method", "perturbation", "--Wo", "2", "--gamma", "1",
-                        "--preset", "tiny", "--cycles", "9", "--out", str(tmp_path / "run")],
-                       capture_output=True, text=True)
+    argv = [ALEFSI, "simulate", "--method", "perturbation", "--Wo", "2", "--gamma", "1", "--preset",
+            "tiny", "--out", str(tmp_path / "run")]
+    r = subprocess.run(argv + ["--cycles", "9"], capture_output=True, text=True)
+    assert r.returncode == 2 and "--cycles is ignored by --method perturbation" in r.stderr
+    assert not (tmp_path / "run").exists()                    # a refused run leaves no folder
+    r = subprocess.run(argv, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    assert "--cycles does nothing with --method perturbation" in r.stderr
     s = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert s["method"] == "perturbation" and len(s["P1_sim"]) == len(s["Z"]) and "rmse_P1" in s["rmse"]
     from alefsi.data import archive

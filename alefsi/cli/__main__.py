@@ -1,6 +1,6 @@
 """`python -m alefsi.cli ...` = the `alefsi` command."""
 import sys
 
-from alefsi.cli.app import main
+from alefsi.cli import main
 
 sys.exit(main())

@@ -15,7 +15,8 @@ import tempfile
 from alefsi.output.provenance import add_version_flag
 
 from .compare import add_archive_parsers
-from .exitcodes import OneLineParser, report
+from .exitcodes import OneLineParser, _mpi_rank, interrupted_code, report
+from .inputs import discard_created, reset_created
 from .reproduce import add_figure_parsers
 from .simulate import add_simulate_parser
 from .sweep import add_sweep_parser
@@ -71,6 +72,9 @@ def _main_mpi(argv) -> int:
         code = _main(argv)
     except SystemExit as exc:                  # argparse errors: the same on every rank
         code = exc.code if isinstance(exc.code, int) else 2
+    except KeyboardInterrupt as exc:           # Ctrl-C, SIGTERM outside the command's own handling
+        print("alefsi: interrupted", file=sys.stderr)
+        code = interrupted_code(exc)
     except BaseException:
         traceback.print_exc()
         code = 1
@@ -89,12 +93,16 @@ def _main(argv=None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:                  # argparse's errors (one line, exit 2), --help, --version
         return exc.code if isinstance(exc.code, int) else 2
+    reset_created()
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
     except Exception as exc:           # one line and an exit code (alefsi.cli.exitcodes), no traceback
-        return report(exc)
+        code = report(exc)
     except KeyboardInterrupt as exc:
-        return report(exc)
+        code = report(exc)
+    if code == 2 and _mpi_rank() == 0:  # a refused run leaves no folder of its own behind
+        discard_created()
+    return code
 
 
 if __name__ == "__main__":

@@ -27,7 +27,7 @@ import numpy as np
 from alefsi.config.numerics import options
 from alefsi.errors import CLIError
 
-__all__ = ["path_of", "output_dir", "output_file", "input_path", "finite_positive", "open_unit", "poisson",
+__all__ = ["path_of", "output_dir", "discard_created", "reset_created", "output_file", "input_path", "finite_positive", "open_unit", "poisson",
            "nonnegative", "jobs_count", "ignored_flags", "flag_message", "fmt", "parse_range"]
 
 
@@ -57,18 +57,53 @@ def path_of(path, flag: str) -> Path:
     return Path(str(path)).expanduser()
 
 
+_CREATED = []        # the folders output_dir made in this process, outermost first
+# what a command may have written into a folder it made before it refused the run (a method's
+# own check after the run folder was opened): removed with the folder (discard_created)
+OWN_FILES = ("run.json", "run.log", "sweep.json", ".alefsi.lock")
+
+
 def output_dir(path, flag: str) -> Path:
-    """A folder to write into: created (with parents) when missing; must not be a file."""
+    """A folder to write into: created (with parents) when missing; must not be a file.  The
+    folders it makes are remembered: a command that then refuses its run removes them again
+    (discard_created)."""
     p = path_of(path, flag)
     what = f"{flag} {p}"
     if p.exists() and not p.is_dir():
         raise CLIError(f"{what} is a file, not a folder")
+    missing = [q for q in (p, *p.parents) if not q.exists()][::-1]
     try:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise CLIError(f"{what}: cannot create the folder ({exc.strerror or exc})") from None
+    _CREATED.extend(q.resolve() for q in missing if q.resolve() not in _CREATED)
     _probe_write(p, what)
     return p
+
+
+def reset_created() -> None:
+    """Forget the folders made so far (a new command starts: only its own are ever removed)."""
+    _CREATED.clear()
+
+
+def discard_created() -> list:
+    """Remove the folders output_dir made in this process that hold nothing but OWN_FILES (a
+    refused run leaves no folder behind; a folder with anything else in it stays); innermost first.
+    Returns the folders removed."""
+    gone = []
+    for d in sorted(_CREATED, key=lambda q: len(q.parts), reverse=True):
+        try:
+            names = os.listdir(d)
+            if any(n not in OWN_FILES for n in names):
+                continue
+            for n in names:
+                os.unlink(d / n)
+            os.rmdir(d)
+            gone.append(d)
+        except OSError:                    # gone already, or not ours to remove after all
+            continue
+    _CREATED.clear()
+    return gone
 
 
 def output_file(path, flag: str, *, overwrite: bool | None = None) -> Path:

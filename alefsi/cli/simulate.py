@@ -19,7 +19,7 @@ from alefsi.config.numerics import Numerics, options
 from alefsi.config.presets import PRESETS, preset
 from alefsi.config.validate import model_checks, resolution_warnings
 from alefsi.errors import CLIError, InputError, NewtonError, SolverError
-from alefsi.output.rundir import SUMMARY, non_arithmetic, read_run_input, refuse_to_overwrite
+from alefsi.output.rundir import SUMMARY, checkpoint_step, non_arithmetic, read_run_input, refuse_to_overwrite
 from alefsi.output.si import si_digest, si_text
 from alefsi.pipeline.methods import METHODS, entry
 
@@ -191,8 +191,9 @@ def _resumed(args):
 
 
 def method_flags(given: dict, numerics: Numerics, method: str) -> list:
-    """Warnings for flags `method` does not use (Opt.methods); an error (CLIError) for a setting it
-    cannot honour (Opt.elsewhere = "refuse": a non-default value, given or from the preset)."""
+    """The messages for flags `method` does not use (Opt.methods; the command refuses them); an
+    error (CLIError) for a setting it cannot honour (Opt.elsewhere = "refuse": a non-default value,
+    given or from the preset)."""
     warn, flag = [], flag_of()
     defaults = {f.name: f.default for f in fields(Numerics)}
     for name, opt in options().items():
@@ -203,9 +204,8 @@ def method_flags(given: dict, numerics: Numerics, method: str) -> list:
             raise CLIError(f"--method {method} writes summary.json, series.npz and snapshot_T0.npz "
                            f"only: drop {flag.get(name, name)} (or use --preset fast)")
         if name in given and opt.is_flag:
-            why = ("it is for --method " + ", ".join(opt.methods) if method == "time" else
-                   "no time steps; --steps-per-cycle still sets the stabilisation's dt")
-            warn.append(f"{flag[name]} does nothing with --method {method} ({why})")
+            warn.append(f"{flag[name]} is ignored by --method {method} (it is for --method "
+                        f"{', '.join(opt.methods)}): drop it")
     return warn
 
 
@@ -261,6 +261,14 @@ def _report(res, method: str, case, printed: list) -> None:
     print(json.dumps(out, indent=1))
 
 
+def _kept(exc: OSError, out, method: str) -> None:
+    """Add to a write error's note what the run folder keeps (its checkpoint: resumable)."""
+    step = checkpoint_step(out) if out is not None and method == "time" else None
+    more = (f"the checkpoint at step {step} is kept: free space, then `alefsi simulate --resume "
+            f"{out}`" if step is not None else "the run is incomplete: free space and run it again")
+    exc.kept = f"{getattr(exc, 'kept', None) or 'not written'}; {more}"
+
+
 def _cmd_simulate(args):
     if args.resume is not None:
         r = _resumed(args)
@@ -271,8 +279,8 @@ def _cmd_simulate(args):
     else:
         (case, numerics, out), resume = _new_run(args), False
     given = {f.name for dest, f, _ in numerics_flags() if getattr(args, dest) is not None}
-    for msg in method_flags(given, numerics, args.method):
-        print(f"alefsi: warning: {msg}", file=sys.stderr)
+    for msg in method_flags(given, numerics, args.method):     # a flag the method ignores: refused
+        raise CLIError(msg)
     printed = _warn_up_front(case, numerics, args.quiet) if args.quiet else None
     kw = {"resume": resume, "overwrite": args.overwrite} if args.method == "time" else \
         {"overwrite": args.overwrite}
@@ -280,7 +288,10 @@ def _cmd_simulate(args):
     try:
         res = run(case, numerics, out=out, quiet=args.quiet, compare=not args.no_compare,
                   theory=args.theory, **kw)
-    except (*USER_ERRORS, OSError):           # the user's: exit 2, one line (exitcodes)
+    except OSError as exc:                    # e.g. a full disk: exit 2, one line saying what is kept
+        _kept(exc, out, args.method)
+        raise
+    except USER_ERRORS:                       # the user's: exit 2, one line (exitcodes)
         raise
     except (SolverError, NewtonError) as exc:     # the run failed (time domain, harmonic balance)
         if _rank0():

@@ -18,10 +18,13 @@ from alefsi.output.si import si_digest, si_text
 from theory.params import Dimensionless, paper_eps, paper_foundation, paper_physical
 
 from . import inputs
+from .exitcodes import given
 from .dimensional import add_dimensional_flags, given_dimensional, physical_case
 from .inputs import RANGE_HELP, parse_range
 
 __all__ = ["add_theory_parser"]
+
+SWEEP_HEADER = ["Wo", "gamma", "theta", "vartheta", "kappa_re", "kappa_im", "Q1", "Q1_slip", "Q1_inertia"]
 
 
 def add_theory_parser(sub):
@@ -45,8 +48,11 @@ def add_theory_parser(sub):
         q.add_argument("--variant", "--theory", dest="variant", choices=["paper", "published-script"],
                        default="paper", help="the paper's equations (default) or the published "
                        "script's (no vartheta term in kappa and in U_Y; docs/theory-variants.md)")
-        q.add_argument("--json", action="store_true", help="print one JSON object (single case only)")
-        q.add_argument("--out", default=None, help="CSV file for a sweep (default: standard output)")
+        q.add_argument("--json", action="store_true",
+                       help="one JSON object (single case only; on standard output, or into --out)")
+        q.add_argument("--out", default=None,
+                       help="file for the result: the CSV of a sweep (one row for a single case), or "
+                            "the JSON object with --json (default: standard output)")
         q.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
 
     s = tsub.add_parser("streaming", help="streaming flux <Q1> and pressure <P1>(Z) (also of a device "
@@ -101,6 +107,8 @@ def _grid(args):
         args.nz = 50 if getattr(args, "quadrature", "exact") == "published" else 201
     if args.nz < 2:
         raise CLIError(f"--nz must be >= 2 (got {args.nz})")
+    if args.overwrite and args.out is None:
+        raise CLIError("--overwrite replaces the --out file: give --out FILE, or drop --overwrite")
     if args.out is not None:
         args.out = inputs.output_file(args.out, "--out", overwrite=args.overwrite)
     W, G = np.meshgrid(Wo, gamma, indexing="ij")
@@ -122,6 +130,16 @@ def _device_warnings(pc) -> None:
         print(f"alefsi: warning: {c.message}", file=sys.stderr)
 
 
+def _print_json(args, obj) -> None:
+    """One JSON object on stdout, or into the --out file (atomically)."""
+    text = json.dumps(obj, default=json_default)
+    if args.out is None:
+        print(text)
+        return
+    write_bytes_atomic(args.out, (text + "\n").encode())
+    print(f"wrote the JSON object to {args.out}", file=sys.stderr)
+
+
 def _write_csv(args, header, rows):
     buf = io.StringIO()
     w = csv.writer(buf)
@@ -132,7 +150,7 @@ def _write_csv(args, header, rows):
         sys.stdout.write(buf.getvalue())
         return
     write_bytes_atomic(args.out, buf.getvalue().encode())     # temp file + rename
-    print(f"wrote {len(rows)} rows to {args.out}", file=sys.stderr)
+    print(f"wrote {len(rows)} row{'s' * (len(rows) != 1)} to {args.out}", file=sys.stderr)
 
 
 def _device(args):
@@ -158,6 +176,9 @@ def _cmd_theory_streaming(args):
     single = Wo.size == 1
     if args.json and not single:
         raise CLIError("--json takes a single case; use --out FILE.csv for a sweep")
+    if not single and given(args).get("nz"):
+        raise CLIError(f"{given(args)['nz']} sets the stations of one case's profile; a sweep "
+                       f"reports <Q1> only: drop it")
     if pc is not None:
         _device_warnings(pc)
     else:
@@ -177,8 +198,12 @@ def _cmd_theory_streaming(args):
             out["dimensionless"] = d.as_dict()
             out["si"] = si_digest(pc, d.beta, r.Z, r.P1, float(r.Q1))
         if args.json:
-            print(json.dumps(out, default=json_default))
+            _print_json(args, out)
         else:
+            if args.out is not None:                   # a sweep of one case: its CSV row
+                _write_csv(args, SWEEP_HEADER, [[Wo[0], gamma[0], theta[0], vartheta[0], out["kappa_re"],
+                                                 out["kappa_im"], out["Q1"], out["Q1_slip"],
+                                                 out["Q1_inertia"]]])
             print(f"Wo={Wo[0]:g} gamma={gamma[0]:g} theta={theta[0]:.5g} vartheta={vartheta[0]:.5g} "
                   f"control={args.control} method={args.method}")
             print(f"kappa = {out['kappa_re']:.8g} {out['kappa_im']:+.8g}i")
@@ -194,8 +219,7 @@ def _cmd_theory_streaming(args):
                          Z=np.array([0.0, 1.0]), tension=args.tension, variant=args.variant)
     rows = np.column_stack([Wo, gamma, theta, vartheta, np.real(r.kappa), np.imag(r.kappa),
                             r.Q1, r.Q1_slip, r.Q1_inertia])
-    _write_csv(args, ["Wo", "gamma", "theta", "vartheta", "kappa_re", "kappa_im", "Q1", "Q1_slip",
-                      "Q1_inertia"], rows)
+    _write_csv(args, SWEEP_HEADER, rows)
     return 0
 
 
@@ -222,7 +246,7 @@ def _cmd_theory_primary(args):
            "P0a_re": r.P0a.real, "P0a_im": r.P0a.imag, "UY0a_re": r.UY0a.real, "UY0a_im": r.UY0a.imag,
            "UZ0a_re": r.UZ0a.real, "UZ0a_im": r.UZ0a.imag}
     if args.json:
-        print(json.dumps(out, default=json_default))
+        _print_json(args, out)
     else:
         _write_csv(args, ["Z", "P0a_re", "P0a_im", "UY0a_re", "UY0a_im", "UZ0a_re", "UZ0a_im"],
                    np.column_stack([r.Z, r.P0a.real, r.P0a.imag, r.UY0a.real, r.UY0a.imag,

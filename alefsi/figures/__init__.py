@@ -104,9 +104,7 @@ def render(n: int, out_dir, runs=None, theory: str = None, solid: str = None, on
 
 def _tag_csv(path: Path, variant: str, solid: str) -> None:
     """Append the columns theory_variant, solid_law to a figure's CSV (atomic rewrite)."""
-    import os
+    from alefsi.output.rundir import write_bytes_atomic
     lines = path.read_text().splitlines()
     out = [lines[0] + ",theory_variant,solid_law"] + [ln + f",{variant},{solid}" for ln in lines[1:]]
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text("\n".join(out) + "\n")
-    os.replace(tmp, path)
+    write_bytes_atomic(path, ("\n".join(out) + "\n").encode())

@@ -59,30 +59,41 @@ def legend_outside(ax, **kw):
     return ax.legend(**opts)
 
 
-def save_figure(fig, path) -> Path:
-    """fig as one file (format from the suffix), atomically."""
+# no creation date in a PDF: the same figure drawn twice is the same file (a resumed sweep's map
+# equals an uninterrupted one's); PNG's metadata holds no date
+_METADATA = {"pdf": {"CreationDate": None}}
+
+
+def savefig_atomic(fig, path) -> Path:
+    """fig as one file (format from the suffix): drawn into memory, then written to a temp file in
+    the same folder and renamed (alefsi.output.rundir.write_bytes_atomic), so a full disk or an
+    interruption leaves the old file or none, never half of one.  The one way every figure is
+    saved."""
     path = Path(path)
+    fmt = path.suffix.lstrip(".") or "png"
     buf = io.BytesIO()
     with plt.rc_context(RC):
-        fig.savefig(buf, format=path.suffix.lstrip(".") or "png")
-    write_bytes_atomic(path, buf.getvalue())
-    plt.close(fig)
+        fig.savefig(buf, format=fmt, metadata=_METADATA.get(fmt))
+    write_bytes_atomic(path, buf.getbuffer())
     return path
 
 
+def save_figure(fig, path) -> Path:
+    """fig as one file (format from the suffix), atomically; the figure is closed."""
+    try:
+        return savefig_atomic(fig, path)
+    finally:
+        plt.close(fig)
+
+
 def save(fig, out_dir, name: str, log: SeriesLog) -> list:
+    """fig as out_dir/name.png, .pdf and the CSV of its series, each atomically; closed."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    files = []
-    for ext in ("png", "pdf"):
-        p = out / f"{name}.{ext}"
-        buf = io.BytesIO()
-        with plt.rc_context(RC):
-            fig.savefig(buf, format=ext)
-        write_bytes_atomic(p, buf.getvalue())
-        files.append(p)
+    try:
+        files = [savefig_atomic(fig, out / f"{name}.{ext}") for ext in ("png", "pdf")]
+    finally:
+        plt.close(fig)
     p = out / f"{name}.csv"
     log.write(p)
-    files.append(p)
-    plt.close(fig)
-    return files
+    return files + [p]

@@ -14,7 +14,9 @@ XDMF fields are on the REFERENCE mesh y; to see the deformed configuration in Pa
 """
 from __future__ import annotations
 
+import errno
 import hashlib
+import io
 import json
 import os
 import tempfile
@@ -32,7 +34,7 @@ from .lock import lock_holder
 from .provenance import provenance
 
 __all__ = ["RunDir", "write_atomic", "write_json_atomic", "write_npz_atomic", "write_bytes_atomic",
-           "json_default", "read_json", "SUMMARY", "RUN_INPUT", "CHECKPOINT", "SERIES", "SNAPSHOT",
+           "json_default", "read_json", "FULL", "SUMMARY", "RUN_INPUT", "CHECKPOINT", "SERIES", "SNAPSHOT",
            "LOG", "OUTPUTS", "run_key", "write_run_input", "read_run_input", "refuse_to_overwrite",
            "checkpoint_step", "load_run", "non_arithmetic"]
 
@@ -61,31 +63,49 @@ def json_default(obj):
 
 
 # --------------------------------------------------------------------------- atomic writes
+FULL = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)       # a full disk, a quota, a file-size limit
+_fdopen = os.fdopen          # how write_atomic opens its temp file (a test replaces it: a full disk)
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
 
 
+def _named(exc: OSError, path: Path) -> OSError:
+    """exc as an OSError that names `path` (the file the user asked for, not our temp file) and
+    says what is left of it (`kept`: a higher layer may say more, e.g. which rows a sweep kept)."""
+    new = OSError(exc.errno, exc.strerror or str(exc), str(path))
+    new.kept = getattr(exc, "kept", None) or (f"{path.name} was not written; its earlier version is "
+                                               f"unchanged" if path.exists() else
+                                               f"{path.name} was not written")
+    return new
+
+
 def write_atomic(path, write) -> None:
-    """write(fh) into a temp file in path's folder, then rename it to path (removed on failure: no
-    half-written file is left).  An OSError of the write (a full disk, a quota) names `path`."""
+    """write(fh) into a temp file in path's folder, then rename it to path (removed on failure or
+    an interruption: no half-written file is left).  An OSError of the write (a full disk, a quota)
+    names `path` and says what is kept (its attribute `kept`)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=str(path.parent))
+    try:
+        fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=str(path.parent))
+    except OSError as exc:
+        raise _named(exc, path) from None
     try:
         try:
-            with os.fdopen(fd, "wb") as fh:
+            with _fdopen(fd, "wb") as fh:
                 write(fh)
             os.chmod(tmp, 0o666 & ~_umask())          # mkstemp makes 0600; honour the umask instead
             os.replace(tmp, path)
         except OSError as exc:
-            if exc.filename is None:
-                raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
-            raise
+            raise _named(exc, path) from None
     except BaseException:
-        if os.path.exists(tmp):
+        try:
             os.unlink(tmp)
+        except OSError:
+            pass
         raise
 
 
@@ -99,7 +119,12 @@ def write_bytes_atomic(path, data: bytes) -> None:
 
 
 def write_npz_atomic(path, **arrays) -> None:
-    write_atomic(path, lambda fh: np.savez_compressed(fh, **arrays))
+    """The arrays as a compressed .npz, atomically.  Zipped in memory first: a zip writer that
+    fails half-way on a file (a full disk, Ctrl-C) would try to finish it when it is collected and
+    print a traceback of its own; on a buffer it cannot fail."""
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    write_bytes_atomic(path, buf.getbuffer())
 
 
 def read_json(path, what: str = "") -> dict:
@@ -248,8 +273,14 @@ class RunDir:
             print(msg, flush=True)
 
     def log_only(self, msg: str) -> None:
-        """A line in run.log, not on the terminal."""
-        self._log.write(msg + "\n")
+        """A line in run.log, not on the terminal (a write that fails, e.g. on a full disk, names
+        run.log)."""
+        try:
+            self._log.write(msg + "\n")
+        except OSError as exc:
+            err = OSError(exc.errno, exc.strerror or str(exc), str(self.path / LOG))
+            err.kept = "the lines before it are kept"
+            raise err from None
         self._last = msg
 
     def log_failure(self, exc: BaseException) -> None:
