@@ -10,8 +10,9 @@ from alefsi.config.presets import PRESETS, preset
 from alefsi.errors import CLIError
 from alefsi.pipeline.executors import ENGINES
 from alefsi.pipeline.methods import METHODS
-from alefsi.pipeline.sweep import SWEEP_INPUT, count_rows, read_inputs, sweep
+from alefsi.pipeline.sweep import SWEEP_INPUT, progress, read_inputs, sweep
 
+from .exitcodes import interrupted_code
 from .inputs import RANGE_HELP, finite_positive, jobs_count, open_unit, output_dir, parse_range
 
 __all__ = ["add_sweep_parser"]
@@ -90,6 +91,17 @@ def _resumed(args) -> dict:
                 control=old["control"], out=d)
 
 
+def verdict_counts(rows) -> str:
+    """'15 are outside the model's range, 45 need caution' (each verdict counted apart; '' when
+    every case is ok; failed cases are reported one by one)."""
+    words = {"outside": "{} outside the model's range", "caution": "{} to be read with caution"}
+    n = {v: sum(r.get("validity") == v for r in rows) for v in words}
+    other = sum(r.get("validity") not in ("", "ok", "failed", *words) for r in rows)
+    parts = [words[v].format(k) for v, k in n.items() if k]
+    parts += [f"{other} with another verdict"] if other else []
+    return ", ".join(parts)
+
+
 def _cmd_sweep(args):
     kw = _resumed(args) if args.resume is not None else _new(args)
     jobs_count(args.jobs)
@@ -100,22 +112,21 @@ def _cmd_sweep(args):
     try:
         rows = sweep(**kw, log=(lambda m: None) if args.quiet else print, jobs=args.jobs,
                      resume=args.resume is not None, overwrite=args.overwrite, engine=args.engine)
-    except KeyboardInterrupt:
-        done = count_rows(out) or 0
+    except KeyboardInterrupt as exc:
+        done = progress(out)[0]
         print(f"alefsi: sweep interrupted: {done} of {n} cases are in {out}/sweep.csv; continue "
               f"with `alefsi sweep --resume {out}`", file=sys.stderr)
-        return 130
+        return interrupted_code(exc)
     if rows is None:                               # an MPI worker rank: rank 0 reports
         return 0
     failed = [r for r in rows if r.get("validity") == "failed"]
     for r in failed:
         print(f"alefsi: case Wo={r['Wo']:g} gamma={r['gamma']:g} failed: {r['validity_reasons']}",
               file=sys.stderr)
-    bad = [r for r in rows if r.get("validity") not in ("", "ok", "failed")]
-    if bad:
-        print(f"alefsi: warning: {len(bad)} of {len(rows)} cases are outside the theory's range or "
-              f"not converged (column 'validity' of {out}/sweep.csv; docs/validity.md)",
-              file=sys.stderr)
+    said = verdict_counts(rows)
+    if said:
+        print(f"alefsi: warning: of {len(rows)} cases, {said} (column 'validity' of {out}/sweep.csv; "
+              f"docs/validity.md)", file=sys.stderr)
     print(f"sweep: {len(rows)} cases -> {out}/sweep.csv, {out}/sweep_map.png"
           + (f" ({len(failed)} failed: their rows say why)" if failed else ""))
     return 1 if failed else 0

@@ -6,15 +6,20 @@ sampling operators are reused for every Wo; method="time" runs the time-domain m
 
 A sweep folder DIR holds
     sweep.json           the inputs (grid, method, numerics, beta, eps, control), written first
-    sweep.csv            one row per finished case, in the grid's order (gamma outer, Wo inner),
-                         rewritten atomically as cases finish (an interrupted sweep keeps its rows)
-    sweep_profiles.npz   per finished case the streaming pressure profile <P>/beta(Z) at the stations
-                         (arrays Wo, gamma, Z, P1 with one row of P1 per case, in the CSV's order)
+    sweep_profiles.npz   every finished case at full precision, in the grid's order: arrays Wo,
+                         gamma, Z and P1 (the streaming pressure profile <P>/beta(Z) at the stations,
+                         one row per case), `values` (one row per case, the columns `columns`) and
+                         the strings validity, validity_reasons; rewritten atomically as cases finish
+    sweep.csv            the same rows for people and spreadsheets (10 digits), written after the
+                         .npz each time, so it never holds a row the .npz lacks
     sweep_map.png/.pdf   when complete: the RMS difference between the lubrication theory and the
                          FEM of <P1> and of the first harmonic P0 over (Wo, gamma), the paper's 12
-                         simulated cases marked
-and is locked while a process writes it (alefsi.output.lock).  A folder that holds a sweep is
-replaced only with overwrite=True; resume=True computes only the cases its sweep.csv lacks.
+                         simulated cases marked (the grid's cells from sweep.json's plan)
+and is locked while a process writes it (alefsi.output.lock).  A sweep is complete when every case
+of its plan (sweep.json) has its row (`progress`: rows counted against the plan; a case that failed
+has a row saying so); an interrupted one keeps its rows.  A folder that holds a sweep is replaced
+only with overwrite=True; resume=True computes only the cases it lacks, and a resumed sweep writes
+the files an uninterrupted one writes (its earlier rows are read back at full precision).
 """
 from __future__ import annotations
 
@@ -37,12 +42,16 @@ from alefsi.output.rundir import json_default, write_bytes_atomic, write_json_at
 
 from . import executors, methods
 
-__all__ = ["sweep", "write", "read_inputs", "count_rows", "COLUMNS", "NUMERIC_COLUMNS", "SWEEP_INPUT"]
+__all__ = ["sweep", "write", "read_inputs", "read_rows", "progress", "count_rows", "plan_grid", "COLUMNS",
+           "NUMERIC_COLUMNS", "SWEEP_INPUT", "SWEEP_CSV", "SWEEP_ROWS"]
 
 NUMERIC_COLUMNS = ("Wo", "gamma", "beta", "eps", "cells", "wall_s", "rmse_P0", "rmse_P1",
                    "max_P1_sim", "max_P1_theory", "Q1_sim", "Q1_theory")
 COLUMNS = NUMERIC_COLUMNS + ("validity", "validity_reasons")
 SWEEP_INPUT = "sweep.json"
+SWEEP_CSV = "sweep.csv"
+SWEEP_ROWS = "sweep_profiles.npz"        # every row at full precision (and the profiles)
+MAPS = ("sweep_map.png", "sweep_map.pdf")
 WRITE_EVERY_S = 2.0          # rewrite the partial files at most this often (and at the end)
 
 
@@ -59,11 +68,13 @@ def _case(Wo, gamma, beta, eps, control="pressure"):
                                    control=control, **kw)
 
 
-def _row(case, result, wall, cells) -> dict:
+def _row(case, result, wall, cells, Wo, gamma) -> dict:
+    """A finished case's row; (Wo, gamma) the plan's values (the case's groups may differ from
+    them in the last bit: a resumed sweep reads the plan's back, and the two must be one grid)."""
     s, g = result.summary, case.groups
     th = s["rmse"]["theory"]
     v = s.get("validity", {})
-    return {"Wo": g.Wo, "gamma": g.gamma, "beta": g.beta, "eps": g.eps_f, "cells": cells,
+    return {"Wo": float(Wo), "gamma": float(gamma), "beta": g.beta, "eps": g.eps_f, "cells": cells,
             "wall_s": wall, "rmse_P0": s["rmse"]["rmse_P0a_harmonic"], "rmse_P1": s["rmse"]["rmse_P1"],
             "max_P1_sim": float(np.max(result.P1_sim)), "max_P1_theory": float(np.max(th["P1"])),
             "Q1_sim": float(s["Q1_in_sim"]), "Q1_theory": float(th["Q1"]),
@@ -100,7 +111,7 @@ def run_group(group: Group, on_row) -> None:
             solver = methods.reusable(sp["method"], case, num, solver, comm=comm)
             kw = {"solver": solver} if solver is not None else {}
             result = methods.run(sp["method"], case, num, quiet=True, comm=comm, **kw)
-            row = _row(case, result, time.perf_counter() - t, result.summary["mesh"]["cells"])
+            row = _row(case, result, time.perf_counter() - t, result.summary["mesh"]["cells"], Wo, g)
         except Exception as exc:                 # this case only: the others go on
             solver = None                        # its state may be spoiled
             row = _failed_row(Wo, g, sp, num, exc)
@@ -141,21 +152,62 @@ def read_inputs(folder) -> dict:
     return d
 
 
-def _done_rows(folder, grid) -> dict:
-    """index -> row of the cases an earlier run of the sweep finished (sweep.csv + profiles)."""
-    path = Path(folder) / "sweep.csv"
+def plan_grid(inputs: dict) -> list:
+    """The (Wo, gamma) cases of a sweep's inputs (sweep.json), in the grid's order."""
+    return _grid(inputs["Wo"], inputs["gamma"])
+
+
+def _index(grid) -> dict:
+    return {c: i for i, c in enumerate(grid)}
+
+
+def _nearest(where: dict, Wo: float, gamma: float):
+    """The plan's case a row read from a file belongs to (to 1e-9: the CSV has 10 digits), or None."""
+    key = min(where, key=lambda c: abs(c[0] - Wo) + abs(c[1] - gamma))
+    if abs(key[0] - Wo) > 1e-9 * abs(key[0]) or abs(key[1] - gamma) > 1e-9 * abs(key[1]):
+        return None
+    return key
+
+
+def _rows_npz(path: Path, where: dict):
+    """index -> row of sweep_profiles.npz (full precision); None when the file is missing, damaged
+    or of the older layout without `values`."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if "values" not in z.files:
+                return None
+            cols = [str(c) for c in z["columns"]]
+            Z, P1, values = z["Z"], z["P1"], z["values"]
+            validity, reasons = z["validity"], z["validity_reasons"]
+    except (OSError, ValueError, KeyError):
+        return None
+    done = {}
+    for k in range(values.shape[0]):
+        row = {c: float(values[k, j]) for j, c in enumerate(cols) if c in NUMERIC_COLUMNS}
+        key = _nearest(where, row["Wo"], row["gamma"])
+        if key is None or set(row) != set(NUMERIC_COLUMNS):
+            continue
+        row.update(Wo=key[0], gamma=key[1], validity=str(validity[k]),
+                   validity_reasons=str(reasons[k]), Z_profile=Z, P1_profile=P1[k])
+        done[where[key]] = row
+    return done
+
+
+def _rows_csv(folder: Path, where: dict) -> dict:
+    """index -> row of an older sweep folder (sweep.csv, profiles matched by (Wo, gamma)); a row
+    whose profile is missing is left out (computed again)."""
+    path = folder / SWEEP_CSV
     if not path.exists():
         return {}
     with open(path) as fh:
         rows = list(csv.DictReader(fh))
-    prof = {}
+    prof, Z = {}, None
     try:
-        with np.load(Path(folder) / "sweep_profiles.npz") as z:
+        with np.load(folder / SWEEP_ROWS) as z:
             prof = {(float(w), float(g)): p for w, g, p in zip(z["Wo"], z["gamma"], z["P1"])}
             Z = z["Z"]
     except (OSError, ValueError, KeyError):
-        Z = None
-    where = {c: i for i, c in enumerate(grid)}
+        pass
     done = {}
     for r in rows:
         try:
@@ -163,13 +215,32 @@ def _done_rows(folder, grid) -> dict:
         except (KeyError, ValueError):
             raise InputError(f"{path} is damaged: start the sweep again with --overwrite") from None
         row["validity"], row["validity_reasons"] = r.get("validity", ""), r.get("validity_reasons", "")
-        key = min(where, key=lambda c: abs(c[0] - row["Wo"]) + abs(c[1] - row["gamma"]))
-        if abs(key[0] - row["Wo"]) > 1e-9 * key[0] or abs(key[1] - row["gamma"]) > 1e-9 * key[1]:
+        key = _nearest(where, row["Wo"], row["gamma"])
+        p = None if key is None else next((v for c, v in prof.items()
+                                           if _nearest({key: 0}, *c) is not None), None)
+        if key is None or p is None or Z is None:
             continue
-        if key in prof and Z is not None:
-            row["Z_profile"], row["P1_profile"] = Z, prof[key]
+        row.update(Wo=key[0], gamma=key[1], Z_profile=Z, P1_profile=p)
         done[where[key]] = row
     return done
+
+
+def read_rows(folder, grid) -> dict:
+    """index in `grid` -> row of the cases the sweep folder holds (every column at full precision,
+    the profiles), from sweep_profiles.npz, or for a folder of an older layout from sweep.csv."""
+    folder, where = Path(folder), _index(grid)
+    rows = _rows_npz(folder / SWEEP_ROWS, where)
+    return rows if rows is not None else _rows_csv(folder, where)
+
+
+def progress(folder) -> tuple:
+    """(cases done, cases planned) of the sweep folder, the rows counted against the plan in its
+    sweep.json; (0, None) when it holds no readable sweep.json."""
+    try:
+        grid = plan_grid(read_inputs(folder))
+    except InputError:
+        return 0, None
+    return len(read_rows(folder, grid)), len(grid)
 
 
 def sweep(Wos, gammas, *, method="perturbation", numerics=None, beta=0.0034, eps=None, out=None,
@@ -210,26 +281,33 @@ def _sweep(Wos, gammas, method, numerics, beta, eps, out, log, control, jobs, re
         if done:
             log(f"[sweep] {len(done)} of {len(grid)} cases done before; computing the other "
                 f"{len(grid) - len(done)}")
-        rows = _compute(grid, inputs, done, out, jobs, log, pool, comm)
-        write(rows, out)
+        try:
+            rows = _compute(grid, inputs, done, out, jobs, log, pool, comm)
+            write(rows, out, inputs["Wo"], inputs["gamma"])
+        except OSError as exc:                  # a full disk: the message says what is kept
+            k, n = progress(out)
+            exc.kept = (f"{getattr(exc, 'kept', None) or 'not written'}; {k} of {n} cases are kept in "
+                        f"{out / SWEEP_ROWS} and {SWEEP_CSV}: free space, then `alefsi sweep --resume "
+                        f"{out}`")
+            raise
     return rows
 
 
 def _prepare(out: Path, inputs: dict, grid, resume: bool, overwrite: bool) -> dict:
     """Check the folder and write sweep.json; the rows done before (resume)."""
-    has = (out / SWEEP_INPUT).exists() or (out / "sweep.csv").exists()
+    has = (out / SWEEP_INPUT).exists() or (out / SWEEP_CSV).exists()
     if resume:
         old = read_inputs(out)
         if {k: v for k, v in old.items() if k != "provenance"} != \
                 json.loads(json.dumps(inputs, default=json_default)):
             raise InputError(f"{out}: resume=True with other inputs than its {SWEEP_INPUT}")
-        return _done_rows(out, grid)
+        return read_rows(out, grid)
     if has and not overwrite:
         n = count_rows(out)
         what = f" ({n} cases done)" if n is not None else ""
         raise RunExistsError(f"{out} holds a sweep{what}: continue it with `alefsi sweep --resume "
                              f"{out}`, choose another --out, or give --overwrite to replace it")
-    for name in ("sweep.csv", "sweep_profiles.npz", "sweep_map.png", "sweep_map.pdf"):
+    for name in (SWEEP_CSV, SWEEP_ROWS, *MAPS):
         (out / name).unlink(missing_ok=True)
     write_json_atomic(out / SWEEP_INPUT, {**inputs, "provenance": provenance()})
     return {}
@@ -239,7 +317,7 @@ def count_rows(out: Path):
     """The rows of DIR/sweep.csv (None without one), read as lines: a message must not fail on a
     damaged file."""
     try:
-        return max(0, len((out / "sweep.csv").read_text().splitlines()) - 1)
+        return max(0, len((out / SWEEP_CSV).read_text().splitlines()) - 1)
     except OSError:
         return None
 
@@ -284,27 +362,30 @@ def _compute(grid, inputs, done: dict, out, jobs: int, log, pool=None, comm=None
 
 
 def _write_rows(rows, out: Path) -> list:
-    """sweep.csv and sweep_profiles.npz (when the rows carry profiles), atomically."""
+    """sweep_profiles.npz (every row at full precision), then sweep.csv, each atomically: the CSV
+    never holds a row the .npz lacks."""
+    paths = [out / SWEEP_ROWS, out / SWEEP_CSV]
+    if rows:
+        write_npz_atomic(paths[0], Wo=[r["Wo"] for r in rows], gamma=[r["gamma"] for r in rows],
+                         Z=rows[0]["Z_profile"], P1=np.vstack([r["P1_profile"] for r in rows]),
+                         columns=np.array(NUMERIC_COLUMNS),
+                         values=np.array([[float(r[k]) for k in NUMERIC_COLUMNS] for r in rows]),
+                         validity=np.array([str(r.get("validity", "")) for r in rows]),
+                         validity_reasons=np.array([str(r.get("validity_reasons", "")) for r in rows]))
     buf = io.StringIO(newline="")
     w = csv.DictWriter(buf, fieldnames=COLUMNS)
     w.writeheader()
     for r in rows:
         w.writerow({k: (f"{r[k]:.10g}" if isinstance(r.get(k), float) else r.get(k, "")) for k in COLUMNS})
-    path = out / "sweep.csv"
-    write_bytes_atomic(path, buf.getvalue().encode())
-    paths = [path]
-    if rows and all("P1_profile" in r for r in rows):
-        paths.append(out / "sweep_profiles.npz")
-        write_npz_atomic(paths[-1], Wo=[r["Wo"] for r in rows], gamma=[r["gamma"] for r in rows],
-                         Z=rows[0]["Z_profile"], P1=np.vstack([r["P1_profile"] for r in rows]))
-    return paths
+    write_bytes_atomic(paths[1], buf.getvalue().encode())
+    return paths if rows else paths[1:]
 
 
-def write(rows, out) -> list:
-    """DIR/sweep.csv, DIR/sweep_profiles.npz (when the rows carry profiles) and the map
-    DIR/sweep_map.png, .pdf; returns the paths."""
+def write(rows, out, Wos=None, gammas=None) -> list:
+    """DIR/sweep_profiles.npz, DIR/sweep.csv and the map DIR/sweep_map.png, .pdf (its cells from
+    the plan's Wos x gammas when given); returns the paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = _write_rows(rows, out)
     from alefsi.figures.sweep_map import plot_map  # matplotlib: only when drawn
-    return [*paths, *plot_map(rows, out / "sweep_map")]
+    return [*paths, *plot_map(rows, out / "sweep_map", Wos=Wos, gammas=gammas)]
