@@ -62,8 +62,8 @@ def test_tasks_then_the_plain_command_computes_nothing(tmp_path):
     assert r.returncode == 2 and "0..0" in r.stderr
     r = _alefsi("reproduce", "--quick", "--preset", "tiny", "--out", out, "--task", "0")
     assert r.returncode == 0, r.stderr[-2000:]
-    assert "(cached)" in _alefsi("reproduce", "--quick", "--preset", "tiny", "--out", out,
-                                 "--tasks").stdout
+    assert "0: simulation Wo=2 gamma=1 (cached)" in _alefsi("reproduce", "--quick", "--preset", "tiny",
+                                                            "--out", out, "--tasks").stdout
     r = _alefsi("reproduce", "--quick", "--preset", "tiny", "--out", out)
     assert r.returncode == 0 and "0 simulations computed, 1 reused" in r.stdout, r.stdout[-2000:]
 
@@ -100,14 +100,17 @@ def test_the_emitted_slurm_scripts_are_valid_shell_with_the_plan_s_array(tmp_pat
     for name in ("reproduce.sbatch", "figures.sbatch", "submit.sh"):
         assert subprocess.run(["bash", "-n", str(jobs / name)]).returncode == 0, name
     array = (jobs / "reproduce.sbatch").read_text()
-    assert f"#SBATCH --array=0-{n - 1}" in array and "--task $SLURM_ARRAY_TASK_ID" in array
-    assert "srun -n 2 apptainer exec /images/alefsi.sif alefsi reproduce" in array
+    assert f"#SBATCH --array=0-{n - 1}" in array and '--task "$SLURM_ARRAY_TASK_ID"' in array
+    # the container's own alefsi by its absolute path, srun's MPI plugin stated
+    assert "srun --mpi=pmix -n 2 apptainer exec /images/alefsi.sif /opt/venv/bin/alefsi reproduce" in array
     assert str(out.resolve()) in array                               # absolute: jobs start elsewhere
-    assert "--dependency=afterok" in (jobs / "submit.sh").read_text()
+    assert "--dependency=afterany:" in (jobs / "submit.sh").read_text()
     again = ["reproduce", "--all", "--preset", "tiny", "--out", out, "--emit-jobs", "slurm",
              "--ranks-per-task", "2", "--container", "/images/alefsi.sif"]
     assert _alefsi(*again).returncode == 0                           # the same scripts: rewritten
     (jobs / "figures.sbatch").write_text("# edited\n")
     r = _alefsi(*again)
-    assert r.returncode == 2 and "figures.sbatch" in r.stderr        # an edited script stays
-    assert (jobs / "figures.sbatch").read_text() == "# edited\n"
+    assert r.returncode == 2 and "figures.sbatch" in r.stderr and "--overwrite" in r.stderr
+    assert (jobs / "figures.sbatch").read_text() == "# edited\n"    # an edited script stays
+    assert _alefsi(*again, "--overwrite").returncode == 0            # unless asked
+    assert "--cached-only" in (jobs / "figures.sbatch").read_text()

@@ -74,7 +74,7 @@ def test_figure_dry_run_lists_the_simulations_and_the_estimate(tmp_path):
     r = _alefsi("figure", "14", "--out", str(tmp_path / "out"), "--dry-run")
     assert r.returncode == 0 and r.stdout.strip() == (
         "figure 14: 192 perturbation-FEM cases (periodic state; bench/results/perturbation.md: 96 in "
-        "104 s), about 1.1 s each when not cached: 3:31 at most")
+        "104 s): 192 to compute, about 1.1 s each: 3:31 at most")
 
 
 def test_figure_plan_sees_cached_runs(tmp_path):

@@ -9,7 +9,9 @@ makes the exit status 1 when a quantity is outside the bound we can justify for 
 """
 from __future__ import annotations
 
+import contextlib
 import os
+import re
 import sys
 import time
 from pathlib import Path
@@ -20,10 +22,18 @@ from alefsi.data.compare import JUSTIFIED_BOUNDS
 from alefsi.errors import CLIError
 from alefsi.output.rundir import write_bytes_atomic
 from alefsi.pipeline.executors import ENGINES, mpi_root
-from alefsi.pipeline.plan import describe_plan
+from alefsi.pipeline.plan import (
+    SLURM_OWN,
+    SRUN_MPI_DEFAULT,
+    describe_plan,
+    slurm_scripts,
+    slurm_time,
+    task_seconds,
+)
 from alefsi.pipeline.report import write_report
 from alefsi.pipeline.reproduce import (
     figure_cases,
+    figure_tasks,
     figures_to_draw,
     plan_tasks,
     render_all,
@@ -33,16 +43,20 @@ from alefsi.pipeline.reproduce import (
 from alefsi.pipeline.runcache import RunCache, SimulationFailed
 
 from . import inputs
+from .exitcodes import given
+
+CONTAINER_ALEFSI = "/opt/venv/bin/alefsi"      # the alefsi of the image the Dockerfile builds
 
 __all__ = ["add_figure_parsers", "run_cache", "cmd_figure", "cmd_reproduce"]
 
 
-def run_cache(args, label: str) -> RunCache:
-    """The RunCache of --cache (default OUT/runs) for --preset, every flag checked first."""
+def run_cache(args, label: str, create: bool = True) -> RunCache:
+    """The RunCache of --cache (default OUT/runs) for --preset, every flag checked first; create:
+    make (and probe) the output folders (not for a listing or --dry-run)."""
     if args.preset not in PRESETS:
         raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {args.preset!r})")
     inputs.jobs_count(args.jobs)
-    dry = getattr(args, "dry_run", False)
+    dry = getattr(args, "dry_run", False) or not create
     args.out = inputs.output_dir(args.out, "--out") if not dry else inputs.path_of(args.out, "--out")
     cache = inputs.path_of(args.cache, "--cache") if args.cache is not None else args.out / "runs"
     if args.cache is not None and not dry:
@@ -51,11 +65,49 @@ def run_cache(args, label: str) -> RunCache:
                     "neohookean", jobs=args.jobs)
 
 
-def _print_plan(what, runs, cases, jobs: int = 1, grid_cases: dict = None) -> None:
+def _print_plan(what, runs, cases, jobs: int = 1, numbers=()) -> None:
     todo, cached = runs.plan(cases)
     for line in describe_plan(what, todo, cached, runs.preset, preset(runs.preset), jobs=jobs,
-                              grid_cases=grid_cases):
+                              grid_cases=_grid_counts(runs, numbers)):
         print(line, flush=True)
+
+
+def _grid_counts(runs, numbers) -> dict:
+    """{method: (cases to compute, cases in all)} of the grids of figures `numbers` (each grid
+    once; the cached cases counted out)."""
+    counts, seen = {}, []
+    for n in numbers:
+        for g in figures.grids(n):
+            if g in seen:
+                continue
+            seen.append(g)
+            done, total = runs.grid_status(**g)
+            m = g.get("method", "perturbation")
+            a, b = counts.get(m, (0, 0))
+            counts[m] = (a + total - done, b + total)
+    return counts
+
+
+def _not_cached(runs, tasks) -> list:
+    """'I (what: state)' of the tasks [(I, task)] that are not complete in the cache."""
+    return [f"{i} ({t.label}: {state})" for i, t in tasks if (state := runs.task_state(t))]
+
+
+def _incomplete(what: str, notes) -> None:
+    for note in notes:
+        print(f"alefsi: warning: {what} is drawn from incomplete data: {note}", file=sys.stderr)
+
+
+@contextlib.contextmanager
+def _cache_kept(runs):
+    """A write error while drawing (a full disk) says that the run cache keeps every run: drawing
+    again computes nothing."""
+    try:
+        yield
+    except OSError as exc:
+        exc.kept = (f"{getattr(exc, 'kept', None) or 'not written'}; the run cache {runs.root} keeps "
+                    f"every computed run: free space and run the command again (it computes nothing)")
+        raise
 
 
 def _prefetch(runs, cases, jobs: int = 1) -> bool:
@@ -71,19 +123,36 @@ def _prefetch(runs, cases, jobs: int = 1) -> bool:
 def cmd_figure(args) -> int:
     if args.n not in figures.FIGURES:
         raise CLIError(f"figure must be one of {sorted(figures.FIGURES)} (got {args.n})")
-    runs = run_cache(args, label=f"figure {args.n}")
     cases = figure_cases(args.n)
-    n_grid = figures.grid_cases(args.n)
-    _print_plan(f"figure {args.n}", runs, cases, jobs=args.jobs, grid_cases=n_grid)
-    if not cases and not n_grid and (args.cache or args.preset != "fast"):
-        print(f"alefsi: warning: figure {args.n} is theory-only: --preset and --cache are ignored",
-              file=sys.stderr)
+    if not cases and not figures.grids(args.n):
+        ignored = [given(args)[k] for k in ("preset", "cache", "jobs", "solid", "cached_only")
+                   if k in given(args)]
+        if ignored:
+            raise CLIError(f"figure {args.n} is theory-only: {', '.join(ignored)} "
+                           f"{'does' if len(ignored) == 1 else 'do'} nothing for it; drop "
+                           f"{'it' if len(ignored) == 1 else 'them'}")
+    runs = run_cache(args, label=f"figure {args.n}")
+    what = f"figure {args.n}"
+    _print_plan(what, runs, cases, jobs=args.jobs, numbers=[args.n])
     if args.dry_run:
         return 0
+    if args.cached_only:
+        missing = _not_cached(runs, list(enumerate(figure_tasks(args.n))))
+        if missing:
+            print(f"alefsi: {what} --cached-only failed: not complete in the cache {runs.root}: "
+                  f"{'; '.join(m.split(' ', 1)[1].strip('()') for m in missing)}; drop --cached-only "
+                  f"to compute {'it' if len(missing) == 1 else 'them'}", file=sys.stderr)
+            return 1
     if not _prefetch(runs, cases, jobs=args.jobs):
         return 1
-    for p in figures.render(args.n, args.out, runs, theory=args.theory, solid=runs.solid):
+    with _cache_kept(runs):
+        files = figures.render(args.n, args.out, runs, theory=args.theory, solid=runs.solid)
+    for p in files:
         print(p)
+    if runs.notes:
+        print(f"alefsi: {what} failed: it is drawn from incomplete data: {'; '.join(runs.notes)}",
+              file=sys.stderr)
+        return 1
     return 0
 
 
@@ -93,28 +162,51 @@ def _check(args) -> None:
                        f"{', '.join(sorted(JUSTIFIED_BOUNDS))})")
 
 
+_SLURM_FLAGS = ("ranks_per_task", "container", "partition", "account", "sbatch_option", "sbatch_template",
+                "srun_mpi", "overwrite")
+
+
+def _modes(args) -> list:
+    return [m for m, on in (("--tasks", args.tasks), ("--task", args.task is not None),
+                            ("--emit-jobs", args.emit_jobs is not None)) if on]   # --task 0 too
+
+
+def _refuse_ignored(args, modes) -> None:
+    """Every flag the chosen mode does nothing with is an error saying so."""
+    g = given(args)
+    mode = modes[0] if modes else None
+    if mode != "--emit-jobs":
+        slurm = [g[k] for k in _SLURM_FLAGS if k in g]
+        if slurm:
+            raise CLIError(f"{', '.join(slurm)} {'is' if len(slurm) == 1 else 'are'} for --emit-jobs")
+    if mode is None:
+        return
+    drop = {"--tasks": ("dry_run", "check", "theory", "jobs", "cached_only"),
+            "--task": ("dry_run", "check", "theory", "cached_only"),
+            "--emit-jobs": ("dry_run", "cached_only")}[mode]
+    bad = [g[k] for k in drop if k in g]
+    if bad:
+        raise CLIError(f"{', '.join(bad)} {'does' if len(bad) == 1 else 'do'} nothing with {mode}: "
+                       f"drop {'it' if len(bad) == 1 else 'them'}")
+
+
 def _many(args) -> int | None:
     """--tasks, --task I, --emit-jobs, --engine mpi: the exit code when one of them decides the
     command, None when the reproduction goes on in this process."""
-    modes = [m for m, given in (("tasks", args.tasks), ("task", args.task is not None),
-                                ("emit_jobs", args.emit_jobs is not None)) if given]   # --task 0 too
+    modes = _modes(args)
     if len(modes) > 1:
-        raise CLIError(f"give one of --tasks, --task, --emit-jobs (got {', '.join('--' + m.replace('_', '-') for m in modes)})")
+        raise CLIError(f"give one of --tasks, --task, --emit-jobs (got {', '.join(modes)})")
+    _refuse_ignored(args, modes)
     if args.ranks_per_task < 1:
         raise CLIError(f"--ranks-per-task must be >= 1 (got {args.ranks_per_task})")
-    if (args.ranks_per_task != 1 or args.container) and not args.emit_jobs:
-        raise CLIError("--ranks-per-task and --container are for --emit-jobs")
-    if args.container and not os.path.isfile(os.path.expanduser(args.container)):
-        print(f"alefsi: warning: --container {args.container} is not a file on this machine: the "
-              f"jobs will need it at that path where they run", file=sys.stderr)
     if args.engine == "mpi" and modes:
-        raise CLIError("--engine mpi draws the figures after computing every task: drop "
-                       + " ".join("--" + m.replace("_", "-") for m in modes))
+        raise CLIError("--engine mpi draws the figures after computing every task: drop " + " ".join(modes))
     tasks = plan_tasks(args.quick)
     if args.tasks:
-        runs = run_cache(args, label="reproduce")
+        runs = run_cache(args, label="reproduce", create=False)        # a listing makes no folder
         for i, t in enumerate(tasks):
-            print(f"{i}: {t.label}{' (cached)' if runs.task_done(t) else ''}")
+            state = runs.task_state(t)
+            print(f"{i}: {t.label} ({state or 'cached'})")
         print(len(tasks))
         return 0
     if args.task is not None:
@@ -124,18 +216,21 @@ def _many(args) -> int | None:
                            f"--tasks lists them)")
         runs = run_cache(args, label=f"reproduce task {args.task}")
         t = tasks[args.task]
-        runs.say(f"task {args.task}: {t.label}{' (cached)' if runs.task_done(t) else ''}")
+        state = runs.task_state(t)
+        runs.say(f"task {args.task}: {t.label} ({state or 'cached'})")
         runs.compute_task(t, mpi=_mpi_size() > 1)
+        if runs.notes:
+            print(f"alefsi: task {args.task} failed in part: {'; '.join(runs.notes)}", file=sys.stderr)
+            return 1
         return 0
     if args.emit_jobs:
-        for path in write_jobs(args, len(tasks)):
+        for path in write_jobs(args, tasks):
             print(path)
         return 0
     return None
 
 
 def _mpi_size() -> int:
-    import os
     for k in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE"):
         if os.environ.get(k, "").isdigit():
             return int(os.environ[k])
@@ -143,42 +238,118 @@ def _mpi_size() -> int:
 
 
 def _passed_on(args) -> list:
-    """The reproduce flags a job script repeats (what the plan and the cache depend on)."""
+    """The reproduce flags a task repeats (what the plan and the cache depend on, and --jobs)."""
     out = ["--quick" if args.quick else "--all", "--preset", args.preset,
            "--out", str(Path(args.out).resolve())]            # jobs start in other folders
     if args.cache is not None:
         out += ["--cache", str(Path(args.cache).expanduser().resolve())]
-    for flag in ("theory", "solid"):
-        if getattr(args, flag) is not None:
-            out += [f"--{flag}", getattr(args, flag)]
+    if args.solid is not None:
+        out += ["--solid", args.solid]
+    if "jobs" in given(args):
+        out += ["--jobs", str(args.jobs)]
     return out
 
 
-def write_jobs(args, n: int) -> list:
-    """OUT/jobs/reproduce.sbatch (the job array, one --task each), figures.sbatch (the figures and
-    report.html once every task is cached) and submit.sh (both, the second after the first)."""
+def _figure_flags(args) -> list:
+    """The figures job's flags: a task's (without --jobs: drawing is one process), --theory, --check."""
+    out = [a for a in _passed_on(args)]
+    if "--jobs" in out:
+        i = out.index("--jobs")
+        del out[i:i + 2]
+    if args.theory is not None:
+        out += ["--theory", args.theory]
+    return out + (["--check"] if args.check else [])
+
+
+def _alefsi_command(container) -> str:
+    """How a job calls this alefsi: its absolute path (a job's PATH need not hold the venv), or
+    the alefsi inside the Apptainer image."""
     import shlex
+    if container is not None:
+        return f"apptainer exec {shlex.quote(container)} {CONTAINER_ALEFSI}"
+    me = Path(sys.argv[0]) if sys.argv and sys.argv[0] else None
+    if me is not None and me.name == "alefsi" and me.is_file():
+        return shlex.quote(os.path.abspath(me))
+    beside = Path(sys.executable).parent / "alefsi"              # the console script of this venv
+    if beside.is_file():
+        return shlex.quote(os.path.abspath(beside))
+    return f"{shlex.quote(os.path.abspath(sys.executable))} -m alefsi.cli"
+
+
+_KEY = re.compile(r"^[a-z][a-z0-9-]*$")
+
+
+def _site_options(args) -> dict:
+    """{key: value} of --partition, --account and each --sbatch-option KEY=VALUE."""
+    opts = {}
+    pairs = [("partition", args.partition, "--partition"), ("account", args.account, "--account")]
+    for text in args.sbatch_option or []:
+        key, eq, value = text.partition("=")
+        key = key.strip().lstrip("-")
+        if not eq or not value.strip() or not _KEY.match(key):
+            raise CLIError(f"--sbatch-option {text!r}: give KEY=VALUE, e.g. --sbatch-option mem=8G "
+                           f"(an sbatch option without its dashes)")
+        pairs.append((key, value.strip(), f"--sbatch-option {text}"))
+    for key, value, flag in pairs:
+        if value is None:
+            continue
+        if key in SLURM_OWN:
+            raise CLIError(f"{flag}: the scripts set --{key} themselves")
+        if key in opts:
+            raise CLIError(f"{flag}: --{key} is given twice")
+        if any(c in str(value) for c in "\n\r"):
+            raise CLIError(f"{flag}: one line only")
+        opts[key] = value
+    return opts
+
+
+def _template(path) -> list:
+    """The lines of --sbatch-template (no shebang); its #SBATCH lines may not set ours."""
+    if path is None:
+        return []
+    p = inputs.input_path(path, "--sbatch-template", kind="file")
+    try:
+        lines = [ln.rstrip("\n") for ln in p.read_text().splitlines()]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CLIError(f"--sbatch-template {p}: cannot read it ({exc})") from None
+    lines = [ln for ln in lines if not ln.startswith("#!")]
+    for k, ln in enumerate(lines, 1):
+        m = re.match(r"#SBATCH\s+--?([A-Za-z-]+)", ln)
+        if m and m.group(1) in SLURM_OWN:
+            raise CLIError(f"--sbatch-template {p}, line {k}: the scripts set --{m.group(1)} themselves")
+    return lines
+
+
+def write_jobs(args, tasks) -> list:
+    """OUT/jobs/reproduce.sbatch (the job array, one --task each), figures.sbatch (the figures and
+    report.html from the cache once every element has ended; a task missing there is listed and
+    the job fails) and submit.sh (the array with each task's time limit, then the figures)."""
+    import shlex
+    if not re.match(r"^[A-Za-z0-9_]+$", args.srun_mpi):
+        raise CLIError(f"--srun-mpi {args.srun_mpi!r}: a plugin name as `srun --mpi=list` shows it "
+                       f"(pmix, pmi2, none, ...)")
+    if args.container and not os.path.isfile(os.path.expanduser(args.container)):
+        print(f"alefsi: warning: --container {args.container} is not a file on this machine: the "
+              f"jobs will need it at that path where they run", file=sys.stderr)
+    options, template = _site_options(args), _template(args.sbatch_template)
+    num = preset(args.preset, solid=args.solid) if args.solid else preset(args.preset)
+    est = [task_seconds(t, args.preset, num) for t in tasks]
+    if any(e is None for e in est) and "time" not in options:
+        print(f"alefsi: warning: preset {args.preset} has no measured cost: its tasks get no --time "
+              f"(the site's default applies); give --sbatch-option time=...", file=sys.stderr)
     d = inputs.output_dir(Path(args.out) / "jobs", "--out")
-    flags = " ".join(shlex.quote(a) for a in _passed_on(args))
-    run = "alefsi" if args.container is None else f"apptainer exec {shlex.quote(args.container)} alefsi"
-    k = args.ranks_per_task
-    head = ["#!/bin/bash", "# written by `alefsi reproduce --emit-jobs slurm` (docs/cluster.md)"]
-    array = head + ["#SBATCH --job-name=alefsi-tasks", f"#SBATCH --array=0-{n - 1}",
-                    f"#SBATCH --ntasks={k}", "#SBATCH --output=alefsi-task-%a.out", "set -euo pipefail",
-                    f"srun -n {k} {run} reproduce {flags} --task $SLURM_ARRAY_TASK_ID"]
-    figs = head + ["#SBATCH --job-name=alefsi-figures", "#SBATCH --ntasks=1",
-                   "#SBATCH --output=alefsi-figures.out", "set -euo pipefail",
-                   f"{run} reproduce {flags}"]
-    submit = ["#!/bin/bash", "# submit the task array, then the figures once every task succeeded",
-              "set -euo pipefail", 'cd "$(dirname "$0")"',
-              "jid=$(sbatch --parsable reproduce.sbatch)",
-              'sbatch --dependency=afterok:"${jid%%;*}" figures.sbatch']
-    out, texts = [], {"reproduce.sbatch": array, "figures.sbatch": figs, "submit.sh": submit}
-    for name, lines in texts.items():             # nothing a user edited is replaced
+    texts = slurm_scripts(command=_alefsi_command(args.container),
+                          flags=" ".join(shlex.quote(a) for a in _passed_on(args)),
+                          figure_flags=" ".join(shlex.quote(a) for a in _figure_flags(args)),
+                          n_tasks=len(tasks), times=[None if e is None else slurm_time(e) for e in est],
+                          ranks=args.ranks_per_task, cpus=args.jobs, jobs_dir=str(d.resolve()),
+                          options=options, template=template, srun_mpi=args.srun_mpi)
+    for name, lines in texts.items():             # nothing a user edited is replaced unasked
         path = d / name
-        if path.exists() and path.read_text() != "\n".join(lines) + "\n":
-            raise CLIError(f"{path} exists and differs from the script this command writes "
-                           f"(edited, or other flags?): remove it to write it again")
+        if not args.overwrite and path.exists() and path.read_text() != "\n".join(lines) + "\n":
+            raise CLIError(f"{path} exists and differs from the script this command writes (edited, "
+                           f"or other flags?): give --overwrite to write it again")
+    out = []
     for name, lines in texts.items():
         path = d / name
         write_bytes_atomic(path, ("\n".join(lines) + "\n").encode())
@@ -199,6 +370,20 @@ def _reproduce_mpi(args, runs, tasks) -> int:
     return 1 if failed else None
 
 
+def _cached_only(args, runs) -> int | None:
+    """--cached-only: 1 (after one line listing them) when tasks of the plan are not complete in
+    the cache; None when every one is."""
+    missing = _not_cached(runs, list(enumerate(plan_tasks(args.quick))))
+    if not missing:
+        return None
+    ids = ",".join(m.split(" ", 1)[0] for m in missing)
+    print(f"alefsi: reproduce --cached-only failed: {len(missing)} of {len(plan_tasks(args.quick))} tasks are "
+          f"not complete in the cache {runs.root}: {'; '.join(missing)}; compute them (`--task I`, "
+          f"or on Slurm `sbatch --array={ids} {Path(args.out).resolve() / 'jobs' / 'reproduce.sbatch'}`) "
+          f"or drop --cached-only", file=sys.stderr)
+    return 1
+
+
 def cmd_reproduce(args) -> int:
     t0 = time.perf_counter()
     _check(args)
@@ -206,34 +391,39 @@ def cmd_reproduce(args) -> int:
     if code is not None:
         return code
     runs = run_cache(args, label="reproduce")
+    if args.cached_only and args.engine == "mpi":
+        raise CLIError("--cached-only computes nothing: drop --engine mpi")
     if args.engine == "mpi" and not args.dry_run:
         code = _reproduce_mpi(args, runs, plan_tasks(args.quick))
         if code is not None:
             return code
     todo, needed = figures_to_draw(args.quick)
-    counts = {}
-    for n in ([] if args.quick else todo):
-        for m, k in figures.grid_cases(n).items():
-            counts[m] = counts.get(m, 0) + k
-    _print_plan("reproduce", runs, needed, jobs=args.jobs, grid_cases=counts)
+    _print_plan("reproduce", runs, needed, jobs=args.jobs, numbers=[] if args.quick else todo)
     if args.dry_run:
         return 0
+    if args.cached_only and (code := _cached_only(args, runs)) is not None:
+        return code
     if not _prefetch(runs, needed, jobs=args.jobs):
         return 1
-    made, timings = render_all(todo, args.out, runs, theory=args.theory, solid=runs.solid,
-                               quick=args.quick)
-    rows, summaries = runs_rows(runs, args.quick)
-    if rows:
-        print(rmse_table(rows))
-    report = write_report(Path(args.out) / "report.html", args=args, figure_files=timings, rows=rows,
-                          summaries=summaries, wall=time.perf_counter() - t0)
+    with _cache_kept(runs):
+        made, timings = render_all(todo, args.out, runs, theory=args.theory, solid=runs.solid,
+                                   quick=args.quick)
+        rows, summaries = runs_rows(runs, args.quick)
+        if rows:
+            print(rmse_table(rows))
+        _incomplete("a figure", runs.notes)
+        report = write_report(Path(args.out) / "report.html", args=args, figure_files=timings, rows=rows,
+                              summaries=summaries, wall=time.perf_counter() - t0, notes=runs.notes)
     print(f"reproduce: {len(made)} files and {report.name} in {args.out}, {len(runs.computed)} "
           f"simulations computed, {len(runs.reused)} reused, {time.perf_counter() - t0:.1f} s")
     bad = [r for r in rows if r["within"] is False]
-    if args.check and bad:
-        print(f"alefsi: check failed: {len(bad)} quantities outside the bounds justified for preset "
-              f"{args.preset}: " + "; ".join(f"{r['run']} {r['key']} = {r['rmse']:.4f} > {r['bound']:g}"
-                                              for r in bad), file=sys.stderr)
+    if args.check and (bad or runs.notes):
+        what = [f"{len(bad)} quantities outside the bounds justified for preset {args.preset}: "
+                + "; ".join(f"{r['run']} {r['key']} = {r['rmse']:.4f} > {r['bound']:g}" for r in bad)] \
+            if bad else []
+        what += [f"{len(runs.notes)} figure data set(s) incomplete (report.html says which)"] \
+            if runs.notes else []
+        print(f"alefsi: check failed: {'; '.join(what)}", file=sys.stderr)
         return 1
     return 0
 
@@ -266,6 +456,25 @@ def add_figure_parsers(sub):
                    help="--emit-jobs: MPI ranks of each task (srun -n K)")
     c.add_argument("--container", default=None, metavar="SIF",
                    help="--emit-jobs: run alefsi inside this Apptainer/Singularity image")
+    c.add_argument("--partition", default=None, help="--emit-jobs: #SBATCH --partition of every job")
+    c.add_argument("--account", default=None, help="--emit-jobs: #SBATCH --account of every job")
+    c.add_argument("--sbatch-option", action="append", default=None, metavar="KEY=VALUE",
+                   help="--emit-jobs: one more #SBATCH --KEY=VALUE in every job (repeat it: mem=8G, "
+                        "qos=normal, ...; time=... replaces the estimated limits)")
+    c.add_argument("--sbatch-template", default=None, metavar="FILE",
+                   help="--emit-jobs: a site's lines for every job: its #SBATCH lines go among ours, "
+                        "the others (module load ...) run before alefsi")
+    c.add_argument("--srun-mpi", default=SRUN_MPI_DEFAULT, metavar="PLUGIN",
+                   help=f"--emit-jobs: srun --mpi=PLUGIN (default {SRUN_MPI_DEFAULT}: Open MPI 4.1 of "
+                        f"Debian 12 and of the container speaks PMIx; `srun --mpi=list` shows your "
+                        f"site's)")
+    c.add_argument("--overwrite", action="store_true",
+                   help="--emit-jobs: replace scripts that differ from what it writes (edited ones too)")
+    r.add_argument("--cached-only", action="store_true",
+                   help="compute nothing: the tasks not complete in the run cache are listed and the "
+                        "command exits 1 (the figures job of --emit-jobs)")
+    f.add_argument("--cached-only", action="store_true",
+                   help="compute nothing: exit 1 naming what is not complete in the run cache")
     for q in (f, r):
         q.add_argument("--jobs", type=int, default=1,
                        help="processes: simulations and frequency-domain grids run in parallel")

@@ -53,8 +53,9 @@ def render(spec: dict, runs, out_dir) -> list:
     if runs is None:
         return save(fig, out_dir, "fig14", log)
     with_bf, no_bf = (runs.grid(**g) for g in grids(spec))
-    top = max(max(r[k] for r in rows) for rows, k in
-              ((with_bf, "rmse_P1"), (no_bf, "rmse_P1"), (with_bf, "rmse_P0")))
+    values = [r[k] for rows, k in ((with_bf, "rmse_P1"), (no_bf, "rmse_P1"), (with_bf, "rmse_P0"))
+              for r in rows if np.isfinite(r[k])]      # a failed case has none (a blank cell)
+    top = max(values, default=6e-3)
     norm = LogNorm(vmin=5e-3, vmax=max(top, 6e-3))   # one scale: the panels compare by colour
     _panel(ax[0, 0], with_bf, "rmse_P1", r"(a) $\langle P_1\rangle$", log, "a", norm)
     _panel(ax[0, 1], no_bf, "rmse_P1", r"(b) $\langle P_1\rangle$, no outlet backflow term", log, "b", norm)

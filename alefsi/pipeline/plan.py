@@ -1,7 +1,11 @@
-"""What `figure N` / `reproduce` will compute, and how long it should take.
+"""What `figure N` / `reproduce` will compute, how long it should take, and the Slurm scripts of a
+reproduction as a job array.
 
     estimate_seconds(preset, numerics)  a documented per-step cost of a preset x its steps
     describe_plan(...)                  the simulations to compute and the cached ones, with the estimate
+    task_seconds(task, ...)             the estimate of one task of the plan (a run or a grid)
+    slurm_time(seconds)                 a job's time limit: the estimate with a margin, as Slurm writes it
+    slurm_scripts(...)                  reproduce.sbatch (the array), figures.sbatch, submit.sh
 
 The per-step costs are the measurements documented in docs/simulation.md (2-core development
 machine, warm form cache); they are estimates for planning, not claims about another machine.
@@ -11,7 +15,8 @@ from __future__ import annotations
 from alefsi.output.progress import fmt_duration
 
 __all__ = ["SECONDS_PER_STEP", "SETUP_SECONDS", "FIRST_COMPILE_SECONDS", "GRID_SECONDS",
-           "estimate_seconds", "describe_plan"]
+           "estimate_seconds", "describe_plan", "task_seconds", "slurm_time", "slurm_scripts",
+           "SLURM_MARGIN", "SRUN_MPI_DEFAULT", "FIGURES_TIME", "SLURM_OWN"]
 
 # preset -> (seconds per step, where it was measured); docs/simulation.md
 SECONDS_PER_STEP = {
@@ -47,13 +52,19 @@ def estimate_seconds(preset_name: str, numerics) -> tuple:
 def describe_plan(what: str, to_compute: list, cached: list, preset_name: str, numerics,
                   jobs: int = 1, grid_cases: dict = None) -> list:
     """Lines saying which simulations `what` will compute, which are cached, and how long;
-    `grid_cases` {method: count} of the frequency-domain grids (cached; `jobs` processes share a
-    grid's gamma values, which the estimate, an upper bound, does not count on)."""
+    `grid_cases` {method: (cases to compute, cases in all)} of the frequency-domain grids (the
+    cached cases counted out; `jobs` processes share a grid's gamma values, which the estimate,
+    an upper bound, does not count on)."""
     lines = []
     procs = f"; {jobs} processes" if jobs > 1 else ""
-    grid = [f"{what}: {n} {GRID_SECONDS[m][1]}, about {GRID_SECONDS[m][0]:g} s each when not "
-            f"cached: {fmt_duration(n * GRID_SECONDS[m][0])} at most{procs}"
-            for m, n in (grid_cases or {}).items() if n]
+    grid = []
+    for m, (n, total) in (grid_cases or {}).items():
+        if not total:
+            continue
+        cached_n = f", {total - n} cached" if n < total else ""
+        grid.append(f"{what}: {total} {GRID_SECONDS[m][1]}: {n} to compute{cached_n}"
+                    + (f", about {GRID_SECONDS[m][0]:g} s each: {fmt_duration(n * GRID_SECONDS[m][0])} "
+                       f"at most{procs}" if n else ""))
     if not to_compute and not cached:
         return grid or [f"{what}: theory only, no simulation"]
     case = lambda c: f"Wo={c[0]:g} gamma={c[1]:g}"                     # noqa: E731
@@ -72,3 +83,93 @@ def describe_plan(what: str, to_compute: list, cached: list, preset_name: str, n
     if cached:
         lines.append("  cached: " + ", ".join(case(c) for c in cached))
     return lines + grid
+
+
+# ------------------------------------------------------------------------- Slurm
+SLURM_MARGIN = (1.5, 600.0)     # a job's time limit: 1.5 x the estimate + 10 min (then whole 5 min)
+SRUN_MPI_DEFAULT = "pmix"       # srun --mpi: Open MPI 4.1 (Debian 12, the container) speaks PMIx
+FIGURES_TIME = 600.0            # the figures job: drawing and report.html from the cache (minutes)
+SLURM_OWN = ("array", "job-name", "output", "error", "dependency", "ntasks")   # the scripts set these
+
+
+def task_seconds(task, preset_name: str, numerics) -> float | None:
+    """The estimate of one task of the plan (None without a measured cost): a simulation: setup +
+    its maximum steps x the preset's cost per step (on one rank: an upper bound for k); a grid:
+    its cases x the cost of one (one process: an upper bound); + the first compilation."""
+    if task.kind == "simulation":
+        each, _ = estimate_seconds(preset_name, numerics)
+        return None if each is None else each + FIRST_COMPILE_SECONDS
+    n = len(task.grid["Wos"]) * len(task.grid["gammas"])
+    return n * GRID_SECONDS[task.grid.get("method", "perturbation")][0] + SETUP_SECONDS + \
+        FIRST_COMPILE_SECONDS
+
+
+def slurm_time(seconds: float) -> str:
+    """A Slurm time limit for a job estimated at `seconds`: with SLURM_MARGIN, in whole 5 minutes,
+    written [D-]HH:MM:SS."""
+    factor, extra = SLURM_MARGIN
+    s = int(-(-(factor * seconds + extra) // 300) * 300)
+    d, rem = divmod(s, 86400)
+    h, rem = divmod(rem, 3600)
+    return (f"{d}-" if d else "") + f"{h:02d}:{rem // 60:02d}:00"
+
+
+def _directives(options: dict) -> list:
+    return [f"#SBATCH --{k}={v}" for k, v in options.items()]
+
+
+def slurm_scripts(*, command: str, flags: str, figure_flags: str, n_tasks: int, times: list, ranks: int,
+                  cpus: int, jobs_dir: str, options: dict, template: list, srun_mpi: str) -> dict:
+    """{file name: [lines]} of a reproduction as Slurm jobs.  command: the absolute alefsi (or
+    `apptainer exec SIF /path/alefsi`); flags: the reproduce flags of a task (what the plan and
+    the cache depend on); figure_flags: the figures job's (drawing too: --theory, --check); times: each
+    task's time limit (None: unknown); options: site options {key: value} (--partition,
+    --account, --sbatch-option; a `time` there replaces the estimates); template: lines of a site
+    template (#SBATCH lines go among ours, the others run before the command)."""
+    head = ["#!/bin/bash", "# written by `alefsi reproduce --emit-jobs slurm` (docs/cluster.md); "
+            "regenerate with --overwrite"]
+    site = [ln for ln in template if ln.startswith("#SBATCH")]
+    setup = [ln for ln in template if not ln.startswith("#SBATCH")]
+    user_time = "time" in options
+    known = [t for t in times if t is not None]
+    array_time = {} if user_time or not known else {"time": max(known)}
+    cpu = {} if "cpus-per-task" in options else {"cpus-per-task": cpus}
+    array = head + [
+        "#SBATCH --job-name=alefsi-tasks", f"#SBATCH --array=0-{n_tasks - 1}", f"#SBATCH --ntasks={ranks}",
+        *_directives({**cpu, **array_time, **options}), *site,
+        f"#SBATCH --output={jobs_dir}/%x-%A_%a.out",
+        *(["# --time: the longest task's estimate with a margin (submit.sh gives each task its own)"]
+          if array_time else []),
+        *([] if "mem" in options else ["# memory: the site's default (add --sbatch-option mem=...)"]),
+        "# a task stopped at its limit (SIGTERM) resumes from its checkpoint when resubmitted:",
+        "# sbatch --array=I reproduce.sbatch",
+        "set -euo pipefail", *setup,
+        f"srun --mpi={srun_mpi} -n {ranks} {command} reproduce {flags} --task \"$SLURM_ARRAY_TASK_ID\""]
+    figs = head + [
+        "#SBATCH --job-name=alefsi-figures", "#SBATCH --ntasks=1",
+        *_directives({"cpus-per-task": 1, **({} if user_time else {"time": slurm_time(FIGURES_TIME)}),
+                      **options}), *site,
+        f"#SBATCH --output={jobs_dir}/%x-%j.out",
+        "# after every element of the array has ended (afterany): draws from the cache only; a",
+        "# task that is not complete there is listed (resubmit it) and the job fails",
+        "set -euo pipefail", *setup,
+        f"{command} reproduce {figure_flags} --cached-only"]
+    submit = ["#!/bin/bash", "# submit the task array (each task with its own time limit), then the figures "
+              "once every element has ended", "set -euo pipefail", 'cd "$(dirname "$0")"']
+    groups = []                                           # consecutive tasks of one time limit
+    for i, t in enumerate(times):
+        if groups and groups[-1][2] == t:
+            groups[-1][1] = i
+        else:
+            groups.append([i, i, t])
+    if user_time or not known:
+        groups = [[0, n_tasks - 1, None]]
+    ids = []
+    for k, (a, b, t) in enumerate(groups):
+        limit = f" --time={t}" if t is not None else ""
+        submit += [f"a{k}=$(sbatch --parsable --array={a}-{b}{limit} reproduce.sbatch)", f'a{k}="${{a{k}%%;*}}"',
+                   f'echo "tasks {a}-{b}: job $a{k}"']
+        ids.append(f"$a{k}")
+    submit += [f"f=$(sbatch --parsable --dependency=afterany:{':'.join(ids)} figures.sbatch)",
+               'echo "figures (after every task has ended): job ${f%%;*}"']
+    return {"reproduce.sbatch": array, "figures.sbatch": figs, "submit.sh": submit}

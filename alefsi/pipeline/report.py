@@ -152,7 +152,16 @@ def _figures_section(figure_files, args=None) -> str:
     return "".join(out)
 
 
-def render_report(*, args, figure_files, rows, summaries, wall) -> str:
+def _notes_section(notes) -> str:
+    """What the figures' data lacks (grid cases that failed): said before anything else."""
+    if not notes:
+        return ""
+    items = "".join(f"<li>{html.escape(n)}</li>" for n in notes)
+    return ('<h2 class="no">Incomplete data</h2><p>Figures drawn from these data sets are missing '
+            f"values (blank cells, missing symbols):</p><ul>{items}</ul>")
+
+
+def render_report(*, args, figure_files, rows, summaries, wall, notes=()) -> str:
     when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     mode = "quick (theory figures and one simulation)" if args.quick else "all figures"
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
@@ -161,6 +170,7 @@ def render_report(*, args, figure_files, rows, summaries, wall) -> str:
             "<h1>Reproduction of Rade, Pande &amp; Christov, elastoinertial rectification in 2D "
             "deformable channels</h1>"
             f"<p>Made by <code>alefsi reproduce</code> ({html.escape(mode)}) on {when}.</p>"
+            f"{_notes_section(notes)}"
             f"<h2>RMSE: theory vs simulation, against the paper's claims</h2>{_rmse_section(rows)}"
             f"<h2>Simulations</h2>{_runs_section(summaries)}"
             f"<h2>Figures</h2>{_figures_section(figure_files, args)}"

@@ -13,7 +13,7 @@ from alefsi import figures
 from alefsi.data.compare import claim_rows
 from alefsi.output.rundir import load_run
 
-__all__ = ["QUICK_CASE", "QUICK_FIGURE", "Task", "plan_tasks", "figure_cases", "figures_to_draw", "rmse_table", "runs_rows", "render_all"]
+__all__ = ["QUICK_CASE", "QUICK_FIGURE", "Task", "plan_tasks", "figure_tasks", "figure_cases", "figures_to_draw", "rmse_table", "runs_rows", "render_all"]
 
 QUICK_CASE = (2.0, 1.0)          # (Wo, gamma) of the one simulation in `reproduce --quick`
 QUICK_FIGURE = 11                # drawn for QUICK_CASE alone: theory curve and simulation symbols
@@ -42,12 +42,23 @@ def plan_tasks(quick: bool) -> list:
             for grid in figures.grids(n):
                 if grid not in seen:
                     seen.append(grid)
-                    size = len(grid["Wos"]) * len(grid["gammas"])
-                    extra = "" if grid.get("backflow", True) else ", no backflow term"
-                    beta = f", beta {grid['beta']:g}" if "beta" in grid else ""
-                    tasks.append(Task("grid", f"{grid.get('method', 'perturbation')} grid of figure "
-                                              f"{n} ({size} cases{beta}{extra})", grid=grid))
+                    tasks.append(_grid_task(n, grid))
     return tasks
+
+
+def figure_tasks(n: int) -> list:
+    """The tasks of figure n alone (its time-domain runs, then its grids), as plan_tasks makes them."""
+    tasks = [Task("simulation", f"simulation Wo={w:g} gamma={g:g}", (float(w), float(g)))
+             for w, g in dict.fromkeys(tuple(c) for c in figure_cases(n))]
+    return tasks + [_grid_task(n, grid) for grid in figures.grids(n)]
+
+
+def _grid_task(n: int, grid: dict) -> Task:
+    size = len(grid["Wos"]) * len(grid["gammas"])
+    extra = "" if grid.get("backflow", True) else ", no backflow term"
+    beta = f", beta {grid['beta']:g}" if "beta" in grid else ""
+    return Task("grid", f"{grid.get('method', 'perturbation')} grid of figure {n} ({size} cases{beta}"
+                        f"{extra})", grid=grid)
 
 
 def figure_cases(n: int) -> list:

@@ -6,7 +6,6 @@ a run is missing.
 """
 from __future__ import annotations
 
-import csv
 import hashlib
 import json
 import multiprocessing as mp
@@ -15,13 +14,11 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-import numpy as np
-
 from alefsi.config.case import Case
 from alefsi.config.presets import preset as _preset
 from alefsi.errors import CheckpointError, InputError
 from alefsi.output.progress import eta_text
-from alefsi.output.rundir import CHECKPOINT, SUMMARY, load_run, run_key
+from alefsi.output.rundir import CHECKPOINT, SUMMARY, checkpoint_step, load_run, run_key
 
 from . import sweep as sweeps
 
@@ -80,6 +77,7 @@ class RunCache:
         self.label = label
         self._mem = {}
         self.computed, self.reused = [], []
+        self.notes = []                   # what a figure drawn from this cache lacks (grid cases that failed)
 
     def numerics(self):
         num = _preset(self.preset)
@@ -169,40 +167,65 @@ class RunCache:
         """Rows of alefsi.pipeline.sweep (a frequency-domain `method`: the perturbation FEM or
         harmonic balance; the cache's preset and solid law, Numerics fields replaced by
         `overrides`) for the grid, cached as a sweep folder in the run cache (keyed by the method,
-        the grid and the numerics); computed when missing (`jobs` processes).
-        profiles=True: each row also carries its streaming pressure profile (Z_profile, P1_profile)
-        from the cached sweep_profiles.npz."""
+        the grid and the numerics).  Complete only when every case of the grid has its row: a
+        missing or interrupted grid is computed (resumed: only its missing cases; `jobs`
+        processes).  Cases that failed are NaN rows (validity "failed"): said in `notes`, so
+        that a figure drawn from them says so.  profiles=True: each row also carries its
+        streaming pressure profile (Z_profile, P1_profile)."""
         num = self.numerics().with_(**overrides)
         folder = self.grid_folder(Wos, gammas, method, beta, eps, **overrides)
-        path, prof = folder / "sweep.csv", folder / "sweep_profiles.npz"
-        if not path.exists() or (profiles and not prof.exists()):   # caches older than the profiles
-            self.say(f"{method} on {len(Wos) * len(gammas)} cases (beta {beta:g}) -> {folder}")
+        done, total = sweeps.progress(folder)
+        plan = sweeps._grid(Wos, gammas)
+        if done < len(plan) or total != len(plan):
+            self.say(f"{method} on {len(plan)} cases (beta {beta:g}; {done} cached) -> {folder}")
             sweeps.sweep(Wos, gammas, method=method, numerics=num, beta=beta, eps=eps,
                          log=self.say, jobs=self.jobs, out=folder, overwrite=True,
-                         resume=(folder / sweeps.SWEEP_INPUT).exists(), comm_self=comm_self,
-                         engine=engine)
-        with open(path) as fh:
-            rows = [{k: float(v) for k, v in r.items() if k in sweeps.NUMERIC_COLUMNS}
-                    for r in csv.DictReader(fh)]
-        if profiles:
-            try:
-                with np.load(prof) as z:
-                    Z, P1 = z["Z"], z["P1"]
-            except (OSError, ValueError, KeyError) as exc:
-                raise InputError(f"{prof} is damaged ({exc}): remove {folder} to compute it "
-                                 f"again") from None
-            if P1.shape != (len(rows), Z.size):
-                raise InputError(f"{prof} does not match {path}: remove {folder} to compute it again")
-            for r, p in zip(rows, P1):
-                r["Z_profile"], r["P1_profile"] = Z, p
+                         resume=total == len(plan), comm_self=comm_self, engine=engine)
+        got = sweeps.read_rows(folder, plan)
+        if len(got) != len(plan):
+            raise InputError(f"{folder} holds {len(got)} of the {len(plan)} cases of its grid after "
+                             f"computing it: remove {folder} to compute it again")
+        rows = [got[i] for i in range(len(plan))]
+        failed = [r for r in rows if r.get("validity") == "failed"]
+        if failed:
+            note = (f"{len(failed)} of the {len(rows)} {method} cases of {folder.name} failed (no "
+                    f"value: blank in the figure), e.g. Wo={failed[0]['Wo']:g} "
+                    f"gamma={failed[0]['gamma']:g}: {failed[0].get('validity_reasons', '')[:200]}")
+            if note not in self.notes:
+                self.notes.append(note)
+        if not profiles:
+            rows = [{k: v for k, v in r.items() if k not in ("Z_profile", "P1_profile")} for r in rows]
         return rows
+
+    def grid_status(self, Wos, gammas, method: str = "perturbation", beta: float = 0.0034, eps=None,
+                    profiles: bool = False, **overrides) -> tuple:
+        """(cases cached, cases of the grid) of a grid (RunCache.grid's arguments): its rows
+        counted against its plan."""
+        folder = self.grid_folder(Wos, gammas, method, beta, eps, **overrides)
+        done, total = sweeps.progress(folder)
+        n = len(sweeps._grid(Wos, gammas))
+        return (done if total == n else 0), n
 
     # ---------------------------------------------------------------- tasks (job arrays, MPI)
     def task_done(self, task) -> bool:
-        """Whether a reproduce task (alefsi.pipeline.reproduce.Task) is in the cache."""
+        """Whether a reproduce task (alefsi.pipeline.reproduce.Task) is complete in the cache: a
+        finished run (its summary.json, written last), or every case of a grid."""
         if task.kind == "simulation":
             return (self.run_dir(*task.args) / SUMMARY).exists()
-        return (self.grid_folder(**task.grid) / "sweep_map.png").exists()
+        done, n = self.grid_status(**task.grid)
+        return done == n
+
+    def task_state(self, task) -> str:
+        """'' when complete, else what is missing ('not computed', '8 of 28 cases', 'a checkpoint
+        at step 120': resumable)."""
+        if self.task_done(task):
+            return ""
+        if task.kind == "simulation":
+            d = self.run_dir(*task.args)
+            step = checkpoint_step(d)
+            return f"interrupted (checkpoint at step {step})" if step is not None else "not computed"
+        done, n = self.grid_status(**task.grid)
+        return f"{done} of {n} cases" if done else "not computed"
 
     def grid_folder(self, Wos, gammas, method: str = "perturbation", beta: float = 0.0034, eps=None,
                     profiles: bool = False, **overrides) -> Path:
