@@ -19,7 +19,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 from alefsi.errors import InputError
 
-__all__ = ["run_local", "run_pool", "run_mpi", "mpi_root", "ENGINES"]
+__all__ = ["run_local", "run_pool", "run_mpi", "mpi_root", "ENGINES", "MPI_BACKOFF_S"]
 
 ENGINES = ("local", "mpi")
 
@@ -72,23 +72,46 @@ def _collect(work, group) -> list:
     return rows
 
 
+MPI_BACKOFF_S = 0.02       # the longest an idle rank sleeps between two looks for a message
+
+
+def _petsc_on_self(MPI) -> None:
+    """PETSc on this rank alone (PETSC_COMM_WORLD = MPI.COMM_SELF): its initialisation and its
+    clean-up at exit are then no collective of the whole job, so the scheduler rank never needs
+    PETSc, nor dolfin (whose import alone costs it a second of a core the workers share)."""
+    import petsc4py
+    petsc4py.init(comm=MPI.COMM_SELF)
+    from petsc4py import PETSc  # noqa: F401   (initialises PETSc on COMM_SELF)
+    import dolfin
+    dolfin.cpp.common.SubSystemsManager.init_petsc()       # PETSc is up already: dolfin leaves it
+
+
 def mpi_root(body):
     """Run `body(pool)` on rank 0 of MPI.COMM_WORLD with the job's other ranks as workers
     (mpi4py.futures.MPICommExecutor); the workers serve tasks until rank 0 is done and then return
-    None (rank 0 returns body's value).  Every rank of the job must call it."""
-    import dolfin
+    None (rank 0 returns body's value).  Every rank of the job must call it.
+
+    Rank 0 only schedules and writes: it imports neither dolfin nor PETSc (each worker runs PETSc
+    on its own MPI.COMM_SELF), and while it waits for results it sleeps (mpi4py.futures' backoff,
+    up to MPI_BACKOFF_S between two looks, as do idle workers), so on a machine with as many
+    cores as workers it takes next to nothing from them."""
+    import sys
     from mpi4py import MPI
     from mpi4py.futures import MPICommExecutor
     comm = MPI.COMM_WORLD
     if comm.Get_size() < 2:
         raise InputError("--engine mpi needs at least 2 MPI ranks (1 schedules, the others compute): "
                          "start it with mpiexec -n N")
-    # PETSc's initialisation is collective over the whole job: every rank now, before a worker's
-    # first PETSc object would wait for the others forever; so is petsc4py's clean-up at exit,
-    # which runs only where petsc4py was imported: every rank imports it
-    dolfin.cpp.common.SubSystemsManager.init_petsc()
-    from petsc4py import PETSc  # noqa: F401
-    with MPICommExecutor(comm, root=0) as pool:
+    # PETSc started already on some rank (a caller imported petsc4py first): it is then a
+    # collective of the whole job, and every rank must take part, as it must in its clean-up
+    started = comm.allreduce("petsc4py.PETSc" in sys.modules, op=MPI.LOR)
+    if started:
+        import dolfin
+        dolfin.cpp.common.SubSystemsManager.init_petsc()
+        from petsc4py import PETSc  # noqa: F401
+    elif comm.Get_rank() != 0:
+        _petsc_on_self(MPI)
+    with MPICommExecutor(comm, root=0, backoff=MPI_BACKOFF_S) as pool:
         if pool is None:
             return None
         return body(pool)
