@@ -70,7 +70,8 @@ def _timed(cmd, cpu_file=None) -> tuple:
 
 def _cpu(cpu_file) -> tuple:
     """(rank 0's CPU seconds, the other ranks' together) of an MPI run."""
-    got = {int(p.suffix[1:]): float(p.read_text()) for p in Path(cpu_file).parent.glob(Path(cpu_file).name + ".*")}
+    f = Path(cpu_file)
+    got = {int(p.suffix[1:]): float(p.read_text()) for p in f.parent.glob(f.name + ".*")}
     return got.get(0, float("nan")), sum(v for k, v in got.items() if k != 0)
 
 
@@ -126,7 +127,8 @@ def main(argv) -> int:
              f"round(s); the 1-minute load average before each command (other users' work included: "
              f"each round waited up to 10 min for it to fall below 0.5).  CPU: the seconds of the "
              f"scheduler rank (rank 0) and of the two workers together.", "",
-             "| round | run | wall s | / serial | load before | CPU s rank 0 / workers | max abs difference of the rows |",
+             "| round | run | wall s | / serial | load before | CPU s rank 0 / workers "
+             "| max abs difference of the rows |",
              "|---|---|---|---|---|---|---|"]
     ratios = {}
     for k, name, wall, load, d, cpu in res:

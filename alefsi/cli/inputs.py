@@ -27,7 +27,8 @@ import numpy as np
 from alefsi.config.numerics import options
 from alefsi.errors import CLIError
 
-__all__ = ["path_of", "output_dir", "discard_created", "reset_created", "output_file", "input_path", "finite_positive", "open_unit", "poisson",
+__all__ = ["path_of", "output_dir", "discard_created", "reset_created", "output_file", "input_path",
+           "finite_positive", "open_unit", "poisson",
            "nonnegative", "jobs_count", "ignored_flags", "flag_message", "fmt", "parse_range"]
 
 

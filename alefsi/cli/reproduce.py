@@ -20,7 +20,7 @@ from alefsi import figures
 from alefsi.config.presets import PRESETS, preset
 from alefsi.data.compare import JUSTIFIED_BOUNDS
 from alefsi.errors import CLIError
-from alefsi.output.rundir import write_bytes_atomic
+from alefsi.output.rundir import FULL, write_bytes_atomic
 from alefsi.pipeline.executors import ENGINES, mpi_root
 from alefsi.pipeline.plan import (
     SLURM_OWN,
@@ -105,6 +105,8 @@ def _cache_kept(runs):
     try:
         yield
     except OSError as exc:
+        if exc.errno not in FULL:
+            raise
         exc.kept = (f"{getattr(exc, 'kept', None) or 'not written'}; the run cache {runs.root} keeps "
                     f"every computed run: free space and run the command again (it computes nothing)")
         raise

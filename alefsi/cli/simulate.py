@@ -19,7 +19,14 @@ from alefsi.config.numerics import Numerics, options
 from alefsi.config.presets import PRESETS, preset
 from alefsi.config.validate import model_checks, resolution_warnings
 from alefsi.errors import CLIError, InputError, NewtonError, SolverError
-from alefsi.output.rundir import SUMMARY, checkpoint_step, non_arithmetic, read_run_input, refuse_to_overwrite
+from alefsi.output.rundir import (
+    FULL,
+    SUMMARY,
+    checkpoint_step,
+    non_arithmetic,
+    read_run_input,
+    refuse_to_overwrite,
+)
 from alefsi.output.si import si_digest, si_text
 from alefsi.pipeline.methods import METHODS, entry
 
@@ -262,7 +269,9 @@ def _report(res, method: str, case, printed: list) -> None:
 
 
 def _kept(exc: OSError, out, method: str) -> None:
-    """Add to a write error's note what the run folder keeps (its checkpoint: resumable)."""
+    """Add to a full disk's note what the run folder keeps (its checkpoint: resumable)."""
+    if exc.errno not in FULL:
+        return
     step = checkpoint_step(out) if out is not None and method == "time" else None
     more = (f"the checkpoint at step {step} is kept: free space, then `alefsi simulate --resume "
             f"{out}`" if step is not None else "the run is incomplete: free space and run it again")

@@ -167,7 +167,8 @@ def slurm_scripts(*, command: str, flags: str, figure_flags: str, n_tasks: int, 
     ids = []
     for k, (a, b, t) in enumerate(groups):
         limit = f" --time={t}" if t is not None else ""
-        submit += [f"a{k}=$(sbatch --parsable --array={a}-{b}{limit} reproduce.sbatch)", f'a{k}="${{a{k}%%;*}}"',
+        submit += [f"a{k}=$(sbatch --parsable --array={a}-{b}{limit} reproduce.sbatch)",
+                   f'a{k}="${{a{k}%%;*}}"',
                    f'echo "tasks {a}-{b}: job $a{k}"']
         ids.append(f"$a{k}")
     submit += [f"f=$(sbatch --parsable --dependency=afterany:{':'.join(ids)} figures.sbatch)",

@@ -38,7 +38,7 @@ from alefsi.config.presets import preset
 from alefsi.errors import InputError, RunExistsError
 from alefsi.output.lock import FolderLock
 from alefsi.output.provenance import provenance
-from alefsi.output.rundir import json_default, write_bytes_atomic, write_json_atomic, write_npz_atomic
+from alefsi.output.rundir import FULL, json_default, write_bytes_atomic, write_json_atomic, write_npz_atomic
 
 from . import executors, methods
 
@@ -285,6 +285,8 @@ def _sweep(Wos, gammas, method, numerics, beta, eps, out, log, control, jobs, re
             rows = _compute(grid, inputs, done, out, jobs, log, pool, comm)
             write(rows, out, inputs["Wo"], inputs["gamma"])
         except OSError as exc:                  # a full disk: the message says what is kept
+            if exc.errno not in FULL:
+                raise
             k, n = progress(out)
             exc.kept = (f"{getattr(exc, 'kept', None) or 'not written'}; {k} of {n} cases are kept in "
                         f"{out / SWEEP_ROWS} and {SWEEP_CSV}: free space, then `alefsi sweep --resume "
