@@ -37,10 +37,12 @@ class Bad:
     expect: int            # 2 bad input, 1 failed run, 0 accepted with a warning
     what: str
     slow: bool = False     # starts a (tiny) simulation
+    nothing: bool = False  # must leave no {new} behind (a refused run makes no folder)
+    root: bool = False     # needs root (a small tmpfs: a full disk); left out otherwise
 
 
-def _b(id, argv, expect, what, slow=False):
-    return Bad(id, tuple(argv.split()), expect, what, slow)
+def _b(id, argv, expect, what, slow=False, nothing=False, root=False):
+    return Bad(id, tuple(argv.split()), expect, what, slow, nothing, root)
 
 
 TINY = "--preset tiny --cycles 1 --no-compare"
@@ -194,7 +196,8 @@ CASES = [
     _b("f4", "figure 3 --out {ro}/figs", 2, "--out in a read-only folder"),
     _b("f5", "figure 5 --preset bogus --out {new}", 2, "unknown preset"),
     _b("f6", "figure 5 --cache {file} --out {new}", 2, "--cache is a file"),
-    _b("f7", "figure 2 --preset quick --out {new}", 0, "a theory figure with --preset (warning)"),
+    _b("f7", "figure 2 --preset quick --out {new}", 2, "a theory figure with --preset (it does nothing)",
+       nothing=True),
     _b("f8", "reproduce --jobs 0 --out {new}", 2, "--jobs 0"),
     _b("f9", "reproduce --all --quick --out {new}", 2, "--all and --quick"),
     _b("f10", "reproduce --preset bogus --out {new}", 2, "unknown preset"),
@@ -299,6 +302,55 @@ CASES = [
     _b("m7", "reproduce --quick --out {new} --ranks-per-task 2", 2, "--ranks-per-task without --emit-jobs"),
     _b("m8", "reproduce --quick --out {new} --emit-jobs slurm --container {missing_dir}/a.sif", 0,
        "a container image not on this machine (warning; the jobs run elsewhere)"),
+    # ------------------------------------------------------------------ issue 27: nothing half-done
+    _b("d1", "theory streaming --Wo 2 --Wo 3 --gamma 1", 2, "a flag given twice (was: the last one)"),
+    _b("d2", "simulate --Wo 2 --gamma 1 --backflow --no-backflow --out {new}", 2,
+       "--backflow and --no-backflow", nothing=True),
+    _b("d3", "theory streaming --Wo 2 --gamma 1 --variant paper --theory published-script", 2,
+       "two spellings of one flag"),
+    _b("d4", "theory streaming --Wo 2 --gamma 1 --json --out {file}", 2,
+       "theory --json --out an existing file (--out is honoured, was ignored)"),
+    _b("d5", "theory streaming --Wo 2 --gamma 1 --overwrite", 2, "theory --overwrite without --out"),
+    _b("d6", "theory streaming --Wo 1,2 --gamma 1 --nz 30", 2, "--nz with a theory sweep (no profiles)"),
+    _b("d7", "simulate --Wo 2 --gamma 1 --method perturbation --cycles 3 --out {new}", 2,
+       "a time-domain flag with the perturbation method (was a warning)", nothing=True),
+    _b("d8", "simulate --Wo 2 --gamma 1 --method perturbation --harmonics 3 --out {new}", 2,
+       "--harmonics with the perturbation method (named, not --steps-per-cycle)", nothing=True),
+    _b("d9", "simulate --Wo 2 --gamma 1 --method harmonic-balance --control flow --out {new}/a/b", 2,
+       "a run the method refuses leaves no folder", slow=True, nothing=True),
+    _b("d10", "simulate --Wo 2 --gamma 1 --method perturbation --xdmf-phases 0 --out {new}", 2,
+       "--xdmf-phases with the perturbation method: no folder left", nothing=True),
+    _b("d11", "reproduce --quick --out {new} --tasks", 0, "--tasks makes no folder", nothing=True),
+    _b("d12", "reproduce --quick --out {new} --tasks --check", 2, "--check with --tasks (it does nothing)",
+       nothing=True),
+    _b("d13", "reproduce --quick --out {new} --task 0 --theory paper", 2, "--theory with --task",
+       nothing=True),
+    _b("d14", "reproduce --quick --out {new} --partition short", 2, "--partition without --emit-jobs",
+       nothing=True),
+    _b("d15", "reproduce --quick --out {new} --emit-jobs slurm --sbatch-option array=0-3", 2,
+       "--sbatch-option of an option the scripts set", nothing=True),
+    _b("d16", "reproduce --quick --out {new} --emit-jobs slurm --sbatch-option mem", 2,
+       "--sbatch-option without =VALUE", nothing=True),
+    _b("d17", "reproduce --quick --out {new} --emit-jobs slurm --srun-mpi pm;x", 2,
+       "--srun-mpi not a plugin name", nothing=True),
+    _b("d18", "reproduce --quick --out {new} --emit-jobs slurm --sbatch-template {missing_dir}/t.sh", 2,
+       "--sbatch-template missing", nothing=True),
+    _b("d19", "reproduce --quick --out {jobs_edited} --emit-jobs slurm", 2,
+       "an edited job script (regenerate with --overwrite)"),
+    _b("d20", "reproduce --quick --out {jobs_edited_2} --emit-jobs slurm --overwrite", 0,
+       "an edited job script, --overwrite: regenerated"),
+    _b("d21", "figure 14 --preset tiny --out {grid_partial} --cached-only", 1,
+       "a figure from an interrupted grid, --cached-only: refused, naming what is missing"),
+    _b("d22", "figure 14 --preset tiny --out {grid_failed}", 1,
+       "a figure from a grid with failed cases: drawn, and said (exit 1)"),
+    _b("d23", "figure 14 --preset tiny --out {grid_partial} --dry-run", 0,
+       "--dry-run counts the cached cases of a grid"),
+    _b("d24", "reproduce --quick --preset tiny --out {new} --cached-only", 1,
+       "reproduce --cached-only with nothing cached: the missing tasks listed"),
+    _b("d25", "theory streaming --Wo 0.1:0.9:4000 --gamma 1 --out {full}/q.csv", 2,
+       "a full disk (a 32 KB tmpfs): one line, the file named, nothing left", root=True),
+    _b("d26", "sweep --Wo 1,2 --gamma 1 --preset tiny --quiet --out {full}/sweep", 2,
+       "a sweep on a full disk: the kept rows said, no half map, no traceback", slow=True, root=True),
 ]
 
 
@@ -350,8 +402,9 @@ def _published(d: Path, n=41, n_st=51, spc=40, first=159) -> None:
         np.savetxt(d / f"qin{c:06d}.csv", [[-1e-6, -1e-6, 1e-6, 1e-6]], delimiter=",")
 
 
-def make_fixtures(root: Path) -> dict:
-    """Every {placeholder} of CASES as a path under root."""
+def make_fixtures(root: Path, full_disk: bool = False) -> dict:
+    """Every {placeholder} of CASES as a path under root; full_disk (root only): <full> is a
+    mounted 32 KB tmpfs (fx["_mounted"]: unmount it when done)."""
     from alefsi.case import preset
     from alefsi.data.archive import write_bundle
     root = Path(root)
@@ -407,7 +460,54 @@ def make_fixtures(root: Path) -> dict:
         for n in z.namelist():
             t.writestr(n, z.read(n).replace(b'"steps": 48', b'"steps": 49'))
     _bad_cache(root, fx)
+    _issue27_fixtures(root, fx, full_disk)
     return fx
+
+
+def _fake_grid(runs, grid, keep=None, failed=()):
+    """A figure's grid in a run cache as the sweep writes it, made-up numbers: its first `keep`
+    cases; those at the indices `failed` failed."""
+    from alefsi.output.rundir import write_json_atomic
+    from alefsi.pipeline import sweep as sweeps
+    g = dict(grid)
+    Wos, gammas = g.pop("Wos"), g.pop("gammas")
+    method, beta, eps = g.pop("method", "perturbation"), g.pop("beta", 0.0034), g.pop("eps", None)
+    g.pop("profiles", None)
+    folder = runs.grid_folder(**grid)
+    inputs = sweeps._inputs(Wos, gammas, method, runs.numerics().with_(**g), beta, eps, "pressure")
+    write_json_atomic(folder / sweeps.SWEEP_INPUT, inputs)
+    rows = []
+    for i, (Wo, gamma) in enumerate(sweeps.plan_grid(inputs)[:keep]):
+        bad = i in failed
+        row = {k: float("nan") if bad else 0.01 * (1 + i % 7) for k in sweeps.NUMERIC_COLUMNS}
+        row.update(Wo=Wo, gamma=gamma, beta=beta, validity="failed" if bad else "ok",
+                   validity_reasons="SolverError: made up" if bad else "",
+                   Z_profile=np.linspace(0, 1, 5), P1_profile=np.full(5, np.nan if bad else 0.1))
+        rows.append(row)
+    sweeps._write_rows(rows, folder)
+
+
+def _issue27_fixtures(root: Path, fx: dict, full_disk: bool) -> None:
+    """Edited job scripts, interrupted and failed grids of Fig. 14, a full disk (root only)."""
+    from alefsi import figures
+    from alefsi.pipeline.runcache import RunCache
+    for name in ("jobs_edited", "jobs_edited_2"):
+        fx[name] = root / name
+        (fx[name] / "jobs").mkdir(parents=True)
+        (fx[name] / "jobs" / "figures.sbatch").write_text("#!/bin/bash\n# edited by hand\n")
+    a, b = figures.grids(14)
+    fx["grid_partial"], fx["grid_failed"] = root / "grid_partial", root / "grid_failed"
+    runs = RunCache(fx["grid_partial"] / "runs", preset="tiny")
+    _fake_grid(runs, a)
+    _fake_grid(runs, b, keep=25)
+    runs = RunCache(fx["grid_failed"] / "runs", preset="tiny")
+    _fake_grid(runs, a)
+    _fake_grid(runs, b, failed=(3, 50))
+    fx["full"] = root / "full"
+    fx["full"].mkdir()
+    if full_disk and os.geteuid() == 0 and subprocess.run(["mount", "-t", "tmpfs", "-o", "size=32k", "tmpfs",
+                                             str(fx["full"])], capture_output=True).returncode == 0:
+        fx["_mounted"] = fx["full"]
 
 
 def _published_fixtures(root: Path, fx: dict) -> None:
@@ -444,9 +544,12 @@ def _bad_cache(root: Path, fx: dict) -> None:
 
 
 # --------------------------------------------------------------------------- running
+def new_path(case: Bad, fx: dict) -> Path:
+    return fx["root"] / "new" / case.id
+
+
 def argv_of(case: Bad, fx: dict) -> list:
-    new = fx["root"] / "new" / case.id
-    return [a.format(new=new, **{k: str(v) for k, v in fx.items()}) for a in case.argv]
+    return [a.format(new=new_path(case, fx), **{k: str(v) for k, v in fx.items()}) for a in case.argv]
 
 
 def run_case(case: Bad, fx: dict, timeout: float = 600) -> dict:
@@ -457,10 +560,14 @@ def run_case(case: Bad, fx: dict, timeout: float = 600) -> dict:
     err = [ln for ln in r.stderr.splitlines() if ln.strip()]
     tb = "Traceback (most recent call last)" in r.stderr + r.stdout
     msgs = [ln for ln in err if ln.startswith("alefsi")]
-    out = [ln for ln in r.stdout.splitlines() if ln.startswith("alefsi")]
+    out = [ln for ln in r.stdout.splitlines() if ln.startswith("alefsi")] or \
+        [ln for ln in r.stdout.splitlines() if ln.strip()][:1]
     message = " / ".join(msgs) if msgs else (err[-1] if err else (out[0] if out else "(no message)"))
     message = message.replace(str(fx["root"]), "<tmp>")
-    ok = r.returncode == case.expect and not tb
+    ok = r.returncode == case.expect and not tb and "Exception ignored" not in r.stderr
+    if case.nothing and new_path(case, fx).exists():
+        ok = False
+        message += f" (left {new_path(case, fx).name} behind)"
     if case.expect != 0:
         errors = [ln for ln in err if "error:" in ln or "failed:" in ln]
         ok = ok and len(errors) == 1 and len(err) == len(errors) + sum("warning:" in ln for ln in err)
@@ -480,9 +587,14 @@ def write_table(results: list, cases: dict, path: Path) -> None:
              "script makes: `<finished>` a finished run folder, `<killed>` a run folder with a "
              "resumable checkpoint, `<published>` a published-layout folder of 41 files, `pub_*` "
              "variants of it with one bad file, `<ro>` a read-only folder (`/sys` as root), "
-             "`<file>` a regular file, `<dir>` an empty folder).  Exit codes: 2 bad input, 1 a run "
-             "that failed, 0 accepted (warnings are shown).  `ok`: the expected exit code, no "
-             "traceback, and an error in exactly one line.", "",
+             "`<file>` a regular file, `<dir>` an empty folder, `<jobs_edited>` an output folder "
+             "whose jobs/figures.sbatch was edited by hand, `<grid_partial>` / `<grid_failed>` a "
+             "run cache holding Fig. 14's grids, one interrupted after 25 of its 96 cases / with 2 "
+             "failed cases, `<full>` a 32 KB tmpfs: a full disk, as root only).  Exit codes: 2 bad "
+             "input, 1 a run that failed (or a figure whose data is incomplete), 0 accepted "
+             "(warnings are shown).  `ok`: the expected exit code, no traceback (nor an 'Exception "
+             "ignored' one), an error in exactly one line, and for a refused run no folder left "
+             "behind.", "",
              f"{sum(r['ok'] for r in results)} of {len(results)} ok.", "",
              "| id | what | command | exit | message | ok |", "|---|---|---|---|---|---|"]
     for r in results:
@@ -500,18 +612,24 @@ def main(argv=None) -> int:
     ap.add_argument("--fast", action="store_true", help="skip the cases that start a simulation")
     ap.add_argument("--only", default=None, help="comma-separated case ids")
     args = ap.parse_args(argv)
-    todo = [c for c in CASES if not (args.fast and c.slow)]
+    todo = [c for c in CASES if not (args.fast and c.slow) and not (c.root and os.geteuid() != 0)]
     if args.only:
         keep = set(args.only.split(","))
         todo = [c for c in todo if c.id in keep]
     with tempfile.TemporaryDirectory(prefix="alefsi-bad-") as tmp:
-        fx = make_fixtures(Path(tmp))
+        fx = make_fixtures(Path(tmp), full_disk=True)
         results = []
-        for c in todo:
-            r = run_case(c, fx)
-            results.append(r)
-            print(f"{c.id:5s} exit {r['code']} {'ok ' if r['ok'] else 'NO '} {r['message'][:150]}",
-                  flush=True)
+        try:
+            for c in todo:
+                if c.root and "_mounted" not in fx:
+                    continue
+                r = run_case(c, fx)
+                results.append(r)
+                print(f"{c.id:5s} exit {r['code']} {'ok ' if r['ok'] else 'NO '} {r['message'][:150]}",
+                      flush=True)
+        finally:
+            if "_mounted" in fx:
+                subprocess.run(["umount", str(fx["_mounted"])])
     write_table(results, {c.id: c for c in CASES}, Path(args.out))
     bad = [r["id"] for r in results if not r["ok"]]
     print(f"{len(results) - len(bad)} of {len(results)} ok; wrote {args.out}" +

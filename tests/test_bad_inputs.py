@@ -46,6 +46,12 @@ SUBSET = [
     ("h1", "--harmonics"), ("h2", "pressure control only"), ("h3", "--control flow"),
     ("h6", "--stab-steps-per-cycle"), ("m1", "mpiexec"), ("m3", "--task"), ("m4", "--task"),
     ("m6", "--ranks-per-task"), ("m7", "--emit-jobs"),
+    # issue 27
+    ("d1", "--Wo given twice"), ("d2", "--no-backflow"), ("d3", "--theory"), ("d4", "--overwrite"),
+    ("d5", "--overwrite"), ("d6", "--nz"), ("d7", "--cycles"), ("d8", "--harmonics"),
+    ("d10", "--xdmf-phases"), ("d12", "--check"), ("d13", "--theory"), ("d14", "--partition"),
+    ("d15", "--array"), ("d16", "KEY=VALUE"), ("d17", "--srun-mpi"), ("d18", "--sbatch-template"),
+    ("d19", "--overwrite"), ("d21", "25 of 96"), ("d22", "incomplete data"), ("f7", "theory-only"),
 ]
 THROUGH_THE_COMMAND = ["g1", "n4", "o4", "c9", "a4", "u10", "u12"]
 
@@ -74,6 +80,8 @@ def test_bad_input_gives_one_line_and_the_right_exit_code(fx, capsys, cid, word)
     lines = [ln for ln in err.splitlines() if ln.strip() and "warning:" not in ln]
     assert len(lines) == 1 and lines[0].startswith("alefsi"), (cid, err)
     assert word in lines[0], (cid, lines[0])
+    if case.nothing:                               # a refused run leaves no folder behind
+        assert not bad.new_path(case, fx).exists(), cid
     if snapshot is not None:                       # nothing a user made is touched
         assert {p: p.read_bytes() for p in Path(fx["finished"]).iterdir()} == snapshot
 
