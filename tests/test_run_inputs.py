@@ -127,17 +127,22 @@ def test_a_failure_in_setup_is_one_line_and_written_to_run_log(tmp_path, monkeyp
     assert "[alefsi] FAILED: RuntimeError: boom in the probe" in log and "Traceback" in log
 
 
-def test_a_beta_beyond_the_solver_fails_instead_of_converging_at_once(tmp_path, capsys):
-    """beta = 0.9: the round-off probe ends far above round-off; before, every step 'converged' with
-    0 Newton iterations and gave a silently wrong answer."""
+def test_a_large_beta_does_real_newton_work_instead_of_converging_at_once(tmp_path, capsys):
+    """beta = 0.9 from rest: the full-load probe ends far above round-off; once that level was taken
+    as the round-off floor and every step 'converged' with 0 Newton iterations (a silently wrong
+    answer), then such a case was refused.  With the floor measured where Newton reaches round-off
+    (tests/test_large_beta.py) and the load ramped over the first cycle, every step iterates to the
+    real tolerance; the verdict says the theory does not apply."""
+    import json
     code = main(["simulate", "--Wo", "2", "--gamma", "1", "--beta", "0.9", "--preset", "tiny",
                  "--cycles", "1", "--quiet", "--out", str(tmp_path / "b")])
     err = capsys.readouterr().err
-    assert code == 1 and "round-off probe" in err and "beta = 0.9" in err
-    assert "simulation failed" in err and "internal error" not in err     # a failed run, not a bug
-    assert "warning: beta = 0.9 > 0.05" in err                         # said before the run
-    assert not (tmp_path / "b" / "summary.json").exists()
-    assert "FAILED" in (tmp_path / "b" / "run.log").read_text()
+    assert code == 0 and "warning: beta = 0.9 > 0.05" in err            # said before the run
+    s = json.loads((tmp_path / "b" / "summary.json").read_text())
+    with np.load(tmp_path / "b" / "series.npz") as z:
+        assert z["newton_fs"].min() >= 1
+    assert s["residual_roundoff_floor"] < 1e-10 * s["residual_scale"]
+    assert s["validity"]["verdict"] == "outside" and s["min_det_F"] > 0
 
 
 def test_a_failed_simulation_of_reproduce_is_exit_1_and_one_line(tmp_path, monkeypatch, capsys):

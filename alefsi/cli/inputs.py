@@ -27,7 +27,8 @@ import numpy as np
 from alefsi.config.numerics import options
 from alefsi.errors import CLIError
 
-__all__ = ["path_of", "output_dir", "output_file", "input_path", "resume_folder", "finite_positive", "open_unit", "poisson",
+__all__ = ["path_of", "output_dir", "NewFolders", "output_file", "input_path",
+           "resume_folder", "finite_positive", "open_unit", "poisson",
            "nonnegative", "jobs_count", "ignored_flags", "flag_message", "fmt", "parse_range"]
 
 
@@ -57,13 +58,51 @@ def path_of(path, flag: str) -> Path:
     return Path(str(path)).expanduser()
 
 
-def output_dir(path, flag: str) -> Path:
-    """A folder to write into: created (with parents) when missing; must not be a file."""
+# what a command may have written into a folder it made before it refused the run (a method's
+# own check after the run folder was opened): removed with the folder (NewFolders.discard)
+OWN_FILES = ("run.json", "run.log", "sweep.json", ".alefsi.lock")
+
+
+class NewFolders:
+    """The folders one command made (output_dir records them), so that a command that then refuses
+    its run removes them again (discard): a refused run leaves no folder behind."""
+
+    def __init__(self):
+        self.made = []           # outermost first
+
+    def add(self, folders) -> None:
+        self.made.extend(q.resolve() for q in folders if q.resolve() not in self.made)
+
+    def discard(self) -> list:
+        """Remove the recorded folders that hold nothing but OWN_FILES (a folder with anything else
+        in it stays), innermost first; returns those removed."""
+        gone = []
+        for d in sorted(self.made, key=lambda q: len(q.parts), reverse=True):
+            try:
+                names = os.listdir(d)
+                if any(n not in OWN_FILES for n in names):
+                    continue
+                for n in names:
+                    os.unlink(d / n)
+                os.rmdir(d)
+                gone.append(d)
+            except OSError:                # gone already, or not ours to remove after all
+                continue
+        self.made.clear()
+        return gone
+
+
+def output_dir(path, flag: str, new: NewFolders = None) -> Path:
+    """A folder to write into: created (with parents) when missing; must not be a file.  `new`
+    records the folders it makes (NewFolders: a command that then refuses its run removes them)."""
     p = path_of(path, flag)
     what = f"{flag} {p}"
     if p.exists() and not p.is_dir():
         raise CLIError(f"{what} is a file, not a folder")
+    missing = [q for q in (p, *p.parents) if not q.exists()][::-1]
     _writable_folder(p, what, "the folder")
+    if new is not None:
+        new.add(missing)
     return p
 
 

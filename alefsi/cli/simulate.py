@@ -23,7 +23,14 @@ from alefsi.config.numerics import Numerics, options
 from alefsi.config.presets import PRESETS, preset
 from alefsi.config.validate import check_run, model_checks, resolution_warnings
 from alefsi.errors import CLIError, InputError, NewtonError, SolverError
-from alefsi.output.rundir import SUMMARY, non_arithmetic, read_run_input, refuse_to_overwrite
+from alefsi.output.rundir import (
+    FULL,
+    SUMMARY,
+    checkpoint_step,
+    non_arithmetic,
+    read_run_input,
+    refuse_to_overwrite,
+)
 from alefsi.output.si import si_digest, si_text
 from alefsi.pipeline import methods
 
@@ -199,16 +206,14 @@ def _resumed(args):
 
 
 def method_flags(given: dict, method: str) -> list:
-    """Warnings for the flags given that `method` does not use (Opt.methods; what it cannot honour
-    is refused by alefsi.config.validate.check_run)."""
+    """The messages for the flags given that `method` does not use (Opt.methods; the command refuses
+    them; what a method cannot honour is refused by alefsi.config.validate.check_run)."""
     warn, flag = [], flag_of()
     for name, opt in options().items():
         if method in opt.methods or name not in given or not opt.is_flag:
             continue
-        why = f"it is for --method {' or '.join(opt.methods)}"
-        if name == "steps_per_cycle":
-            why = "no time steps; --steps-per-cycle still sets the stabilisation's dt"
-        warn.append(f"{flag[name]} does nothing with --method {method} ({why})")
+        warn.append(f"{flag[name]} is ignored by --method {method} (it is for --method "
+                    f"{', '.join(opt.methods)}): drop it")
     return warn
 
 
@@ -233,7 +238,7 @@ def _new_run(args):
     if failed:
         raise CLIError(failed[0].message)
     _checked(case, numerics, args.method)
-    out = inputs.output_dir(args.out, "--out")
+    out = inputs.output_dir(args.out, "--out", args.new_folders)
     refuse_to_overwrite(out, args.overwrite)          # RunExistsError: exit 2, nothing touched
     return case, numerics, out
 
@@ -302,6 +307,16 @@ def _report(res, method: str, case, printed: list, as_json: bool) -> None:
     print(json.dumps(out, indent=1) if as_json else "\n".join(lines))
 
 
+def _kept(exc: OSError, out, method: str) -> None:
+    """Add to a full disk's note what the run folder keeps (its checkpoint: resumable)."""
+    if exc.errno not in FULL:
+        return
+    step = checkpoint_step(out) if out is not None and method == "time" else None
+    more = (f"the checkpoint at step {step} is kept: free space, then `alefsi simulate --resume "
+            f"{out}`" if step is not None else "the run is incomplete: free space and run it again")
+    exc.kept = f"{getattr(exc, 'kept', None) or 'not written'}; {more}"
+
+
 def _cmd_simulate(args):
     if args.resume is not None:
         r = _resumed(args)
@@ -313,8 +328,8 @@ def _cmd_simulate(args):
         (case, numerics, out), resume = _new_run(args), False
     method = read_run_input(out)[2] if resume else args.method
     given = {f.name for dest, f, _ in numerics_flags() if getattr(args, dest) is not None}
-    for msg in method_flags(given, method):
-        print(f"alefsi: warning: {msg}", file=sys.stderr)
+    for msg in method_flags(given, method):     # a flag the method ignores: refused
+        raise CLIError(msg)
     if resume:
         _checked(case, numerics, method, resume=True)
     printed = _warn_up_front(case, numerics, args.quiet) if args.quiet else None
@@ -324,7 +339,10 @@ def _cmd_simulate(args):
             res = methods.run(method, case, numerics, out=out, quiet=args.quiet,   # imports dolfin
                               compare=not args.no_compare, theory=args.theory, resume=resume,
                               overwrite=args.overwrite)
-    except (*USER_ERRORS, OSError):           # the user's: exit 2, one line (exitcodes)
+    except OSError as exc:                    # e.g. a full disk: exit 2, one line saying what is kept
+        _kept(exc, out, method)
+        raise
+    except USER_ERRORS:                       # the user's: exit 2, one line (exitcodes)
         raise
     except (SolverError, NewtonError) as exc:     # the run failed (time domain, harmonic balance)
         if _rank0():
