@@ -70,3 +70,42 @@ def test_a_device_gets_the_models_answer_by_default(tmp_path):
     r = _alefsi("simulate", *DEVICE, "--p0", "10e3", "--method", "perturbation", "--backflow",
                 "--out", tmp_path / "c", "--quiet")
     assert "the model's answer (the outlet backflow term's part removed)" in r.stdout
+
+
+@pytest.mark.dolfin
+def test_a_device_sweep_over_frequencies_in_si_units(tmp_path):
+    """sweep <device> --p0 P --freq-hz LIST: one row per frequency with f_Hz and the net flow in
+    uL/min per mm beside the theory's (within 1 %), the frequency-response figure; interrupted (a
+    row dropped) and resumed, the same rows; --omega and the groups are refused."""
+    import csv
+
+    import numpy as np
+    pytest.importorskip("dolfin")
+    out = tmp_path / "s"
+    args = ["sweep", *[a for a in DEVICE if a != "--omega" and a != "628.3185"], "--p0", "10e3",
+            "--freq-hz", "50,100,200", "--method", "perturbation", "--quiet"]   # the device preset
+    r = _alefsi(*args, "--out", out)
+    assert r.returncode == 0, r.stderr
+    with open(out / "sweep.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [float(x["f_Hz"]) for x in rows] == [50.0, 100.0, 200.0]
+    for x in rows:
+        assert float(x["Q_mean_uL_min_per_mm"]) == pytest.approx(float(x["Q_mean_theory_uL_min_per_mm"]),
+                                                                rel=0.01)
+    assert all((out / f"frequency_response.{e}").stat().st_size > 1000 for e in ("png", "pdf"))
+    with np.load(out / "sweep_rows.npz") as z:
+        full = {k: z[k] for k in z.files}
+    np.savez(out / "sweep_rows.npz", **{**full, "values": full["values"][:2],
+                                        "validity": full["validity"][:2],
+                                        "validity_reasons": full["validity_reasons"][:2]})
+    r = _alefsi("sweep", "--resume", out, "--quiet")
+    assert r.returncode == 0, r.stderr
+    with np.load(out / "sweep_rows.npz") as z:
+        cols = list(z["columns"])
+        skip = cols.index("wall_s")
+        assert np.array_equal(np.delete(z["values"], skip, 1), np.delete(full["values"], skip, 1))
+    for bad, word in ((["--omega", "628"], "--freq-hz"), (["--Wo", "2"], "--Wo")):
+        r = _alefsi(*args, *bad, "--out", tmp_path / "x")
+        assert r.returncode == 2 and word in r.stderr and "Traceback" not in r.stderr, r.stderr
+    r = _alefsi("sweep", "--freq-hz", "10", "--p0", "1e3", "--out", tmp_path / "y")
+    assert r.returncode == 2 and "device" in r.stderr

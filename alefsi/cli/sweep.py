@@ -1,16 +1,23 @@
-"""`alefsi sweep`: a grid of (Wo, gamma) cases (alefsi.pipeline.sweep), resumable.  dolfin is imported
-by the runs only."""
+"""`alefsi sweep`: a grid of (Wo, gamma) cases (alefsi.pipeline.sweep), or one device in SI units over
+drive frequencies and amplitudes (alefsi.pipeline.device_sweep); resumable.  dolfin is imported by
+the runs only."""
 from __future__ import annotations
 
+import argparse
+import json
+import math
 import sys
+from pathlib import Path
 
+from alefsi.config.methods import METHODS, spec
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import PRESETS, preset
 from alefsi.errors import CLIError
+from alefsi.pipeline import device_sweep as devices
 from alefsi.pipeline.executors import ENGINES
-from alefsi.config.methods import METHODS, spec
 from alefsi.pipeline.sweep import SWEEP_INPUT, progress, read_inputs, sweep
 
+from .dimensional import DIMENSIONAL_FLAGS, add_dimensional_flags, physical_case
 from .exitcodes import interrupted_code
 from .inputs import (
     RANGE_HELP,
@@ -59,8 +66,84 @@ def add_sweep_parser(sub):
                         "`mpiexec -n N`: rank 0 schedules, N-1 ranks compute, on one machine or across "
                         "nodes; docs/cluster.md)")
     p.add_argument("--quiet", action="store_true")
+    add_dimensional_flags(p, skip=DEVICE_LISTS, title="one device in physical units (SI) over drive "
+                          "frequencies and amplitudes, instead of --Wo --gamma --beta --eps")
+    p.add_argument("--freq-hz", default=None, help=f"drive frequencies f [Hz] of the device: {RANGE_HELP}")
+    p.add_argument("--p0", default=None, help=f"inlet pressure amplitudes [Pa] of the device: {RANGE_HELP}")
+    p.add_argument("--q0", default=None,
+                   help=f"flow-rate amplitudes [m^2/s per unit width] of the device (flow control): "
+                        f"{RANGE_HELP}")
+    p.add_argument("--omega", default=None, help="(a device sweep takes --freq-hz in Hz)")
     p.set_defaults(func=_cmd_sweep)
     return p
+
+
+DEVICE_LISTS = ("omega", "p0", "q0")          # the device flags a device sweep takes as lists
+
+
+def _device_given(args) -> list:
+    return [f"--{f}" for f in DIMENSIONAL_FLAGS if f not in DEVICE_LISTS
+            and getattr(args, f.replace("-", "_"), None) is not None]
+
+
+def _new_device(args) -> dict:
+    """The inputs of a device sweep: the device flags, --freq-hz and --p0 (or --q0) lists."""
+    if args.omega is not None:
+        raise CLIError("a device sweep takes the drive frequencies as --freq-hz (Hz): drop --omega")
+    clash = [f"--{k}" for k in ("Wo", "gamma", "beta", "eps") if getattr(args, k) is not None]
+    if clash:
+        raise CLIError(f"a device sweep is given in SI units: drop {' '.join(clash)}")
+    if args.freq_hz is None:
+        raise CLIError("a device sweep needs --freq-hz (drive frequencies in Hz)")
+    if (args.p0 is None) == (args.q0 is None):
+        raise CLIError("a device sweep needs exactly one of --p0 (Pa, pressure control) and --q0 "
+                       "(m^2/s per unit width, flow control)")
+    control = "pressure" if args.p0 is not None else "flow"
+    if args.control is not None and args.control != control:
+        raise CLIError(f"--control {args.control} does not go with --{'p0' if control == 'pressure' else 'q0'}"
+                       f" (--control flow takes --q0, pressure --p0)")
+    f_Hz = parse_range(args.freq_hz, "--freq-hz")
+    loads = parse_range(args.p0 if args.p0 is not None else args.q0, "--p0" if args.p0 else "--q0")
+    finite_positive("--freq-hz", f_Hz)
+    finite_positive("--p0" if args.p0 is not None else "--q0", loads)
+    first = _device_case(args, float(f_Hz[0]), float(loads[0]), control)
+    device = devices.device_of(first)
+    name = args.preset or "device"
+    if name not in PRESETS:
+        raise CLIError(f"--preset must be one of {', '.join(sorted(PRESETS))} (got {name!r})")
+    method = args.method or "perturbation"
+    return dict(device=device, f_Hz=f_Hz, loads=loads, method=method, numerics=preset(name),
+                control=control, out=output_dir(args.out, "--out", args.new_folders))
+
+
+def _device_case(args, f_Hz: float, load: float, control: str):
+    """The PhysicalCase of the device flags at one (f, load), validated with the flags' names."""
+    values = {f.replace("-", "_"): getattr(args, f.replace("-", "_"), None) for f in DIMENSIONAL_FLAGS}
+    values.update(omega=2 * math.pi * f_Hz, p0=load if control == "pressure" else None,
+                  q0=load if control == "flow" else None)
+    return physical_case(argparse.Namespace(**values, control=control), flow=True)
+
+
+def _cmd_device_sweep(args, kw) -> int:
+    out = kw.pop("out")
+    try:
+        rows = devices.device_sweep(**kw, out=out, log=(lambda m: None) if args.quiet else print,
+                                    jobs=args.jobs, resume=args.resume is not None,
+                                    overwrite=args.overwrite)
+    except KeyboardInterrupt as exc:
+        print(f"alefsi: sweep interrupted: its finished cases are in {out}/sweep.csv; continue with "
+              f"`alefsi sweep --resume {out}`", file=sys.stderr)
+        return interrupted_code(exc)
+    failed = [r for r in rows if r.get("validity") == "failed"]
+    for r in failed:
+        print(f"alefsi: case f = {r['f_Hz']:g} Hz failed: {r['validity_reasons']}", file=sys.stderr)
+    said = verdict_counts(rows)
+    if said:
+        print(f"alefsi: warning: of {len(rows)} cases, {said} (column 'validity' of {out}/sweep.csv; "
+              f"docs/validity.md)", file=sys.stderr)
+    print(f"sweep: {len(rows)} cases -> {out}/sweep.csv, {out}/frequency_response.png"
+          + (f" ({len(failed)} failed: their rows say why)" if failed else ""))
+    return 1 if failed else 0
 
 
 def _new(args) -> dict:
@@ -87,6 +170,26 @@ def _new(args) -> dict:
                 beta=v["beta"], eps=v["eps"], control=v["control"], out=output_dir(args.out, "--out", args.new_folders))
 
 
+def _resumed_kind(args) -> str:
+    try:
+        return json.loads((Path(args.resume) / SWEEP_INPUT).read_text()).get("kind", "grid")
+    except (OSError, ValueError):
+        return "grid"                              # _resumed says what is wrong
+
+
+def _resumed_device(args) -> dict:
+    given = _device_given(args) + [f"--{k.replace('_', '-')}" for k in
+                                   ("Wo", "gamma", "beta", "eps", "freq_hz", "p0", "q0", "method",
+                                    "preset", "control") if getattr(args, k) is not None]
+    if given or args.overwrite:
+        raise CLIError(f"--resume takes the device and inputs from DIR/{SWEEP_INPUT}; drop "
+                       f"{' '.join(given or ['--overwrite'])}")
+    d = resume_folder(args.resume, "sweep folder")
+    old = json.loads((d / SWEEP_INPUT).read_text())
+    return dict(device=old["device"], f_Hz=old["f_Hz"], loads=old["load"], method=old["method"],
+                numerics=Numerics.from_dict(old["numerics"]), control=old["control"], out=d)
+
+
 def _resumed(args) -> dict:
     given = [f"--{k}" for k in (*_GRID_FLAGS, *_DEFAULTS) if getattr(args, k) is not None]
     if given or args.overwrite:
@@ -111,6 +214,14 @@ def verdict_counts(rows) -> str:
 
 
 def _cmd_sweep(args):
+    if args.resume is None and (_device_given(args) or args.freq_hz is not None):
+        jobs_count(args.jobs)
+        return _cmd_device_sweep(args, _new_device(args))
+    if args.resume is None and any(getattr(args, k) is not None for k in ("freq_hz", "p0", "q0", "omega")):
+        raise CLIError("--freq-hz, --p0, --q0 are for a device sweep: give the device (--h0 --b0 --l "
+                       "--E --nu --rho-f --mu-f)")
+    if args.resume is not None and _resumed_kind(args) == "device":
+        return _cmd_device_sweep(args, _resumed_device(args))
     kw = _resumed(args) if args.resume is not None else _new(args)
     jobs_count(args.jobs)
     if args.engine == "mpi" and args.jobs > 1:
