@@ -134,14 +134,20 @@ def _cmd_device_sweep(args, kw) -> int:
         print(f"alefsi: sweep interrupted: its finished cases are in {out}/sweep.csv; continue with "
               f"`alefsi sweep --resume {out}`", file=sys.stderr)
         return interrupted_code(exc)
+    return _report(rows, out, lambda r: f"f = {r['f_Hz']:g} Hz", "frequency_response.png")
+
+
+def _report(rows, out, name, figure: str) -> int:
+    """The failed cases (name(row) says which) and the verdicts on stderr, the files on stdout;
+    exit 1 when a case failed."""
     failed = [r for r in rows if r.get("validity") == "failed"]
     for r in failed:
-        print(f"alefsi: case f = {r['f_Hz']:g} Hz failed: {r['validity_reasons']}", file=sys.stderr)
+        print(f"alefsi: case {name(r)} failed: {r['validity_reasons']}", file=sys.stderr)
     said = verdict_counts(rows)
     if said:
         print(f"alefsi: warning: of {len(rows)} cases, {said} (column 'validity' of {out}/sweep.csv; "
               f"docs/validity.md)", file=sys.stderr)
-    print(f"sweep: {len(rows)} cases -> {out}/sweep.csv, {out}/frequency_response.png"
+    print(f"sweep: {len(rows)} cases -> {out}/sweep.csv, {out}/{figure}"
           + (f" ({len(failed)} failed: their rows say why)" if failed else ""))
     return 1 if failed else 0
 
@@ -238,16 +244,6 @@ def _cmd_sweep(args):
         return interrupted_code(exc)
     if rows is None:                               # an MPI worker rank: rank 0 reports
         return 0
-    failed = [r for r in rows if r.get("validity") == "failed"]
-    for r in failed:
-        print(f"alefsi: case Wo={r['Wo']:g} gamma={r['gamma']:g} failed: {r['validity_reasons']}",
-              file=sys.stderr)
-    said = verdict_counts(rows)
-    if said:
-        print(f"alefsi: warning: of {len(rows)} cases, {said} (column 'validity' of {out}/sweep.csv; "
-              f"docs/validity.md)", file=sys.stderr)
-    print(f"sweep: {len(rows)} cases -> {out}/sweep.csv, {out}/sweep_map.png"
-          + (f" ({len(failed)} failed: their rows say why)" if failed else ""))
-    return 1 if failed else 0
+    return _report(rows, out, lambda r: f"Wo={r['Wo']:g} gamma={r['gamma']:g}", "sweep_map.png")
 
 
