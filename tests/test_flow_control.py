@@ -48,3 +48,26 @@ def test_flow_control_refusals_name_what_to_change(tmp_path):
     with pytest.raises(InputError, match="neumann"):
         alefsi.simulate(flow, preset("tiny", newton="reuse-lu", inlet="dirichlet-p"), out=tmp_path / "b")
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+def test_harmonic_balance_with_flow_control_is_the_perturbation_fem_at_small_beta():
+    """The inlet pressure as one more unknown of the harmonic-balance state (fem.monolithic.
+    FlowControlled: one scalar per phase, the inflow its equation): at beta = 1e-4 the inflow at
+    every phase is q0 cos T_j, and <P>/beta, P0 and the inlet pressure's harmonics equal the
+    perturbation FEM's (measured 1e-6 of max|<P1>|, 1.5e-5, 4e-6)."""
+    from alefsi.fem.monolithic import FlowControlled, MonolithicProblem
+    from alefsi.harmonic.balance import HarmonicBalance, fourier_coefficients, reduce_periodic
+    case = Case.from_dimensionless(2.0, 1.0, beta=1e-4, control="flow")
+    num = preset("tiny")
+    pt = alefsi.simulate(case, num, method="perturbation", quiet=True, compare=False)
+    fc = FlowControlled(MonolithicProblem(case, num))
+    st = HarmonicBalance(fc, 1).solve()
+    res = reduce_periodic(st, fc, num.steps_per_cycle)[0]
+    q = np.array([fc.sample(w)["Q_in"] for w in st.W])
+    assert np.allclose(q, np.cos(st.T), atol=1e-7)
+    assert np.abs(res.P1_sim - pt.P1_sim).max() < 1e-4 * np.abs(pt.P1_sim).max()
+    assert np.abs(res.P0_sim - pt.P0_sim).max() < 1e-4
+    c = fourier_coefficients(np.array([fc.inlet_pressure(w) for w in st.W])) / case.p0
+    assert abs(2 * c[1] - _p_in(pt)) < 1e-4 * abs(_p_in(pt))
+    assert c[0].real / case.beta == pytest.approx(pt.summary["inlet_pressure"]["mean_over_beta_p_c"],
+                                                  rel=1e-4)

@@ -35,7 +35,7 @@ from .forms import Material, Measures, fluid_structure, mesh_residual
 from .sampling import line_average_operator
 from .snapshot import vertex_fields
 
-__all__ = ["MonolithicProblem", "N_PHASES", "AMPLITUDE", "csr", "local"]
+__all__ = ["MonolithicProblem", "FlowControlled", "N_PHASES", "AMPLITUDE", "csr", "local"]
 
 N_PHASES = 8          # phases of the cycle mean of the quadratic part (mean_forcing)
 AMPLITUDE = 1e-2      # s: the state at which the quadratic part is sampled, relative to w1
@@ -109,6 +109,9 @@ class MonolithicProblem:
                         for name, f in (*split, ("solid", solid), ("mesh", mesh))}
         # the outlet backflow piece alone (its share of the mean: alefsi.output.validity)
         self.backflow_form = dolfin.Form(fl["backflow"], form_compiler_parameters=self.fcp)
+        # dR/dp_in: the inlet traction per unit inlet pressure at the state's mesh (flow control)
+        self.unit_load_form = dolfin.Form(ufl.replace(fl["inlet_traction"], {self.p_in: dolfin.Constant(1.0)}),
+                                          form_compiler_parameters=self.fcp)
         self.A_form = dolfin.Form(dolfin.derivative(R, self.w), form_compiler_parameters=self.fcp)
         self.B_form = dolfin.Form(dolfin.derivative(R, self.wdot), form_compiler_parameters=self.fcp)
 
@@ -336,3 +339,96 @@ class MonolithicProblem:
     def sizes(self) -> dict:
         """summary["mesh"]: cells, dofs, h, ranks (ChannelProblem.sizes, as every method)."""
         return self.channel.sizes(("monolithic", self.M))
+
+
+class FlowControlled:
+    """Flow-rate control (paper Appendix B) of a MonolithicProblem for a method that solves for the
+    state as a whole (harmonic balance): the inlet pressure p_in is one more unknown, appended to
+    the state, x = (w, p_in), and the inflow its equation,
+        R_q(x; q) = lam (c . w - q),   c . w = int_inlet v.(-n_y),   q = q0 cos T the target,
+    lam = |b|/q0 (b the inlet load at p_c) so that the row weighs like the momentum rows.  The
+    problem's interface with `p_in` replaced by the target q: residual(x, xdot, q), jacobians
+    (dR/dx = [[A, dR/dp_in], [lam c', 0]], dR/dxdot = [[B, 0], [0, 0]]), rest_operators, the row
+    treatment, mean_forcing; its reductions act on w (x[:n]); p0 is q0 (the amplitude a method
+    scales and continues in).  One scalar per phase: per harmonic in the frequency domain."""
+
+    def __init__(self, problem: MonolithicProblem):
+        if problem.case.control != "flow":
+            raise ValueError("FlowControlled needs a case with control='flow'")
+        if len(problem.inlet_rows):
+            raise ValueError("flow control takes the inlet traction, not a Dirichlet inlet pressure")
+        self.inner = pb = problem
+        self.case, self.num, self.n = pb.case, pb.num, pb.dim
+        self.dim = pb.dim + 1
+        self.p0 = float(pb.case.q0)
+        _, _, b0 = pb.rest_operators()                # (also sets the inflow functional)
+        self.c = pb.inflow.copy()
+        self.lam = float(np.linalg.norm(b0)) / abs(self.p0)
+        self.keep = np.append(pb.keep, 1.0)
+        pad = lambda M: sp.bmat([[M, None], [None, sp.csr_matrix((1, 1))]], format="csr")
+        self.Keep = sp.diags(self.keep)
+        self.K_A, self.K_B, self.I_bc = pad(pb.K_A), pad(pb.K_B), pad(pb.I_bc)
+        self.bc_rows, self.inlet_rows = pb.bc_rows, np.zeros(0, dtype=np.int64)
+        self.sampler, self.Z, self.channel = pb.sampler, pb.Z, pb.channel
+        self._rest = None
+
+    # ---- residual and Jacobians
+    def residual(self, x, xdot, q: float) -> np.ndarray:
+        w, wdot, p = x[:self.n], xdot[:self.n], float(x[self.n])
+        return np.append(self.inner.residual(w, wdot, p), self.lam * (self.c @ w - q))
+
+    def jacobians(self, x, xdot, q: float) -> tuple:
+        import dolfin
+        w, wdot, p = x[:self.n], xdot[:self.n], float(x[self.n])
+        A, B = self.inner.jacobians(w, wdot, p)
+        g = local(dolfin.assemble(self.inner.unit_load_form))        # at the state just set
+        col = sp.csr_matrix(g.reshape(-1, 1))
+        row = sp.csr_matrix(self.lam * self.c.reshape(1, -1))
+        A_x = sp.bmat([[A, col], [row, None]], format="csr")
+        B_x = sp.bmat([[B, None], [None, sp.csr_matrix((1, 1))]], format="csr")
+        return A_x, B_x
+
+    def rest_operators(self) -> tuple:
+        """(A, B, b) at rest: b the residual of the rest state at the target q0 (its inflow row)."""
+        if self._rest is None:
+            x0 = np.zeros(self.dim)
+            A, B = self.jacobians(x0, x0, 0.0)
+            self._rest = (A, B, self.residual(x0, x0, self.p0))
+        return self._rest
+
+    @property
+    def load_norm(self) -> float:
+        return float(np.linalg.norm(self.rest_operators()[2]))
+
+    def treated(self, A, B) -> tuple:
+        return self.Keep @ A + self.K_A + self.I_bc, self.Keep @ B + self.K_B
+
+    def mean_forcing(self, x1, form=None, p_hat=None) -> np.ndarray:
+        """<R2> of the state's rows at the first-order x1 (its inlet pressure x1[n]); the inflow row
+        is linear: no mean forcing."""
+        return np.append(self.inner.mean_forcing(x1[:self.n], form, p_hat=complex(x1[self.n])), 0.0)
+
+    def for_case(self, case) -> "FlowControlled":
+        return FlowControlled(self.inner.for_case(case))
+
+    def same_mesh(self, case) -> bool:
+        return self.inner.same_mesh(case)
+
+    # ---- reductions of the state part
+    def sample(self, x) -> dict:
+        return self.inner.sample(x[:self.n])
+
+    def inlet_pressure(self, x) -> float:
+        return float(x[self.n])
+
+    def min_det_F(self, x) -> float:
+        return self.inner.min_det_F(x[:self.n])
+
+    def snapshot(self, x, t) -> dict:
+        return self.inner.snapshot(x[:self.n], t)
+
+    def deformed_fields(self, x) -> tuple:
+        return self.inner.deformed_fields(x[:self.n])
+
+    def sizes(self) -> dict:
+        return self.inner.sizes()
