@@ -223,8 +223,8 @@ CASES = [
     _b("sw4", "sweep --Wo 1 --gamma 1,2 --jobs 0 --out {new}", 2, "--jobs 0"),
     _b("sw5", "sweep --Wo 1 --gamma 1,2 --method time --jobs 2 --out {new}", 2,
        "--jobs with the time method"),
-    _b("sw6", "sweep --Wo 1 --gamma 1 --method time --control flow --out {new}", 2,
-       "--control flow with the time method"),
+    _b("sw6", "sweep --Wo 1 --gamma 1 --method time --control flow --preset paper --out {new}", 2,
+       "--control flow with the paper preset's Dirichlet inlet pressure"),
     _b("sw7", "sweep --Wo 1 --gamma 1 --out {file}", 2, "--out is a file"),
     _b("sw8", "sweep --Wo 1 --gamma 1 --preset bogus --out {new}", 2, "unknown preset"),
     # ------------------------------------------------------------------ compare
@@ -294,10 +294,9 @@ CASES = [
     # ------------------------------------------------------------------ issues 19/20: new methods, clusters
     _b("h1", "simulate --Wo 2 --gamma 1 --method harmonic-balance --harmonics 0 --out {new}", 2,
        "--harmonics 0"),
-    _b("h2", "simulate --Wo 2 --gamma 1 --method harmonic-balance --control flow --out {new}", 2,
-       "harmonic balance with flow control"),
-    _b("h3", "sweep --Wo 1 --gamma 1 --method harmonic-balance --control flow --out {new}", 2,
-       "a harmonic-balance sweep with flow control"),
+    _b("h2", "simulate --Wo 2 --gamma 1 --method harmonic-balance --init harmonic-balance --out {new}",
+       2, "--init with harmonic balance (a time-domain flag; flow control is supported now)"),
+    _b("h3", "sweep --Wo 1 --gamma 1 --method bogus --out {new}", 2, "an unknown sweep --method"),
     _b("h4", "simulate --Wo 2 --gamma 1 --init bogus --out {new}", 2, "an unknown --init"),
     _b("h5", "simulate --Wo 2 --gamma 1 --end-bc bogus --out {new}", 2, "an unknown --end-bc"),
     _b("h6", "simulate --Wo 2 --gamma 1 --stab-steps-per-cycle 2 --out {new}", 2,
@@ -312,6 +311,28 @@ CASES = [
     _b("m7", "reproduce --quick --out {new} --ranks-per-task 2", 2, "--ranks-per-task without --emit-jobs"),
     _b("m8", "reproduce --quick --out {new} --emit-jobs slurm --container {missing_dir}/a.sif", 0,
        "a container image not on this machine (warning; the jobs run elsewhere)"),
+    # ------------------------------------------------------------------ issue 25: real devices
+    _b("q1", "simulate "
+              "--h0 100e-6 --b0 200e-6 --l 10e-3 --E 1.5e6 --nu 0.49 --rho-f 1130 --mu-f 6e-3 "
+              "--omega 628 --q0=-1e-6 --out {new}", 2, "a negative --q0",
+       nothing=True),
+    _b("q2", "simulate "
+              "--h0 100e-6 --b0 200e-6 --l 10e-3 --E 1.5e6 --nu 0.49 --rho-f 1130 --mu-f 6e-3 "
+              "--omega 628 --p0 1e4 --control flow --out {new}", 2,
+       "--control flow with --p0 and no --q0", nothing=True),
+    _b("q3", "theory streaming "
+              "--h0 100e-6 --b0 200e-6 --l 10e-3 --E 1.5e6 --nu 0.49 --rho-f 1130 --mu-f 6e-3 "
+              "--omega 628 --p0 1e4 --control flow", 2,
+       "theory: --control flow with --p0 and no --q0"),
+    _b("q4", "theory streaming "
+              "--h0 100e-6 --b0 200e-6 --l 10e-3 --E 1.5e6 --nu 0.49 --rho-f 1130 --mu-f 6e-3 "
+              "--omega 628 --q0 1e-6 --p0 1e4", 2, "both --p0 and --q0"),
+    _b("q5", "sweep "
+              "--h0 100e-6 --b0 200e-6 --l 10e-3 --E 1.5e6 --nu 0.49 --rho-f 1130 --mu-f 6e-3 "
+              "--freq-hz 10,100 --omega 628 --p0 1e4 --out {new}", 2,
+       "a device sweep with --omega beside --freq-hz", nothing=True),
+    _b("q6", "sweep --Wo 1 --gamma 1 --freq-hz 10,100 --out {new}", 2,
+       "--freq-hz with the groups", nothing=True),
     # ------------------------------------------------------------------ issue 27: nothing half-done
     _b("d1", "theory streaming --Wo 2 --Wo 3 --gamma 1", 2, "a flag given twice (was: the last one)"),
     _b("d2", "simulate --Wo 2 --gamma 1 --backflow --no-backflow --out {new}", 2,
@@ -326,8 +347,8 @@ CASES = [
        "a time-domain flag with the perturbation method (was a warning)", nothing=True),
     _b("d8", "simulate --Wo 2 --gamma 1 --method perturbation --harmonics 3 --out {new}", 2,
        "--harmonics with the perturbation method (named, not --steps-per-cycle)", nothing=True),
-    _b("d9", "simulate --Wo 2 --gamma 1 --method harmonic-balance --control flow --out {new}/a/b", 2,
-       "a run the method refuses leaves no folder", slow=True, nothing=True),
+    _b("d9", "simulate --Wo 2 --gamma 1 --method harmonic-balance --init harmonic-balance "
+             "--out {new}/a/b", 2, "a run the method refuses leaves no folder", slow=True, nothing=True),
     _b("d10", "simulate --Wo 2 --gamma 1 --method perturbation --write-published-layout --out {new}", 2,
        "--write-published-layout with the perturbation method: no folder left", nothing=True),
     _b("d11", "reproduce --quick --out {new} --tasks", 0, "--tasks makes no folder", nothing=True),

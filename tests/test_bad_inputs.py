@@ -43,7 +43,7 @@ SUBSET = [
     ("u9", "being written by process"), ("u10", "being written by process"),
     ("u11", "being written by process"), ("u12", "beta"), ("u15", "--Wo"),
     # issues 19, 20
-    ("h1", "--harmonics"), ("h2", "pressure control only"), ("h3", "--control flow"),
+    ("h1", "--harmonics"), ("h2", "--init"), ("h3", "--method"),
     ("h6", "--stab-steps-per-cycle"), ("m1", "mpiexec"), ("m3", "--task"), ("m4", "--task"),
     ("m6", "--ranks-per-task"), ("m7", "--emit-jobs"),
     # issue 27

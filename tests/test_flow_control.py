@@ -71,3 +71,22 @@ def test_harmonic_balance_with_flow_control_is_the_perturbation_fem_at_small_bet
     assert abs(2 * c[1] - _p_in(pt)) < 1e-4 * abs(_p_in(pt))
     assert c[0].real / case.beta == pytest.approx(pt.summary["inlet_pressure"]["mean_over_beta_p_c"],
                                                   rel=1e-4)
+
+
+def test_harmonic_balance_run_with_flow_control_reports_the_inlet_pressure(tmp_path):
+    """Through the method's entry (alefsi.simulate, the registry, check_run): flow control is
+    honoured, not refused; the summary says so and carries the inlet pressure the inflow needs,
+    the perturbation FEM's to O(beta) (beta = 1e-3, tiny mesh: measured 2.6e-5 relative, the mean
+    4e-5, the inflow's harmonic 4e-9 from q0)."""
+    case = Case.from_dimensionless(2.0, 1.0, beta=1e-3, control="flow")
+    num = preset("tiny")
+    pt = alefsi.simulate(case, num, method="perturbation", quiet=True, compare=False)
+    hb = alefsi.simulate(case, num, method="harmonic-balance", quiet=True, compare=False,
+                         out=tmp_path / "hb")
+    s = alefsi.load(tmp_path / "hb").summary
+    assert s["control"] == "flow" and hb.summary["control"] == "flow"
+    assert abs(complex(*s["Q_in_harmonic"]) - 1.0) < 1e-6
+    assert abs(_p_in(hb) - _p_in(pt)) < 1e-3 * abs(_p_in(pt))
+    assert abs(_p_in(hb) - 1.0) > 0.5                     # not the pressure-control amplitude
+    assert s["inlet_pressure"]["mean_over_beta_p_c"] == pytest.approx(
+        pt.summary["inlet_pressure"]["mean_over_beta_p_c"], rel=1e-3)

@@ -82,8 +82,9 @@ METHODS = {
         summary="the periodic state at finite amplitude by harmonic balance (--harmonics K)",
         entry="alefsi.harmonic.run:simulate_harmonic_balance", problem=_MONOLITHIC,
         state="alefsi.harmonic.run:periodic_state",
-        controls=("pressure",), parallel="serial", resume=False, inits=(), xdmf=True,
-        extras=("harmonics", "phases", "tau_M_dt", "control", "reduce_time_s", "convergence",
+        controls=("pressure", "flow"), parallel="serial", resume=False, inits=(), xdmf=True,
+        extras=("harmonics", "phases", "tau_M_dt", "control", "inlet_pressure", "reduce_time_s",
+                "convergence",
                 "P_harmonics_re", "P_harmonics_im", "note"),
         cost=("case", (4.7, "harmonic-balance cases (finite amplitude; bench/results/"
                             "harmonic_balance.md: 72 in 168 s on 2 processes)"))),

@@ -62,7 +62,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from alefsi.config.presets import preset
-from alefsi.errors import InputError, NewtonError
+from alefsi.errors import NewtonError
 from alefsi.output.results import reduce_series
 
 __all__ = ["phases", "spectral_derivative_matrix", "fourier_coefficients", "trig_interpolate",
@@ -536,13 +536,14 @@ def default_K(beta: float) -> int:
 def solve_periodic(case, numerics=None, K: int = None, problem = None,
                    oversample: int = 2, **options) -> tuple:
     """The periodic state of `case` by harmonic balance with K harmonics (default: default_K(beta))
-    -> (PeriodicState, MonolithicProblem).  options: HarmonicBalance's (tol, precond, jacobian,
+    -> (PeriodicState, its problem: the MonolithicProblem, or under flow control its FlowControlled
+    wrapper, whose state carries the inlet pressure last).  options: HarmonicBalance's (tol, precond, jacobian,
     restart, chord_ratio, max_newton, max_continuation, ...)."""
-    from alefsi.fem.monolithic import MonolithicProblem
+    from alefsi.fem.monolithic import FlowControlled, MonolithicProblem
     num = preset("fast") if numerics is None else numerics
-    if case.control != "pressure":
-        raise InputError("harmonic balance: pressure control only (flow control: --method perturbation)")
     pb = MonolithicProblem(case, num) if problem is None else problem
+    if case.control == "flow" and not isinstance(pb, FlowControlled):
+        pb = FlowControlled(pb)           # the inlet pressure one more unknown per phase
     K = default_K(case.beta) if K is None else K
     return HarmonicBalance(pb, K, oversample=oversample, **options).solve(), pb
 

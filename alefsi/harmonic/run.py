@@ -13,9 +13,10 @@ from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
 from alefsi.fem.monolithic import MonolithicProblem
+from alefsi.output.summary import inlet_pressure
 from alefsi.output.writer import RunWriter
 
-from .balance import reduce_periodic, solve_periodic, trig_interpolate
+from .balance import fourier_coefficients, reduce_periodic, solve_periodic, trig_interpolate
 
 __all__ = ["simulate_harmonic_balance", "periodic_state"]
 
@@ -37,12 +38,13 @@ def _run(case, num, pb, writer, comm):
     t0 = time.perf_counter()
     pb = MonolithicProblem(case, num, comm=comm) if pb is None else pb.for_case(case)
     t_setup = time.perf_counter() - t0
-    state, _ = solve_periodic(case, num, K=num.harmonics, problem=pb, **num.hb_options())
+    state, pb = solve_periodic(case, num, K=num.harmonics, problem=pb, **num.hb_options())
     K, rec = state.K, state.record
     t1 = time.perf_counter()
     result, series, times, _, P_harm = reduce_periodic(state, pb, num.steps_per_cycle)
     wall = time.perf_counter() - t0
     extras = {"harmonics": K, "phases": 2 * K + 1, "tau_M_dt": num.stab_dt, "control": case.control,
+              "inlet_pressure": _inlet_pressure(case, state, pb),
               "reduce_time_s": time.perf_counter() - t1, "convergence": rec,
               "P_harmonics_re": P_harm.real, "P_harmonics_im": P_harm.imag,
               "note": (f"harmonic balance, K = {K}: the series and the T = 0 values are the "
@@ -59,11 +61,20 @@ def _run(case, num, pb, writer, comm):
     return result
 
 
+def _inlet_pressure(case, state, pb) -> dict:
+    """summary["inlet_pressure"]: p0 cos T under pressure control; under flow control the harmonics
+    of the inlet-pressure unknown over the phases (Re[A e^{iT}] + <p_in>)."""
+    if case.control != "flow":
+        return inlet_pressure(case, case.p0, 0.0)
+    c = fourier_coefficients(np.array([pb.inlet_pressure(w) for w in state.W]))
+    return inlet_pressure(case, 2 * c[1], c[0].real)
+
+
 def periodic_state(case: Case, numerics: Numerics, channel) -> tuple:
     """The harmonic-balance state at T = 0 as a dof vector of the monolithic layout on `channel` (a
     time-domain run's initial state, init="harmonic-balance") and what was done."""
     pb = MonolithicProblem(case, numerics, channel=channel)
     state, _ = solve_periodic(case, numerics, K=numerics.harmonics, problem=pb,
                               **numerics.hb_options())
-    return state.W[0], {"init": "harmonic-balance", "harmonics": state.K,
+    return state.W[0][:pb.dim], {"init": "harmonic-balance", "harmonics": state.K,
                         "newton_iterations": state.record["newton_iterations"]}
