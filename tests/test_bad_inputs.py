@@ -52,6 +52,8 @@ SUBSET = [
     ("d10", "--write-published-layout"), ("d12", "--check"), ("d13", "--theory"), ("d14", "--partition"),
     ("d15", "--array"), ("d16", "KEY=VALUE"), ("d17", "--srun-mpi"), ("d18", "--sbatch-template"),
     ("d19", "--overwrite"), ("d21", "25 of 96"), ("d22", "incomplete data"), ("f7", "theory-only"),
+    # issue 25
+    ("q1", "--q0"), ("q2", "--q0"), ("q3", "--q0"), ("q4", "--p0"), ("q5", "--omega"), ("q6", "--Wo"),
 ]
 THROUGH_THE_COMMAND = ["g1", "n4", "o4", "c9", "a4", "u10", "u12"]
 

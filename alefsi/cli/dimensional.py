@@ -75,12 +75,15 @@ def physical_case(args, *, flow: bool = False):
     if control == "pressure" and val.get("q0") is not None:
         raise CLIError("--control pressure imposes the inlet pressure: give --p0 [Pa] instead of --q0 "
                        "(or --control flow)")
+    for pair in (("E", "G"), ("p0", "q0")):
+        if all(val.get(f) is not None for f in pair):
+            raise CLIError(f"a device in physical units takes one of --{pair[0]}, --{pair[1]}, not "
+                           f"both: drop one")
     missing = [f"--{f}" for f in _REQUIRED if val[f] is None]
-    if (val["E"] is None) == (val["G"] is None):
-        missing.append("exactly one of --E, --G" if val["E"] is not None else "--E or --G")
-    if (val["p0"] is None) == (val.get("q0") is None):
-        missing.append("exactly one of --p0, --q0" if val["p0"] is not None
-                       else ("--p0 or --q0" if flow else "--p0"))
+    if val["E"] is None and val["G"] is None:
+        missing.append("--E or --G")
+    if val["p0"] is None and val.get("q0") is None:
+        missing.append("--p0 or --q0" if flow else "--p0")
     if missing:
         raise CLIError(f"a device in physical units: missing {', '.join(missing)}")
     for flag, v in val.items():
