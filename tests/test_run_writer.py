@@ -87,8 +87,8 @@ def test_the_python_api_refuses_what_a_method_cannot_honour(tmp_path):
     import alefsi
     from alefsi.errors import InputError
     flow = Case.from_dimensionless(2.0, 1.0, control="flow")
-    with pytest.raises(InputError, match="flow"):
-        alefsi.simulate(flow, preset("tiny"), method="harmonic-balance", out=tmp_path / "a")
+    with pytest.raises(InputError, match="reuse-lu"):        # flow control needs the kept LU
+        alefsi.simulate(flow, preset("tiny"), method="time", out=tmp_path / "a")
     with pytest.raises(InputError, match="write_published_layout"):
         alefsi.simulate(Case.paper(2.0, 1.0), preset("tiny", write_published_layout=True),
                         method="perturbation", out=tmp_path / "b")
