@@ -4,7 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from alefsi.data.amplitude import amplitude_table, device_pressure, doubling_beta, markdown
+from alefsi.data.amplitude import (amplitude_table, converged_up_to, device_pressure, doubling_beta,
+                                   markdown)
 from alefsi.figures import fig15, grid_cases, load_spec
 from theory.params import PAPER
 
@@ -48,8 +49,21 @@ def test_amplitude_table_marks_failed_cases():
     s = math.log(0.04 / 0.03) / math.log(0.08 / 0.03)
     assert t[1]["beta_2x"] == pytest.approx(0.01 * 10.0 ** s, rel=1e-12)
     assert t[1]["p0_2x_Pa"] == pytest.approx(device_pressure(t[1]["beta_2x"]))
+    assert t[0]["beta_ok"] == 0.01 and t[1]["beta_ok"] == 0.1
     text = markdown(t)
-    assert "failed" in text and "unknown (failed case)" in text and "kPa" in text
+    assert "failed" in text and "> 0.01 (not reached where it converged)" in text and "kPa" in text
+
+
+def test_converged_up_to_and_a_failure_in_between():
+    assert converged_up_to([0.001, 0.01, 0.1], [1.0, 1.1, 1.2]) == 0.1
+    assert converged_up_to([0.1, 0.001, 0.01], [float("nan"), 1.0, 1.1]) == 0.01
+    assert converged_up_to([0.001, 0.01, 0.1], [float("nan"), 1.1, 1.2]) is None
+    rows = [{"Wo": 1.0, "gamma": 1.0, "beta": b, "rmse_P1": e, "max_deflection_h0": 3 * b}
+            for b, e in ((0.001, 0.01), (0.01, float("nan")), (0.1, 0.05))]
+    t = amplitude_table(rows)[0]
+    assert t["beta_ok"] == 0.001 and t["deflection_ok"] == pytest.approx(0.003)
+    text = markdown([t])
+    assert "unknown (failed case)" in text and "| 0.001 (0.003) |" in text
 
 
 def test_fig15_asks_for_one_harmonic_balance_grid_per_beta():

@@ -71,7 +71,7 @@ def fake_grid(runs, Wos, gammas, method="perturbation", beta=0.0034, eps=None, p
             rows.append({"Wo": float(w), "gamma": float(g), "beta": float(beta),
                          "Q1_sim": q * grow, "Q1_theory": q, "max_P1_sim": top * grow,
                          "max_P1_theory": top, "rmse_P1": 0.01 * (1 + w * w / g) * grow,
-                         "rmse_P0": 0.005 * (1 + w) * grow})
+                         "rmse_P0": 0.005 * (1 + w) * grow, "max_deflection_h0": 1.2 * beta * grow})
             if profiles:
                 rows[-1].update(Z_profile=Z, P1_profile=np.asarray(th["P1"]))
     return rows

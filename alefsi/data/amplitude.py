@@ -2,6 +2,7 @@
 the finite-amplitude periodic state (harmonic balance) grows with the compliance number beta.
 
     doubling_beta(betas, errors)   the beta at which an error is twice its small-beta value
+    converged_up_to(betas, errors) the largest beta up to which every case converged
     device_pressure(beta)          the inlet pressure amplitude p0 [Pa] that beta is in the paper's device
     amplitude_table(rows)          per (Wo, gamma): small-beta errors, doubling beta, its p0
     markdown(table)                that table as markdown
@@ -17,7 +18,7 @@ import numpy as np
 
 from theory.params import PAPER, compliances, shear_modulus
 
-__all__ = ["doubling_beta", "device_pressure", "amplitude_table", "markdown"]
+__all__ = ["doubling_beta", "converged_up_to", "device_pressure", "amplitude_table", "markdown"]
 
 
 def doubling_beta(betas, errors, factor: float = 2.0):
@@ -48,9 +49,22 @@ def device_pressure(beta: float) -> float:
     return float(beta) * PAPER.h0 / C_W
 
 
+def converged_up_to(betas, errors):
+    """The largest beta of the run of converged cases (finite errors) from the smallest beta up;
+    None when the smallest failed."""
+    top = None
+    for b, e in sorted(zip(betas, errors)):
+        if not np.isfinite(e):
+            break
+        top = float(b)
+    return top
+
+
 def amplitude_table(rows, key: str = "rmse_P1") -> list:
     """Per (Wo, gamma) of `rows` (several beta each): {Wo, gamma, betas, errors (key), e0 (at the
-    smallest beta), beta_2x (doubling_beta or None), p0_2x_Pa, failed (betas whose case failed)}."""
+    smallest beta), beta_2x (doubling_beta or None), p0_2x_Pa, failed (betas whose case failed),
+    beta_ok (converged_up_to), deflection_ok (the wall's largest deflection / h0 there, when the
+    rows carry it)}."""
     cases = {}
     for r in rows:
         cases.setdefault((float(r["Wo"]), float(r["gamma"])), []).append(r)
@@ -60,9 +74,12 @@ def amplitude_table(rows, key: str = "rmse_P1") -> list:
         b = [float(r["beta"]) for r in rs]
         e = [float(r[key]) for r in rs]
         b2 = doubling_beta(b, e)
+        ok = converged_up_to(b, e)
+        d = {float(r["beta"]): float(r.get("max_deflection_h0", float("nan"))) for r in rs}
         out.append({"Wo": Wo, "gamma": g, "betas": b, "errors": e, "e0": e[0],
                     "beta_2x": b2, "p0_2x_Pa": None if b2 is None else device_pressure(b2),
-                    "failed": [x for x, y in zip(b, e) if not np.isfinite(y)]})
+                    "failed": [x for x, y in zip(b, e) if not np.isfinite(y)],
+                    "beta_ok": ok, "deflection_ok": None if ok is None else d.get(ok)})
     return out
 
 
@@ -70,18 +87,27 @@ def markdown(table, key: str = "rmse_P1") -> str:
     """The amplitude table as markdown: one row per case."""
     betas = sorted({x for t in table for x in t["betas"]})
     head = " | ".join(f"beta={x:g}" for x in betas)
-    lines = [f"| gamma | Wo | {head} | beta at 2x | p0 at 2x (paper's device) |",
-             "|" + "---|" * (len(betas) + 4)]
+    lines = [f"| gamma | Wo | {head} | beta at 2x | p0 at 2x (paper's device) | converged up to "
+             f"beta (max deflection / h0) |",
+             "|" + "---|" * (len(betas) + 5)]
     for t in table:
         by = dict(zip(t["betas"], t["errors"]))
         cells = " | ".join("failed" if x in t["failed"] else
                            (f"{by[x]:.4f}" if x in by else "-") for x in betas)
+        ok = t.get("beta_ok")
         if t["beta_2x"] is None:
-            where = "not reached" if not t["failed"] else "unknown (failed case)"
-            two, p = f"> {max(t['betas']):g} ({where})", "-"
+            top = max(t["betas"]) if ok is None else ok
+            above = [x for x in t["betas"] if ok is not None and x > ok]
+            where = ("not reached" if not t["failed"] else
+                     "not reached where it converged" if above and set(above) <= set(t["failed"])
+                     else "unknown (failed case)")
+            two, p = f"> {top:g} ({where})", "-"
         else:
             two, p = f"{t['beta_2x']:.3g}", f"{t['p0_2x_Pa'] / 1e3:.1f} kPa"
-        lines.append(f"| {t['gamma']:g} | {t['Wo']:g} | {cells} | {two} | {p} |")
+        dfl = t.get("deflection_ok")
+        conv = "none" if ok is None else (f"{ok:g}" + ("" if dfl is None or not np.isfinite(dfl)
+                                                      else f" ({dfl:.3g})"))
+        lines.append(f"| {t['gamma']:g} | {t['Wo']:g} | {cells} | {two} | {p} | {conv} |")
     lines.append(f"{key}: RMSE over Z of the O(beta) theory against the finite-amplitude FEM; "
                  f"p0 = beta h0/C_W with h0 = b0 = {PAPER.h0 * 1e6:g} um, E = {PAPER.E / 1e6:g} MPa, "
                  f"nu = {PAPER.nu:g} (beta = 0.0034 is p0 = {device_pressure(0.0034) / 1e3:.2f} kPa).")

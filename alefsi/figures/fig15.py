@@ -35,6 +35,27 @@ def _series(rows, Wo, g, key):
     return np.array([r["beta"] for r in rs]), np.array([r[key] for r in rs], dtype=float)
 
 
+def _deflection_axis(axes, rows) -> None:
+    """A second axis on top of the upper panels: at each beta of the grid, the largest deflection
+    of the wall over the 12 cases (max |u_y| over Z and the cycle) in units of h0."""
+    by = {}
+    for r in rows:
+        d = float(r.get("max_deflection_h0", float("nan")))
+        if np.isfinite(d):
+            by[float(r["beta"])] = max(by.get(float(r["beta"]), 0.0), d)
+    if not by:
+        return
+    b = sorted(by)
+    keep = [x for i, x in enumerate(b) if i == 0 or x / b[i - 1] > 2.5 or x == b[-1]]  # legible
+    for axis in axes:
+        top = axis.secondary_xaxis("top")
+        top.set_xticks(keep)
+        top.set_xticks([], minor=True)
+        top.set_xticklabels([f"{by[x]:.2g}" for x in keep], fontsize=6)
+        top.set_xlabel(r"max wall deflection / $h_0$", fontsize=6, labelpad=1)
+        axis.set_title(axis.get_title(), fontsize=8, pad=9)       # clear of the second axis
+
+
 def render(spec: dict, runs, out_dir) -> list:
     fig, ax = subplots(2, 2, width=3.1, height=2.5)
     log = SeriesLog()
@@ -67,6 +88,7 @@ def render(spec: dict, runs, out_dir) -> list:
             axis.set_yscale("log")
         axis.set_xlabel(r"$\beta$")
         axis.set_title(title, fontsize=8)
+    _deflection_axis(ax[0], rows)
     legend_outside(ax[0, 1], handles=ax[0, 0].get_legend_handles_labels()[0], fontsize=6)
     fig.suptitle("lines: O(beta) theory (a, b); symbols: harmonic-balance FEM at finite beta",
                  fontsize=8)

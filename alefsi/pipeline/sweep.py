@@ -47,7 +47,8 @@ __all__ = ["sweep", "write", "read_inputs", "read_rows", "progress", "count_rows
            "NUMERIC_COLUMNS", "SWEEP_INPUT", "SWEEP_CSV", "SWEEP_ROWS"]
 
 NUMERIC_COLUMNS = ("Wo", "gamma", "beta", "eps", "cells", "wall_s", "rmse_P0", "rmse_P1",
-                   "max_P1_sim", "max_P1_theory", "Q1_sim", "Q1_theory")
+                   "max_P1_sim", "max_P1_theory", "Q1_sim", "Q1_theory", "max_deflection_h0")
+ADDED_COLUMNS = ("max_deflection_h0",)   # not in older folders: their rows are computed again
 COLUMNS = NUMERIC_COLUMNS + ("validity", "validity_reasons")
 SWEEP_INPUT = "sweep.json"
 SWEEP_CSV = "sweep.csv"
@@ -79,8 +80,16 @@ def _row(case, result, wall, cells, Wo, gamma) -> dict:
             "wall_s": wall, "rmse_P0": s["rmse"]["rmse_P0a_harmonic"], "rmse_P1": s["rmse"]["rmse_P1"],
             "max_P1_sim": float(np.max(result.P1_sim)), "max_P1_theory": float(np.max(th["P1"])),
             "Q1_sim": float(s["Q1_in_sim"]), "Q1_theory": float(th["Q1"]),
+            "max_deflection_h0": max_deflection(result, g.beta),
             "validity": v.get("verdict", ""), "validity_reasons": "; ".join(v.get("codes", [])),
             "Z_profile": np.asarray(result.Z, dtype=float), "P1_profile": np.asarray(result.P1_sim, dtype=float)}
+
+
+def max_deflection(result, beta: float) -> float:
+    """The wall's largest deflection over the last cycle, max |u_y| over Z and the sampled phases,
+    in units of h0 (the series hold U_Y = u_y/(beta h0))."""
+    spc = result.steps_per_cycle or len(result.UY)
+    return float(beta * np.abs(np.asarray(result.UY)[-spc:]).max())
 
 
 def _failed_row(Wo, gamma, spec, num, exc) -> dict:
@@ -211,6 +220,8 @@ def _rows_csv(folder: Path, where: dict) -> dict:
         pass
     done = {}
     for r in rows:
+        if any(k not in r for k in ADDED_COLUMNS):
+            continue                                   # an older layout's row: computed again
         try:
             row = {k: float(r[k]) for k in NUMERIC_COLUMNS}
         except (KeyError, ValueError):
