@@ -270,3 +270,52 @@ def test_time_domain_from_the_periodic_state_converges_to_it_at_second_order():
     # started on the periodic state: what is left of a transient is the scheme's own error (it falls
     # with dt^2 too: measured 3.1e-3, 8.4e-4, 2.2e-4 p0), not a wrong start
     assert change[2] < change[0] / 8, change
+
+
+# --------------------------------------------------------------------------- issue 26
+@pytest.fixture(scope="module")
+def tiny_large():
+    """beta = 0.1 on the tiny mesh: with 2 Newton iterations allowed, the perturbation guess fails
+    and the amplitude continuation takes over (test_continuation_reaches_the_direct_solution)."""
+    case = Case.from_dimensionless(2.0, 1.0, beta=0.1)
+    num = preset("tiny", harmonics=2, hb_jacobian="newton", hb_max_newton=2)
+    return case, num, MonolithicProblem(case, num)
+
+
+def _steps_made(rec):
+    """Newton steps of every attempt, converged or not (one residual per step after the first)."""
+    return (sum(len(s["residuals"]) - 1 for s in rec["steps"])
+            + sum(len(t["residuals"]) - 1 for t in rec["failed_attempts"]))
+
+
+def test_progress_one_line_per_newton_and_continuation_step_on_stderr(tmp_path, capsys, tiny_large):
+    import json
+    case, num, pb = tiny_large
+    simulate_harmonic_balance(case, num, compare=False, problem=pb, out=tmp_path / "hb")
+    out, err = capsys.readouterr()
+    rec = json.loads((tmp_path / "hb" / "summary.json").read_text())["convergence"]
+    lines = [ln for ln in err.splitlines() if ln.startswith("  harmonic balance K=2: beta ")]
+    newton = [ln for ln in lines if ": Newton " in ln]
+    assert len(newton) == _steps_made(rec) and len(rec["steps"]) >= 2
+    assert len([ln for ln in lines if "continuation step" in ln and "converged" in ln]) == \
+        len(rec["steps"])
+    # the beta of each line: the continuation's fractions of beta = 0.1, the last one the case's
+    betas = [float(ln.split("beta ")[1].split()[0].rstrip(":")) for ln in newton]
+    assert min(betas) < 0.1 and betas[-1] == pytest.approx(0.1)
+    assert all("of the load" in ln and "GMRES" in ln and ln.rstrip().endswith(" s") for ln in newton)
+    assert "harmonic balance K=2: beta" not in out                 # stdout: the result
+    log = (tmp_path / "hb" / "run.log").read_text()
+    assert all(ln in log for ln in lines)
+    simulate_harmonic_balance(case, num, compare=False, problem=pb, quiet=True)
+    assert "harmonic balance K=2: beta" not in capsys.readouterr().err
+
+
+def test_progress_heartbeat_inside_a_long_linear_solve(tiny_problem):
+    """heartbeat = 0: a line at every GMRES iteration and Jacobian phase (what a long solve prints
+    at least every `heartbeat` seconds)."""
+    case, num, pb = tiny_problem
+    lines = []
+    st = HarmonicBalance(pb, 2, jacobian="newton", progress=lines.append, heartbeat=0.0).solve()
+    gm = [ln for ln in lines if "GMRES" in ln and "relative residual" in ln]
+    assert len(gm) == st.record["gmres_iterations"] > 0
+    assert len([ln for ln in lines if "assembling the Jacobians" in ln]) == st.record["counts"]["jacobians"]

@@ -198,7 +198,7 @@ class HarmonicBalance:
                  max_newton: int = 15, restart: int = 40, max_krylov: int = 400,
                  eta_max: float = 1e-2, precond: str = "rest", jacobian: str = "auto",
                  chord_ratio: float = 0.2, anderson: int = 5, oversample: int = 2,
-                 max_continuation: int = 12):
+                 max_continuation: int = 12, progress=None, heartbeat: float = 20.0):
         if not (isinstance(K, int) and K >= 1):
             raise ValueError(f"K must be an integer >= 1 (got {K!r})")
         if precond not in ("rest", "mean"):
@@ -231,6 +231,35 @@ class HarmonicBalance:
         self.counts = {"residuals": 0, "jacobians": 0, "factorisations": 0}
         self._P = None            # the kept preconditioner
         self._rest_P = None
+        # progress(line): one line per Newton and continuation step, and one at least every
+        # `heartbeat` seconds inside a long linear solve or assembly (None: silent)
+        self.progress, self.heartbeat = progress, heartbeat
+        self._t0 = self._last_line = time.monotonic()
+
+    # ---------------------------------------------------------------- progress
+    def elapsed(self) -> float:
+        """Seconds since the solve started (since construction before the first solve)."""
+        return time.monotonic() - self._t0
+
+    def beta_at(self, p_amp: float) -> float:
+        """The compliance number of the load amplitude p_amp (the case's beta at p_amp = p0)."""
+        return self.pb.case.beta * p_amp / self.pb.p0
+
+    def say(self, p_amp: float, text: str) -> None:
+        """One progress line: the beta of the amplitude being solved, what happened, elapsed."""
+        if self.progress is None:
+            return
+        s = p_amp / self.pb.p0
+        frac = "" if s == 1.0 else f" ({s:.4g} of {self.pb.case.beta:.4g})"
+        self.progress(f"  harmonic balance K={self.K}: beta {self.beta_at(p_amp):.4g}{frac}: {text}; "
+                      f"{self.elapsed():.1f} s")
+        self._last_line = time.monotonic()
+
+    def tick(self, p_amp: float, what) -> None:
+        """Inside a long piece of work: a line if none was written for `heartbeat` seconds.
+        what: the text (or a function making it: built only when a line is due)."""
+        if self.progress is not None and time.monotonic() - self._last_line >= self.heartbeat:
+            self.say(p_amp, what() if callable(what) else what)
 
     # ---------------------------------------------------------------- block residual and Jacobian
     def load(self, p_amp: float) -> np.ndarray:
@@ -274,7 +303,10 @@ class HarmonicBalance:
         `jacobian_apply`)."""
         t0 = time.perf_counter()
         Wq, Wdq = self._to_quadrature(W)
-        blocks = [self.pb.jacobians(Wq[m], Wdq[m], p_amp * math.cos(t)) for m, t in enumerate(self.Tq)]
+        blocks = []
+        for m, t in enumerate(self.Tq):
+            blocks.append(self.pb.jacobians(Wq[m], Wdq[m], p_amp * math.cos(t)))
+            self.tick(p_amp, f"assembling the Jacobians, phase {m + 1} of {len(self.Tq)}")
         self.timings["jacobian_s"] += time.perf_counter() - t0
         self.counts["jacobians"] += len(self.Tq)
         return blocks
@@ -344,7 +376,7 @@ class HarmonicBalance:
                   per-phase Jacobians of this iterate ("newton") or of the first Krylov iterate
                   ("frozen").
         jacobian="auto": chord steps while each reduces |F| by chord_ratio or more, then frozen
-        Krylov steps from there."""
+        Krylov steps from there.  One progress line per step (say)."""
         W = W0.copy()
         F = self.residual(W, p_amp)
         r = self.norm(F)
@@ -352,6 +384,7 @@ class HarmonicBalance:
         blocks, P, aa, mean_built = None, None, [], False
         mode = {"auto": "chord"}.get(self.jacobian, self.jacobian)
         rec = {"residuals": hist, "gmres_iterations": krylov, "step_lengths": steps, "kinds": kinds}
+        scale = atol / self.tol                      # |b| at this amplitude
         for it in range(self.max_newton + 1):
             if not math.isfinite(r):
                 raise HarmonicBalanceError("non-finite block residual", hist, rec)
@@ -374,43 +407,54 @@ class HarmonicBalance:
                 eta = self.eta_max if len(hist) < 2 else min(self.eta_max, 0.9 * (r / hist[-2]) ** 2)
                 eta = max(eta, 0.5 * atol / r)
                 try:
-                    dW, nk, lin_res = self._gmres(blocks, P, -F, eta)
+                    dW, nk, lin_res = self._gmres(blocks, P, -F, eta, p_amp)
                 except HarmonicBalanceError as exc:      # with the Newton history instead
                     raise HarmonicBalanceError(f"{exc.reason}, at Newton step {len(krylov) + 1}",
                                                hist, rec) from None
             krylov.append(nk)
             kinds.append(mode)
-            lam = 1.0
-            for _ in range(6):                       # backtracking on |F|
-                Wt = W + lam * dW
-                Ft = self.residual(Wt, p_amp)
-                rt = self.norm(Ft)
-                if math.isfinite(rt) and rt <= (1.0 - 1e-4 * lam) * r:
-                    break
-                if mode == "chord" and len(aa) > 1:  # the accelerated step failed: plain chord
-                    del aa[:-1]
-                    dW = f
-                    continue
-                if mode == "chord" and self.jacobian == "auto":
-                    break                            # switch to Krylov steps instead
-                lam *= 0.5
-            else:
+            Wt, Ft, rt, lam = self._line_search(W, dW, f if mode == "chord" else None, aa, r, p_amp,
+                                                mode)
+            if lam is None:
                 raise HarmonicBalanceError(f"no decrease of the block residual along the Newton "
                                            f"direction (linear residual {lin_res:.3e}, after "
                                            f"{len(krylov)} Newton steps)", hist, rec)
             if self.jacobian == "auto" and mode == "frozen" and not rt <= self.chord_ratio * r:
                 blocks = None                        # slow: new Jacobians at the next iterate
+            taken = True
             if mode == "chord" and self.jacobian == "auto" and not rt <= self.chord_ratio * r:
                 mode = "frozen"
-                if not (math.isfinite(rt) and rt < r):
-                    steps.append(0.0)                # the chord step is not taken
-                    hist.append(r)
-                    continue
-            steps.append(lam)
-            W, F, r = Wt, Ft, rt
+                taken = math.isfinite(rt) and rt < r
+            if taken:
+                steps.append(lam)
+                W, F, r = Wt, Ft, rt
+            else:
+                steps.append(0.0)                    # the chord step is not taken
             hist.append(r)
+            self.say(p_amp, f"Newton {len(kinds)} ({kinds[-1]}{'' if taken else ', not taken'}): "
+                            f"residual {r / scale:.2e} of the load, GMRES {nk}")
         raise HarmonicBalanceError(f"Newton did not reach {atol:.3e} in {self.max_newton} "
                                    f"iterations", hist, rec)
+
+    def _line_search(self, W, dW, f, aa, r, p_amp, mode) -> tuple:
+        """Backtracking on |F| along dW -> (W + lam dW, its F, |F|, lam); lam None: no decrease in
+        6 halvings.  A chord step (f: the plain chord step) first drops the Anderson acceleration;
+        under jacobian="auto" a chord step is returned as it is (the caller switches to Krylov)."""
+        lam = 1.0
+        for _ in range(6):
+            Wt = W + lam * dW
+            Ft = self.residual(Wt, p_amp)
+            rt = self.norm(Ft)
+            if math.isfinite(rt) and rt <= (1.0 - 1e-4 * lam) * r:
+                return Wt, Ft, rt, lam
+            if mode == "chord" and len(aa) > 1:      # the accelerated step failed: plain chord
+                del aa[:-1]
+                dW = f
+                continue
+            if mode == "chord" and self.jacobian == "auto":
+                return Wt, Ft, rt, lam               # switch to Krylov steps instead
+            lam *= 0.5
+        return Wt, Ft, rt, None
 
     def _anderson(self, aa: list, W: np.ndarray, f: np.ndarray) -> np.ndarray:
         """Anderson acceleration (depth self.anderson) of the chord iteration W <- W + f,
@@ -426,7 +470,7 @@ class HarmonicBalance:
         gamma = np.linalg.lstsq(dF, f.ravel(), rcond=None)[0]
         return f - ((dX + dF) @ gamma).reshape(f.shape)
 
-    def _gmres(self, blocks, P, rhs: np.ndarray, eta: float) -> tuple:
+    def _gmres(self, blocks, P, rhs: np.ndarray, eta: float, p_amp: float) -> tuple:
         """GMRES on J Jbar^{-1} y = rhs (right preconditioning), dW = Jbar^{-1} y -> (dW, its,
         relative linear residual); HarmonicBalanceError if it does not reach eta."""
         t0, s0 = time.perf_counter(), P.solve_time
@@ -434,9 +478,14 @@ class HarmonicBalance:
         op = spla.LinearOperator((n, n), dtype=float, matvec=lambda y: self.jacobian_apply(
             blocks, P.solve(y.reshape(shape))).ravel())
         res = []
+
+        def step(x):
+            res.append(x)
+            self.tick(p_amp, lambda: f"GMRES {len(res)} iterations, relative residual {x:.2e} "
+                                     f"(to reach {eta:.1e})")
         y, info = spla.gmres(op, rhs.ravel(), tol=eta, atol=0.0, restart=self.restart,
                              maxiter=max(1, self.max_krylov // self.restart),
-                             callback=res.append, callback_type="pr_norm")
+                             callback=step, callback_type="pr_norm")
         self.timings["gmres_s"] += time.perf_counter() - t0
         self.timings["precond_solve_s"] += P.solve_time - s0
         dW = P.solve(y.reshape(shape))
@@ -463,6 +512,7 @@ class HarmonicBalance:
         perturbation guess (or W0); if it fails, continuation in the amplitude from a fraction of
         it, each step started from the scaled last solution."""
         t0 = time.perf_counter()
+        self._t0 = self._last_line = time.monotonic()
         p_amp = self.pb.p0 if p_amp is None else p_amp
         atol = self.tol * self.pb.load_norm * (p_amp / self.pb.p0)
         tried = []
@@ -474,7 +524,11 @@ class HarmonicBalance:
         except HarmonicBalanceError as exc:
             tried.append({"p_amp": p_amp, "start": "perturbation guess", "error": exc.reason,
                           "residuals": exc.history})
+            self.say(p_amp, f"no convergence from the perturbation guess ({_short(exc.reason)}): "
+                            f"continuation in the amplitude")
             W, steps = self._continuation(p_amp, atol, tried)
+        self.say(p_amp, f"converged: {sum(s['newton_iterations'] for s in steps)} Newton steps, "
+                        f"{sum(sum(s['gmres_iterations']) for s in steps)} GMRES iterations")
         min_det = min(self.pb.min_det_F(w) for w in W)
         if not min_det > 0:
             raise HarmonicBalanceError(f"the converged state inverts cells (min det F = {min_det:.3g} "
@@ -509,9 +563,14 @@ class HarmonicBalance:
                 tried.append({"p_amp": s_new * p_amp, "start": start, "error": exc.reason,
                               "residuals": exc.history})
                 ds *= 0.5
+                self.say(s_new * p_amp, f"continuation step failed ({_short(exc.reason)}); the "
+                                        f"increment halved to {ds:.4g} of the amplitude")
                 continue
             steps.append({"p_amp": s_new * p_amp, **rec})
             s, W = s_new, Wn
+            self.say(s * p_amp, f"continuation step {len(steps)} converged "
+                                f"({rec['newton_iterations']} Newton steps, "
+                                f"{sum(rec['gmres_iterations'])} GMRES iterations)")
             if s >= 1.0:
                 return W, steps
             ds = min(2 * ds, 1.0 - s)
@@ -522,6 +581,12 @@ class HarmonicBalance:
                                    f"{len(steps)} steps). Tried: {lines}",
                                    tried[-1]["residuals"] if tried else [],
                                    {"steps": steps, "failed_attempts": tried})
+
+
+def _short(text: str, n: int = 160) -> str:
+    """A reason cut to n characters for a progress line or a short message."""
+    text = str(text)
+    return text if len(text) <= n else text[:n - 3] + "..."
 
 
 # =========================================================================== entry points

@@ -38,7 +38,8 @@ def _run(case, num, pb, writer, comm):
     t0 = time.perf_counter()
     pb = MonolithicProblem(case, num, comm=comm) if pb is None else pb.for_case(case)
     t_setup = time.perf_counter() - t0
-    state, pb = solve_periodic(case, num, K=num.harmonics, problem=pb, **num.hb_options())
+    state, pb = solve_periodic(case, num, K=num.harmonics, problem=pb, progress=writer.progress,
+                               **num.hb_options())
     K, rec = state.K, state.record
     t1 = time.perf_counter()
     result, series, times, _, P_harm = reduce_periodic(state, pb, num.steps_per_cycle)

@@ -95,6 +95,16 @@ class RunWriter:
         elif not self.quiet:
             print(msg, flush=True)
 
+    def progress(self, msg: str) -> None:
+        """A progress line of a long solve (harmonic balance's Newton and continuation steps): in
+        run.log, and on stderr unless quiet -- stdout keeps the result (`simulate --json`)."""
+        if self.before_log is not None:
+            self.before_log()
+        if self.rd is not None:
+            self.rd.log_only(msg)
+        if not self.quiet:
+            print(msg, file=sys.stderr, flush=True)
+
     def warn(self, msg: str) -> None:
         """A warning: in run.log, and on stderr (unless quiet: a sweep's cases; the caller then
         reports them) -- never on stdout, where the progress goes."""
