@@ -301,6 +301,8 @@ CASES = [
     _b("h5", "simulate --Wo 2 --gamma 1 --end-bc bogus --out {new}", 2, "an unknown --end-bc"),
     _b("h6", "simulate --Wo 2 --gamma 1 --stab-steps-per-cycle 2 --out {new}", 2,
        "--stab-steps-per-cycle below 4"),
+    _b("h7", "simulate --Wo 2 --gamma 1 --method harmonic-balance --hb-max-time -1 --out {new}", 2,
+       "a negative --hb-max-time (issue 26)", nothing=True),
     _b("m1", "sweep --Wo 1 --gamma 1 --engine mpi --out {new}", 2, "--engine mpi without mpiexec"),
     _b("m2", "sweep --Wo 1 --gamma 1 --engine bogus --out {new}", 2, "an unknown --engine"),
     _b("m3", "reproduce --quick --out {new} --task 99", 2, "--task beyond the plan"),

@@ -319,3 +319,30 @@ def test_progress_heartbeat_inside_a_long_linear_solve(tiny_problem):
     gm = [ln for ln in lines if "GMRES" in ln and "relative residual" in ln]
     assert len(gm) == st.record["gmres_iterations"] > 0
     assert len([ln for ln in lines if "assembling the Jacobians" in ln]) == st.record["counts"]["jacobians"]
+
+
+def test_time_budget_stops_the_solve_with_a_clear_error(tiny_large):
+    """hb_max_time: a solve that runs longer stops with BudgetExceeded (a HarmonicBalanceError that
+    the continuation does not swallow), naming the budget and the beta being solved."""
+    from alefsi.harmonic.balance import BudgetExceeded
+    case, num, pb = tiny_large
+    with pytest.raises(BudgetExceeded) as err:
+        solve_periodic(case, num, K=2, problem=pb, **num.with_(hb_max_time=1e-6).hb_options())
+    assert "time budget of 1e-06 s" in str(err.value) and "beta = 0.1" in str(err.value)
+    assert isinstance(err.value, HarmonicBalanceError)
+    # no budget (0): the same case converges
+    st, _ = solve_periodic(case, num, K=2, problem=pb, **num.hb_options())
+    assert st.record["final_residual"] <= st.record["atol"]
+
+
+def test_time_budget_is_a_validated_field_with_a_flag_in_the_run_key():
+    from alefsi.cli.simulate import flag_of
+    from alefsi.errors import InputError
+    from alefsi.output.rundir import run_key
+    assert flag_of()["hb_max_time"] == "--hb-max-time"
+    with pytest.raises(InputError, match="hb_max_time"):
+        preset("tiny", hb_max_time=-1.0)
+    case = Case.from_dimensionless(2.0, 1.0, beta=0.1)
+    keys = {run_key(case, preset("tiny", hb_max_time=t), "harmonic-balance") for t in (0.0, 60.0)}
+    assert len(keys) == 2
+    assert preset("tiny", hb_max_time=60.0).as_dict()["hb_max_time"] == 60.0      # run.json

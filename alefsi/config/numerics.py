@@ -228,7 +228,12 @@ class Numerics:
     hb_chord_ratio: float = _f(0.2, "unit", methods=HB)
     hb_anderson: int = _f(5, "int", lo=0, methods=HB)
     hb_oversample: int = _f(2, "int", lo=1, methods=HB)
-    hb_max_continuation: int = _f(12, "int", lo=0, methods=HB)
+    hb_max_continuation: int = _f(12, "int", "harmonic balance: continuation steps in the load "
+                                  "amplitude tried when Newton fails from the perturbation guess",
+                                  lo=0, methods=HB)
+    hb_max_time: float = _f(0.0, "nonneg", "harmonic balance: stop with a failure after this many "
+                            "seconds of the solve (0: no limit; the last converged state is kept)",
+                            methods=HB)
 
     def __post_init__(self):
         for f in fields(self):

@@ -66,7 +66,8 @@ from alefsi.errors import NewtonError
 from alefsi.output.results import reduce_series
 
 __all__ = ["phases", "spectral_derivative_matrix", "fourier_coefficients", "trig_interpolate",
-           "BlockCirculantPreconditioner", "HarmonicBalance", "HarmonicBalanceError", "PeriodicState",
+           "BlockCirculantPreconditioner", "HarmonicBalance", "HarmonicBalanceError", "BudgetExceeded",
+           "PeriodicState",
            "default_K", "solve_periodic", "reduce_periodic"]
 
 LU_OPTIONS = {"SymmetricMode": True, "DiagPivotThresh": 0.1}
@@ -175,6 +176,11 @@ class HarmonicBalanceError(NewtonError):
         super().__init__(reason, history)
 
 
+class BudgetExceeded(HarmonicBalanceError):
+    """The solve ran longer than its time budget (HarmonicBalance.max_time): no continuation step
+    catches it."""
+
+
 @dataclass
 class PeriodicState:
     """The converged phases and the record of how they were found."""
@@ -198,7 +204,8 @@ class HarmonicBalance:
                  max_newton: int = 15, restart: int = 40, max_krylov: int = 400,
                  eta_max: float = 1e-2, precond: str = "rest", jacobian: str = "auto",
                  chord_ratio: float = 0.2, anderson: int = 5, oversample: int = 2,
-                 max_continuation: int = 12, progress=None, heartbeat: float = 20.0):
+                 max_continuation: int = 12, max_time: float = 0.0, progress=None,
+                 heartbeat: float = 20.0):
         if not (isinstance(K, int) and K >= 1):
             raise ValueError(f"K must be an integer >= 1 (got {K!r})")
         if precond not in ("rest", "mean"):
@@ -234,6 +241,7 @@ class HarmonicBalance:
         # progress(line): one line per Newton and continuation step, and one at least every
         # `heartbeat` seconds inside a long linear solve or assembly (None: silent)
         self.progress, self.heartbeat = progress, heartbeat
+        self.max_time = max_time          # seconds of a solve (0: no limit): BudgetExceeded
         self._t0 = self._last_line = time.monotonic()
 
     # ---------------------------------------------------------------- progress
@@ -255,9 +263,18 @@ class HarmonicBalance:
                       f"{self.elapsed():.1f} s")
         self._last_line = time.monotonic()
 
+    def check_time(self, p_amp: float) -> None:
+        """BudgetExceeded when the solve has run longer than max_time seconds (0: never)."""
+        if self.max_time and self.elapsed() > self.max_time:
+            raise BudgetExceeded(f"the time budget of {self.max_time:g} s (hb_max_time) was used up "
+                                 f"after {self.elapsed():.1f} s, solving at beta = "
+                                 f"{self.beta_at(p_amp):.4g}")
+
     def tick(self, p_amp: float, what) -> None:
-        """Inside a long piece of work: a line if none was written for `heartbeat` seconds.
-        what: the text (or a function making it: built only when a line is due)."""
+        """Inside a long piece of work: the time budget checked (check_time), and a line if none
+        was written for `heartbeat` seconds.  what: the text (or a function making it: built only
+        when a line is due)."""
+        self.check_time(p_amp)
         if self.progress is not None and time.monotonic() - self._last_line >= self.heartbeat:
             self.say(p_amp, what() if callable(what) else what)
 
@@ -393,6 +410,7 @@ class HarmonicBalance:
                 return W, rec
             if it == self.max_newton:
                 break
+            self.check_time(p_amp)
             if mode != "chord" and (blocks is None or mode == "newton"):
                 blocks = self.jacobian_blocks(W, p_amp)
                 if self.precond == "mean" and not mean_built:   # once per call: refactorise
@@ -408,6 +426,8 @@ class HarmonicBalance:
                 eta = max(eta, 0.5 * atol / r)
                 try:
                     dW, nk, lin_res = self._gmres(blocks, P, -F, eta, p_amp)
+                except BudgetExceeded:
+                    raise
                 except HarmonicBalanceError as exc:      # with the Newton history instead
                     raise HarmonicBalanceError(f"{exc.reason}, at Newton step {len(krylov) + 1}",
                                                hist, rec) from None
@@ -521,6 +541,8 @@ class HarmonicBalance:
         try:
             W, rec = self.newton(W0, p_amp, atol)
             steps = [{"p_amp": p_amp, **rec}]
+        except BudgetExceeded:
+            raise
         except HarmonicBalanceError as exc:
             tried.append({"p_amp": p_amp, "start": "perturbation guess", "error": exc.reason,
                           "residuals": exc.history})
@@ -559,6 +581,9 @@ class HarmonicBalance:
                 start = f"solution at {s:.4g} p_amp, rescaled"
             try:
                 Wn, rec = self.newton(W0, s_new * p_amp, atol * s_new)
+            except BudgetExceeded as exc:
+                exc.record.update(steps=steps, failed_attempts=tried, reached=s)
+                raise
             except HarmonicBalanceError as exc:
                 tried.append({"p_amp": s_new * p_amp, "start": start, "error": exc.reason,
                               "residuals": exc.history})
