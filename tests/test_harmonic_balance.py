@@ -149,7 +149,9 @@ def test_newton_failure_raises_with_the_history(tiny_problem):
     with pytest.raises(HarmonicBalanceError) as err:
         hb.solve()
     e = err.value
-    assert "did not converge" in str(e) and "Tried" in str(e)
+    assert "did not converge at beta = 0.03" in str(e) and "continuation reached beta = 0 " in str(e)
+    assert e.state is None                                 # no continuation step converged
+    assert e.details.count("failed at beta") == 3 and "residuals (of the load)" in e.details
     assert len(e.record["failed_attempts"]) == 3          # the direct try + 2 continuation steps
     assert all(len(t["residuals"]) >= 2 for t in e.record["failed_attempts"])
     with pytest.raises(ValueError):
@@ -346,3 +348,38 @@ def test_time_budget_is_a_validated_field_with_a_flag_in_the_run_key():
     keys = {run_key(case, preset("tiny", hb_max_time=t), "harmonic-balance") for t in (0.0, 60.0)}
     assert len(keys) == 2
     assert preset("tiny", hb_max_time=60.0).as_dict()["hb_max_time"] == 60.0      # run.json
+
+
+def test_a_failure_is_short_on_screen_and_whole_in_run_log(tmp_path, capsys, tiny_large):
+    """The continuation gives up (2 Newton iterations, 2 continuation steps at beta = 0.1): one
+    message of at most 800 characters naming the beta asked for and reached, what to try and
+    run.log; run.log holds every attempt's residual history."""
+    case, num, pb = tiny_large
+    out = tmp_path / "hb"
+    with pytest.raises(HarmonicBalanceError) as err:
+        simulate_harmonic_balance(case, num.with_(hb_max_continuation=2), compare=False, problem=pb,
+                                  out=out, quiet=True)
+    e = err.value
+    msg = str(e)
+    assert len(msg) <= 800 - len("alefsi: simulation failed: ") and "\n" not in msg
+    r = e.record["reached"]                  # the first step (0.5) fails, its half converges
+    assert r == 0.25 and "did not converge at beta = 0.1: continuation reached beta = 0.025 " \
+        "(0.25 of it)" in msg
+    assert "--harmonics 3" in msg and "--hb-max-continuation" in msg and str(out / "run.log") in msg
+    assert e.state is not None and e.state.p_amp == pytest.approx(0.25 * case.p0)
+    log = (out / "run.log").read_text()
+    n_failed = len(e.record["failed_attempts"])
+    assert n_failed == 2 and log.count("failed at beta") == n_failed
+    assert "converged at beta 0.025" in log and "Traceback" not in log
+
+
+def test_the_command_prints_a_short_failure_and_exits_1(tmp_path, capsys):
+    from alefsi.cli import main
+    code = main(["simulate", "--Wo", "2", "--gamma", "1", "--beta", "0.1", "--preset", "tiny",
+                 "--method", "harmonic-balance", "--hb-max-time", "1e-6", "--quiet",
+                 "--out", str(tmp_path / "run")])
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if "warning" not in ln]
+    assert code == 1 and len(lines) == 1 and lines[0].startswith("alefsi: simulation failed: ")
+    err = lines[0]
+    assert len(err) <= 800 and "time budget" in err and "beta = 0.1" in err
+    assert "--hb-max-time" in err and "run.log" in err

@@ -169,11 +169,21 @@ class BlockCirculantPreconditioner:
 # =========================================================================== the adapter
 # =========================================================================== the algorithm
 class HarmonicBalanceError(NewtonError):
-    """Newton-Krylov (or its continuation) failed: what was tried and the residual history."""
+    """Newton-Krylov (or its continuation) failed.  str(): the reason alone, a few lines at most
+    (the beta asked for and reached); `history` the residuals of the last attempt, `details` every
+    attempt's residual and GMRES history (what run.log keeps), `record` the same as data, `state`
+    the last converged PeriodicState of the continuation (None if none converged)."""
 
-    def __init__(self, reason, history=(), record=None):
+    def __init__(self, reason, history=(), record=None, *, state=None, details: str = ""):
+        super().__init__(reason)
+        self.history = list(history)
         self.record = record or {}
-        super().__init__(reason, history)
+        self.state, self.details = state, details
+
+    def retell(self, reason: str) -> None:
+        """Replace the message (the reason) keeping the rest."""
+        self.reason = str(reason)
+        self.args = (self.reason,)
 
 
 class BudgetExceeded(HarmonicBalanceError):
@@ -401,6 +411,7 @@ class HarmonicBalance:
         blocks, P, aa, mean_built = None, None, [], False
         mode = {"auto": "chord"}.get(self.jacobian, self.jacobian)
         rec = {"residuals": hist, "gmres_iterations": krylov, "step_lengths": steps, "kinds": kinds}
+        self._current = rec                          # what a BudgetExceeded reports of this call
         scale = atol / self.tol                      # |b| at this amplitude
         for it in range(self.max_newton + 1):
             if not math.isfinite(r):
@@ -534,6 +545,7 @@ class HarmonicBalance:
         t0 = time.perf_counter()
         self._t0 = self._last_line = time.monotonic()
         p_amp = self.pb.p0 if p_amp is None else p_amp
+        self._target = p_amp
         atol = self.tol * self.pb.load_norm * (p_amp / self.pb.p0)
         tried = []
         if W0 is None:
@@ -541,11 +553,13 @@ class HarmonicBalance:
         try:
             W, rec = self.newton(W0, p_amp, atol)
             steps = [{"p_amp": p_amp, **rec}]
-        except BudgetExceeded:
+        except BudgetExceeded as exc:
+            self._stopped(exc, p_amp, "perturbation guess", tried, [], 0.0)
             raise
         except HarmonicBalanceError as exc:
             tried.append({"p_amp": p_amp, "start": "perturbation guess", "error": exc.reason,
-                          "residuals": exc.history})
+                          "residuals": exc.history,
+                          "gmres_iterations": list(exc.record.get("gmres_iterations", []))})
             self.say(p_amp, f"no convergence from the perturbation guess ({_short(exc.reason)}): "
                             f"continuation in the amplitude")
             W, steps = self._continuation(p_amp, atol, tried)
@@ -553,8 +567,9 @@ class HarmonicBalance:
                         f"{sum(sum(s['gmres_iterations']) for s in steps)} GMRES iterations")
         min_det = min(self.pb.min_det_F(w) for w in W)
         if not min_det > 0:
-            raise HarmonicBalanceError(f"the converged state inverts cells (min det F = {min_det:.3g} "
-                                       f"over the phases): beyond what the model represents",
+            raise HarmonicBalanceError(f"the converged state at beta = {self.beta_at(p_amp):.4g} "
+                                       f"inverts cells (min det F = {min_det:.3g} over the phases): "
+                                       f"beyond what the model represents",
                                        steps[-1]["residuals"], {"steps": steps})
         record = {"K": self.K, "N": self.N, "oversample": self.oversample, "min_det_F": min_det,
                   "quadrature_phases": len(self.Tq), "tol": self.tol, "atol": atol,
@@ -567,6 +582,21 @@ class HarmonicBalance:
                   "factor_times_s": list(self._rest_P.factor_times) if self._rest_P else [],
                   "solve_s": time.perf_counter() - t0}
         return PeriodicState(K=self.K, T=self.T.copy(), W=W, p_amp=p_amp, record=record)
+
+    def _stopped(self, exc, p_amp, start, tried, steps, reached, W=None) -> None:
+        """A BudgetExceeded's record: the attempt it stopped (its residuals so far), the converged
+        continuation steps, the fraction of the amplitude reached."""
+        cur = getattr(self, "_current", None) or {}
+        tried.append({"p_amp": p_amp, "start": start, "error": exc.reason,
+                      "residuals": list(cur.get("residuals", [])),
+                      "gmres_iterations": list(cur.get("gmres_iterations", []))})
+        exc.record.update(steps=steps, failed_attempts=tried, reached=reached, K=self.K)
+        target = self._target
+        exc.retell(f"{exc.reason}; continuation had reached beta = "
+                   f"{self.beta_at(reached * target):.4g} ({reached:.4g} of beta = "
+                   f"{self.beta_at(target):.4g})")
+        exc.state = self._state(W, reached * target)
+        exc.details = self.story(tried, steps)
 
     def _continuation(self, p_amp, atol, tried) -> tuple:
         """Amplitude continuation s -> 1 (fractions of p_amp), halving the step on failure."""
@@ -582,11 +612,12 @@ class HarmonicBalance:
             try:
                 Wn, rec = self.newton(W0, s_new * p_amp, atol * s_new)
             except BudgetExceeded as exc:
-                exc.record.update(steps=steps, failed_attempts=tried, reached=s)
+                self._stopped(exc, s_new * p_amp, start, tried, steps, s, W)
                 raise
             except HarmonicBalanceError as exc:
                 tried.append({"p_amp": s_new * p_amp, "start": start, "error": exc.reason,
-                              "residuals": exc.history})
+                              "residuals": exc.history,
+                              "gmres_iterations": list(exc.record.get("gmres_iterations", []))})
                 ds *= 0.5
                 self.say(s_new * p_amp, f"continuation step failed ({_short(exc.reason)}); the "
                                         f"increment halved to {ds:.4g} of the amplitude")
@@ -599,13 +630,33 @@ class HarmonicBalance:
             if s >= 1.0:
                 return W, steps
             ds = min(2 * ds, 1.0 - s)
-        lines = "; ".join(f"p_amp {t['p_amp']:.4g} from {t['start']}: {t['error']} "
-                          f"[{', '.join(f'{x:.2e}' for x in t['residuals'])}]" for t in tried)
-        raise HarmonicBalanceError(f"harmonic balance with K = {self.K} did not converge at "
-                                   f"p_amp = {p_amp:.4g} (continuation reached {s:.4g} of it in "
-                                   f"{len(steps)} steps). Tried: {lines}",
-                                   tried[-1]["residuals"] if tried else [],
-                                   {"steps": steps, "failed_attempts": tried})
+        last = _short(tried[-1]["error"], 240) if tried else "no attempt"
+        raise HarmonicBalanceError(
+            f"harmonic balance (K = {self.K}) did not converge at beta = {self.beta_at(p_amp):.4g}: "
+            f"continuation reached beta = {self.beta_at(s * p_amp):.4g} ({s:.4g} of it) in "
+            f"{len(steps)} steps, {len(tried)} attempts failed; the last: {last}",
+            tried[-1]["residuals"] if tried else [],
+            {"steps": steps, "failed_attempts": tried, "reached": s, "K": self.K},
+            state=self._state(W, s * p_amp), details=self.story(tried, steps))
+
+    def _state(self, W, p_amp) -> "PeriodicState":
+        """The converged phases W at p_amp as a PeriodicState (None for W None)."""
+        if W is None:
+            return None
+        return PeriodicState(K=self.K, T=self.T.copy(), W=W, p_amp=p_amp,
+                             record={"beta": self.beta_at(p_amp), "fraction": p_amp / self.pb.p0})
+
+    def story(self, tried, steps) -> str:
+        """Every attempt, converged or failed, with its residual and GMRES history (run.log)."""
+        scale = self.pb.load_norm / self.pb.p0
+
+        def hist(t):
+            rel = ", ".join(f"{x / (scale * t['p_amp']):.2e}" for x in t["residuals"])
+            return f"residuals (of the load) [{rel}], GMRES {list(t.get('gmres_iterations', []))}"
+        rows = [f"  converged at beta {self.beta_at(st['p_amp']):.4g}: {hist(st)}" for st in steps]
+        rows += [f"  failed at beta {self.beta_at(t['p_amp']):.4g} from {t['start']}: {t['error']}; "
+                 f"{hist(t)}" for t in tried]
+        return "\n".join([f"harmonic balance K = {self.K}, every attempt:"] + rows)
 
 
 def _short(text: str, n: int = 160) -> str:

@@ -13,10 +13,18 @@ from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
 from alefsi.fem.monolithic import MonolithicProblem
+from alefsi.output.rundir import LOG
 from alefsi.output.summary import inlet_pressure
 from alefsi.output.writer import RunWriter
 
-from .balance import fourier_coefficients, reduce_periodic, solve_periodic, trig_interpolate
+from .balance import (
+    BudgetExceeded,
+    HarmonicBalanceError,
+    fourier_coefficients,
+    reduce_periodic,
+    solve_periodic,
+    trig_interpolate,
+)
 
 __all__ = ["simulate_harmonic_balance", "periodic_state"]
 
@@ -38,8 +46,12 @@ def _run(case, num, pb, writer, comm):
     t0 = time.perf_counter()
     pb = MonolithicProblem(case, num, comm=comm) if pb is None else pb.for_case(case)
     t_setup = time.perf_counter() - t0
-    state, pb = solve_periodic(case, num, K=num.harmonics, problem=pb, progress=writer.progress,
-                               **num.hb_options())
+    try:
+        state, pb = solve_periodic(case, num, K=num.harmonics, problem=pb,
+                                   progress=writer.progress, **num.hb_options())
+    except HarmonicBalanceError as exc:
+        _failed(exc, case, num, writer)
+        raise
     K, rec = state.K, state.record
     t1 = time.perf_counter()
     result, series, times, _, P_harm = reduce_periodic(state, pb, num.steps_per_cycle)
@@ -60,6 +72,28 @@ def _run(case, num, pb, writer, comm):
     writer.log(f"[alefsi] harmonic balance K={K}: {rec['newton_iterations']} Newton, "
                f"{rec['gmres_iterations']} GMRES iterations, {wall:.2f} s")
     return result
+
+
+SHORT = 800            # characters of a failure's message at most (the history goes to run.log)
+
+
+def _failed(exc, case, num, writer) -> None:
+    """A failed solve: its whole history into run.log, and its message made short: the beta asked
+    for and reached (the solver's reason), what to try, where the history is."""
+    writer.note(exc.details or f"harmonic balance: residual history [{', '.join(f'{x:.3e}' for x in exc.history)}]")
+    K = exc.record.get("K", num.harmonics)
+    try_ = [f"more harmonics (--harmonics {K + 1})" if K else "more harmonics (--harmonics)"]
+    if isinstance(exc, BudgetExceeded):
+        try_.append("a longer budget (--hb-max-time)")
+    else:
+        try_.append(f"more continuation steps (--hb-max-continuation {2 * max(num.hb_max_continuation, 6)})")
+    log = None if writer.path is None else (writer.out / f"{LOG}.unfinished" if writer.staged
+                                             else writer.path / LOG)
+    where = f"every attempt's history: {log}" if log is not None else "give --out to keep the history"
+    tail = f". Try {', '.join(try_)}; {where}"
+    room = SHORT - len(tail) - len("alefsi: simulation failed: ")
+    reason = exc.reason if len(exc.reason) <= room else exc.reason[:room - 3] + "..."
+    exc.retell(reason + tail)
 
 
 def _inlet_pressure(case, state, pb) -> dict:

@@ -28,7 +28,8 @@ import numpy as np
 
 from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics, options
-from alefsi.errors import CheckpointError, InputError, RunExistsError, RunLockedError, SolverError
+from alefsi.errors import (CheckpointError, InputError, NewtonError, RunExistsError, RunLockedError,
+                           SolverError)
 
 from .lock import lock_holder
 from .provenance import provenance
@@ -257,7 +258,8 @@ def load_run(d) -> dict:
 
 
 # --------------------------------------------------------------------------- the folder
-_EXPECTED = (SolverError, CheckpointError, RunExistsError, RunLockedError)     # their message is the whole story
+# their message is the whole story (a failed Newton solve logs its history before it is raised)
+_EXPECTED = (SolverError, NewtonError, CheckpointError, RunExistsError, RunLockedError)
 
 
 class RunDir:

@@ -105,6 +105,12 @@ class RunWriter:
         if not self.quiet:
             print(msg, file=sys.stderr, flush=True)
 
+    def note(self, msg: str) -> None:
+        """Lines in run.log only (e.g. a failed solve's whole history; the terminal gets its short
+        story from the exception); nothing without a folder."""
+        if self.rd is not None:
+            self.rd.log_only(msg)
+
     def warn(self, msg: str) -> None:
         """A warning: in run.log, and on stderr (unless quiet: a sweep's cases; the caller then
         reports them) -- never on stdout, where the progress goes."""
