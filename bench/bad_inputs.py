@@ -303,6 +303,11 @@ CASES = [
        "--stab-steps-per-cycle below 4"),
     _b("h7", "simulate --Wo 2 --gamma 1 --method harmonic-balance --hb-max-time -1 --out {new}", 2,
        "a negative --hb-max-time (issue 26)", nothing=True),
+    _b("h8", "simulate --Wo 2 --gamma 1 --method harmonic-balance --hb-init-state "
+             "{missing_dir}/periodic_state.npz --out {new}", 2, "a missing --hb-init-state file",
+       nothing=True),
+    _b("h9", "simulate --Wo 2 --gamma 1 --method harmonic-balance --hb-init-state {file} --out {new}",
+       2, "a --hb-init-state file that is not a periodic state", nothing=True),
     _b("m1", "sweep --Wo 1 --gamma 1 --engine mpi --out {new}", 2, "--engine mpi without mpiexec"),
     _b("m2", "sweep --Wo 1 --gamma 1 --engine bogus --out {new}", 2, "an unknown --engine"),
     _b("m3", "reproduce --quick --out {new} --task 99", 2, "--task beyond the plan"),

@@ -44,7 +44,8 @@ SUBSET = [
     ("u11", "being written by process"), ("u12", "beta"), ("u15", "--Wo"),
     # issues 19, 20
     ("h1", "--harmonics"), ("h2", "--init"), ("h3", "--method"),
-    ("h6", "--stab-steps-per-cycle"), ("h7", "--hb-max-time"), ("m1", "mpiexec"), ("m3", "--task"), ("m4", "--task"),
+    ("h6", "--stab-steps-per-cycle"), ("h7", "--hb-max-time"),
+    ("h8", "--hb-init-state"), ("h9", "a_file.txt"), ("m1", "mpiexec"), ("m3", "--task"), ("m4", "--task"),
     ("m6", "--ranks-per-task"), ("m7", "--emit-jobs"),
     # issue 27
     ("d1", "--Wo given twice"), ("d2", "--no-backflow"), ("d3", "--theory"), ("d4", "--overwrite"),

@@ -10,6 +10,7 @@ import scipy.sparse as sp
 
 from alefsi.harmonic.balance import (
     BlockCirculantPreconditioner,
+    change_harmonics,
     fourier_coefficients,
     phases,
     spectral_derivative_matrix,
@@ -75,6 +76,17 @@ def test_preconditioner_is_the_exact_inverse_of_the_block_circulant_operator():
     Y = (J @ X.ravel()).reshape(N, n)
     assert np.abs(P.solve(Y) - X).max() < 1e-11 * np.abs(X).max()
     assert np.abs((J @ P.solve(X).ravel()).reshape(N, n) - X).max() < 1e-11 * np.abs(X).max()
+
+
+def test_change_harmonics_pads_and_cuts_a_trig_polynomial():
+    rng = np.random.default_rng(8)
+    f, _ = trig_poly(2, rng)
+    X = f(phases(2))[:, None]
+    up = change_harmonics(X, 4)                       # padded: the same polynomial on 9 phases
+    assert up.shape == (9, 1) and np.abs(up[:, 0] - f(phases(4))).max() < 1e-12
+    down = change_harmonics(up, 1)                    # cut: harmonics 0 and 1 of it
+    c, cd = fourier_coefficients(up), fourier_coefficients(down)
+    assert down.shape == (3, 1) and np.abs(cd[:2] - c[:2]).max() < 1e-12
 
 
 # --------------------------------------------------------------------------- with dolfin
@@ -383,3 +395,74 @@ def test_the_command_prints_a_short_failure_and_exits_1(tmp_path, capsys):
     err = lines[0]
     assert len(err) <= 800 and "time budget" in err and "beta = 0.1" in err
     assert "--hb-max-time" in err and "run.log" in err
+
+
+def _state_file(path):
+    import json
+    with np.load(path, allow_pickle=False) as z:
+        return z["W"], json.loads(str(z["meta"]))
+
+
+def test_the_last_converged_state_is_kept_and_a_run_goes_on_from_it(tmp_path, tiny_large):
+    """A failed continuation (at 0.25 of beta = 0.1) leaves RUN/periodic_state.npz: the phases it
+    reached; a run started from it (--hb-init-state) goes on from that amplitude (no perturbation
+    guess) to the state a direct solve finds; a finished run keeps its own state too, and a run
+    started from that one at the same beta needs at most one Newton step."""
+    case, num, pb = tiny_large
+    with pytest.raises(HarmonicBalanceError) as err:
+        simulate_harmonic_balance(case, num.with_(hb_max_continuation=2), compare=False, problem=pb,
+                                  out=tmp_path / "failed", quiet=True)
+    f = tmp_path / "failed" / "periodic_state.npz"
+    assert f"--hb-init-state {f}" in str(err.value)
+    W, meta = _state_file(f)
+    assert np.array_equal(W, err.value.state.W) and W.shape == (5, pb.dim)
+    assert meta["fraction"] == 0.25 and meta["beta"] == pytest.approx(0.025) and meta["K"] == 2
+    ref, _ = solve_periodic(case, num, K=2, problem=pb, jacobian="newton", max_newton=15)
+    res = simulate_harmonic_balance(case, num.with_(hb_init_state=str(f)), compare=False, problem=pb,
+                                    out=tmp_path / "resumed", quiet=True)
+    rec = res.summary["convergence"]
+    assert rec["steps"][0]["p_amp"] == pytest.approx(0.25 * case.p0)    # from the file's amplitude
+    assert not any(t["start"] == "perturbation guess" for t in rec["failed_attempts"])
+    W2, meta2 = _state_file(tmp_path / "resumed" / "periodic_state.npz")
+    assert meta2["fraction"] == 1.0 and np.abs(W2 - ref.W).max() < 1e-7 * np.abs(ref.W).max()
+    again = simulate_harmonic_balance(case, num.with_(hb_init_state=str(tmp_path / "resumed" /
+                                                                         "periodic_state.npz")),
+                                      compare=False, problem=pb, quiet=True)
+    assert again.summary["convergence"]["newton_iterations"] <= 1
+
+
+def test_a_state_of_another_K_or_beta_starts_a_run(tmp_path, tiny_problem):
+    """The state of beta = 0.03 with K = 2 starts K = 3 at beta = 0.06 (padded, rescaled): the same
+    state as from the perturbation guess."""
+    case, num, pb = tiny_problem
+    simulate_harmonic_balance(case, num.with_(harmonics=2), compare=False, problem=pb,
+                              out=tmp_path / "a", quiet=True)
+    big = Case.from_dimensionless(2.0, 1.0, beta=0.06)
+    ref, _ = solve_periodic(big, num, K=3, problem=pb.for_case(big))
+    st, _ = solve_periodic(big, num, K=3, problem=pb.for_case(big),
+                           start=(_state_file(tmp_path / "a" / "periodic_state.npz")[0],
+                                  0.5 * big.p0))             # beta 0.03 = half of 0.06
+    assert np.abs(st.W - ref.W).max() < 1e-7 * np.abs(ref.W).max()
+
+
+def test_a_bad_init_state_is_a_one_line_input_error(tmp_path, tiny_problem):
+    """Missing, not a state, or of another mesh size: an InputError naming the flag and the file,
+    before anything is written; through the command: one line, exit 2."""
+    from alefsi.cli import main
+    from alefsi.errors import InputError
+    case, num, pb = tiny_problem
+    simulate_harmonic_balance(case, num, compare=False, problem=pb, out=tmp_path / "a", quiet=True)
+    good = tmp_path / "a" / "periodic_state.npz"
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(b"not a zip")
+    for path, word in ((tmp_path / "none.npz", "no such file"), (junk, "not a periodic state"),
+                       (good, "nz = 32, this run has nz = 16")):
+        with pytest.raises(InputError) as err:
+            simulate_harmonic_balance(case, preset("tiny", nz=16, hb_init_state=str(path)),
+                                      compare=False, out=tmp_path / "b", quiet=True)
+        assert str(err.value).startswith(f"--hb-init-state {path}: ") and word in str(err.value)
+        assert not (tmp_path / "b").exists()
+    code = main(["simulate", "--Wo", "2", "--gamma", "1", "--preset", "tiny", "--nz", "16",
+                 "--method", "harmonic-balance", "--hb-init-state", str(good), "--quiet",
+                 "--out", str(tmp_path / "c")])
+    assert code == 2

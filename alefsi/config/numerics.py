@@ -231,6 +231,10 @@ class Numerics:
     hb_max_continuation: int = _f(12, "int", "harmonic balance: continuation steps in the load "
                                   "amplitude tried when Newton fails from the perturbation guess",
                                   lo=0, methods=HB)
+    hb_init_state: Optional[str] = _f(None, "str", "harmonic balance: start from this periodic "
+                                      "state (a run's periodic_state.npz, the same mesh; rescaled "
+                                      "to this beta, or continued from its own)", optional=True,
+                                      methods=HB)
     hb_max_time: float = _f(0.0, "nonneg", "harmonic balance: stop with a failure after this many "
                             "seconds of the solve (0: no limit; the last converged state is kept)",
                             methods=HB)
@@ -281,8 +285,9 @@ class Numerics:
         return self.steps_per_cycle * self.cycles
 
     def hb_options(self) -> dict:
-        """The harmonic-balance solver's options (HarmonicBalance's keyword names)."""
-        return {name[3:]: getattr(self, name) for name in HB_OPTIONS}
+        """The harmonic-balance solver's options (HarmonicBalance's keyword names; hb_init_state,
+        a file, is the run's: alefsi.harmonic.run reads it)."""
+        return {name[3:]: getattr(self, name) for name in HB_OPTIONS if name != "hb_init_state"}
 
     def with_(self, **kw) -> "Numerics":
         return replace(self, **kw)

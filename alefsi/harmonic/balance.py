@@ -66,6 +66,7 @@ from alefsi.errors import NewtonError
 from alefsi.output.results import reduce_series
 
 __all__ = ["phases", "spectral_derivative_matrix", "fourier_coefficients", "trig_interpolate",
+           "change_harmonics",
            "BlockCirculantPreconditioner", "HarmonicBalance", "HarmonicBalanceError", "BudgetExceeded",
            "PeriodicState",
            "default_K", "solve_periodic", "reduce_periodic"]
@@ -98,6 +99,19 @@ def fourier_coefficients(X: np.ndarray) -> np.ndarray:
     """c_k, k = 0..K, of N = 2K+1 phase samples X_j (axis 0): X_j = c_0 + 2 Re sum_k c_k e^{ikT_j}.
     The mean is c_0; the complex amplitude of harmonic k (X ~ Re[A_k e^{ikT}]) is A_k = 2 c_k."""
     return np.fft.rfft(np.asarray(X), axis=0) / X.shape[0]
+
+
+def change_harmonics(X: np.ndarray, K: int) -> np.ndarray:
+    """The phases of X (2K'+1 samples, axis 0) on 2K+1 phases: its harmonics 0..K' padded with
+    zeros to K, or cut at K (the same trig polynomial when K >= K')."""
+    N0, N = X.shape[0], 2 * K + 1
+    if N0 == N:
+        return X.copy()
+    c = fourier_coefficients(X)
+    out = np.zeros((K + 1,) + X.shape[1:], dtype=complex)
+    m = min(c.shape[0], K + 1)
+    out[:m] = c[:m]
+    return np.fft.irfft(out * N, n=N, axis=0)
 
 
 def trig_interpolate(X: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -538,31 +552,36 @@ class HarmonicBalance:
         N = W.shape[0]
         return np.fft.irfft(c * N, n=N, axis=0)
 
-    def solve(self, p_amp: float = None, W0: np.ndarray = None) -> PeriodicState:
+    def solve(self, p_amp: float = None, W0: np.ndarray = None, start: tuple = None) -> PeriodicState:
         """The periodic state at the inlet amplitude p_amp (default p0): Newton-Krylov from the
         perturbation guess (or W0); if it fails, continuation in the amplitude from a fraction of
-        it, each step started from the scaled last solution."""
+        it, each step started from the scaled last solution.  start = (W, p): a periodic state at
+        the amplitude p (any K: its harmonics padded or cut, change_harmonics) to start from: for
+        p >= p_amp Newton from it rescaled to p_amp; for p < p_amp it is converged again at p and
+        the continuation goes on from there."""
         t0 = time.perf_counter()
         self._t0 = self._last_line = time.monotonic()
         p_amp = self.pb.p0 if p_amp is None else p_amp
         self._target = p_amp
         atol = self.tol * self.pb.load_norm * (p_amp / self.pb.p0)
-        tried = []
-        if W0 is None:
-            W0 = self.perturbation_guess(p_amp)
-        try:
-            W, rec = self.newton(W0, p_amp, atol)
-            steps = [{"p_amp": p_amp, **rec}]
-        except BudgetExceeded as exc:
-            self._stopped(exc, p_amp, "perturbation guess", tried, [], 0.0)
-            raise
-        except HarmonicBalanceError as exc:
-            tried.append({"p_amp": p_amp, "start": "perturbation guess", "error": exc.reason,
-                          "residuals": exc.history,
-                          "gmres_iterations": list(exc.record.get("gmres_iterations", []))})
-            self.say(p_amp, f"no convergence from the perturbation guess ({_short(exc.reason)}): "
-                            f"continuation in the amplitude")
-            W, steps = self._continuation(p_amp, atol, tried)
+        tried, origin, steps, Ws = [], "perturbation guess", [], None
+        if start is not None:
+            Wf, pf = change_harmonics(np.asarray(start[0], dtype=float), self.K), float(start[1])
+            origin = f"the given state at beta {self.beta_at(pf):.4g}"
+            if pf >= p_amp * (1 - 1e-12):
+                W0 = self.rescale(Wf, p_amp / pf)
+            else:
+                Ws, steps = self._attempt(Wf, pf, atol * pf / p_amp, origin, tried, [], 0.0)
+        if Ws is not None:                       # continue from the given state's amplitude
+            W, steps = self._continuation(p_amp, atol, tried, s=steps[-1]["p_amp"] / p_amp, W=Ws,
+                                          steps=steps)
+        else:
+            W, steps = self._attempt(self.perturbation_guess(p_amp) if W0 is None else W0, p_amp,
+                                     atol, origin, tried, [], 0.0)
+            if W is None:
+                self.say(p_amp, f"no convergence from the {origin} ({_short(tried[-1]['error'])}): "
+                                f"continuation in the amplitude")
+                W, steps = self._continuation(p_amp, atol, tried)
         self.say(p_amp, f"converged: {sum(s['newton_iterations'] for s in steps)} Newton steps, "
                         f"{sum(sum(s['gmres_iterations']) for s in steps)} GMRES iterations")
         min_det = min(self.pb.min_det_F(w) for w in W)
@@ -583,6 +602,21 @@ class HarmonicBalance:
                   "solve_s": time.perf_counter() - t0}
         return PeriodicState(K=self.K, T=self.T.copy(), W=W, p_amp=p_amp, record=record)
 
+    def _attempt(self, W0, p_amp, atol, start, tried, steps, reached, W=None) -> tuple:
+        """Newton from W0 at p_amp -> (W, steps + [its record]), or (None, steps) with the failure
+        in `tried`; a BudgetExceeded goes on (with what was reached: _stopped)."""
+        try:
+            Wn, rec = self.newton(W0, p_amp, atol)
+        except BudgetExceeded as exc:
+            self._stopped(exc, p_amp, start, tried, steps, reached, W)
+            raise
+        except HarmonicBalanceError as exc:
+            tried.append({"p_amp": p_amp, "start": start, "error": exc.reason,
+                          "residuals": exc.history,
+                          "gmres_iterations": list(exc.record.get("gmres_iterations", []))})
+            return None, steps
+        return Wn, steps + [{"p_amp": p_amp, **rec}]
+
     def _stopped(self, exc, p_amp, start, tried, steps, reached, W=None) -> None:
         """A BudgetExceeded's record: the attempt it stopped (its residuals so far), the converged
         continuation steps, the fraction of the amplitude reached."""
@@ -598,9 +632,11 @@ class HarmonicBalance:
         exc.state = self._state(W, reached * target)
         exc.details = self.story(tried, steps)
 
-    def _continuation(self, p_amp, atol, tried) -> tuple:
-        """Amplitude continuation s -> 1 (fractions of p_amp), halving the step on failure."""
-        s, ds, W, steps = 0.0, 0.5, None, []
+    def _continuation(self, p_amp, atol, tried, s=0.0, W=None, steps=None) -> tuple:
+        """Amplitude continuation s -> 1 (fractions of p_amp) from the converged W at s (s = 0:
+        from the perturbation guesses), halving the step on failure."""
+        steps = list(steps or [])
+        ds = 0.5 if W is None else min(1.0 - s, 0.25 * s)
         for _ in range(self.max_continuation):
             s_new = min(1.0, s + ds)
             if W is None:
@@ -609,21 +645,13 @@ class HarmonicBalance:
             else:
                 W0 = self.rescale(W, s_new / s)
                 start = f"solution at {s:.4g} p_amp, rescaled"
-            try:
-                Wn, rec = self.newton(W0, s_new * p_amp, atol * s_new)
-            except BudgetExceeded as exc:
-                self._stopped(exc, s_new * p_amp, start, tried, steps, s, W)
-                raise
-            except HarmonicBalanceError as exc:
-                tried.append({"p_amp": s_new * p_amp, "start": start, "error": exc.reason,
-                              "residuals": exc.history,
-                              "gmres_iterations": list(exc.record.get("gmres_iterations", []))})
+            Wn, steps = self._attempt(W0, s_new * p_amp, atol * s_new, start, tried, steps, s, W)
+            if Wn is None:
                 ds *= 0.5
-                self.say(s_new * p_amp, f"continuation step failed ({_short(exc.reason)}); the "
-                                        f"increment halved to {ds:.4g} of the amplitude")
+                self.say(s_new * p_amp, f"continuation step failed ({_short(tried[-1]['error'])}); "
+                                        f"the increment halved to {ds:.4g} of the amplitude")
                 continue
-            steps.append({"p_amp": s_new * p_amp, **rec})
-            s, W = s_new, Wn
+            s, W, rec = s_new, Wn, steps[-1]
             self.say(s * p_amp, f"continuation step {len(steps)} converged "
                                 f"({rec['newton_iterations']} Newton steps, "
                                 f"{sum(rec['gmres_iterations'])} GMRES iterations)")
@@ -675,10 +703,11 @@ def default_K(beta: float) -> int:
 
 
 def solve_periodic(case, numerics=None, K: int = None, problem = None,
-                   oversample: int = 2, **options) -> tuple:
+                   oversample: int = 2, start: tuple = None, **options) -> tuple:
     """The periodic state of `case` by harmonic balance with K harmonics (default: default_K(beta))
     -> (PeriodicState, its problem: the MonolithicProblem, or under flow control its FlowControlled
-    wrapper, whose state carries the inlet pressure last).  options: HarmonicBalance's (tol, precond, jacobian,
+    wrapper, whose state carries the inlet pressure last).  start: (W, p_amp) a periodic state to
+    start from (HarmonicBalance.solve).  options: HarmonicBalance's (tol, precond, jacobian,
     restart, chord_ratio, max_newton, max_continuation, ...)."""
     from alefsi.fem.monolithic import FlowControlled, MonolithicProblem
     num = preset("fast") if numerics is None else numerics
@@ -686,7 +715,7 @@ def solve_periodic(case, numerics=None, K: int = None, problem = None,
     if case.control == "flow" and not isinstance(pb, FlowControlled):
         pb = FlowControlled(pb)           # the inlet pressure one more unknown per phase
     K = default_K(case.beta) if K is None else K
-    return HarmonicBalance(pb, K, oversample=oversample, **options).solve(), pb
+    return HarmonicBalance(pb, K, oversample=oversample, **options).solve(start=start), pb
 
 
 def reduce_periodic(state: PeriodicState, pb, steps_per_cycle: int):

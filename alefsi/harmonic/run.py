@@ -13,7 +13,8 @@ from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
 from alefsi.fem.monolithic import MonolithicProblem
-from alefsi.output.rundir import LOG
+from alefsi.errors import InputError
+from alefsi.output.rundir import LOG, read_periodic_state, state_mesh
 from alefsi.output.summary import inlet_pressure
 from alefsi.output.writer import RunWriter
 
@@ -28,6 +29,8 @@ from .balance import (
 
 __all__ = ["simulate_harmonic_balance", "periodic_state"]
 
+INIT_FLAG = "--hb-init-state"
+
 
 def simulate_harmonic_balance(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,
                               compare: bool = True, problem: MonolithicProblem = None,
@@ -36,22 +39,69 @@ def simulate_harmonic_balance(case: Case, numerics: Numerics = None, out=None, q
     beta) -> alefsi.output.results.RunResult with the other methods' reduced arrays.  problem: a
     MonolithicProblem of the same mesh to reuse (sweeps); the solver's options are numerics.hb_*."""
     num = preset("fast") if numerics is None else numerics
+    init = _read_init(case, num)                  # a bad --hb-init-state: InputError, nothing written
     with RunWriter(out, case, num, "harmonic-balance", quiet=quiet, compare=compare,
                    theory=theory, overwrite=overwrite) as writer:
         writer.start()
-        return _run(case, num, problem, writer, comm)
+        return _run(case, num, problem, writer, comm, init)
 
 
-def _run(case, num, pb, writer, comm):
+def _read_init(case, num):
+    """numerics.hb_init_state read and checked (alefsi.output.rundir.read_periodic_state), or None."""
+    if num.hb_init_state is None:
+        return None
+    return read_periodic_state(num.hb_init_state, case, num, flag=INIT_FLAG)
+
+
+def _start(init, pb, case) -> tuple:
+    """(W, p_amp) of the --hb-init-state file for solve_periodic; InputError if its phases are not
+    of this problem's size (flow control: the inlet pressure one more unknown)."""
+    if init is None:
+        return None
+    W, meta = init["W"], init["meta"]
+    n = pb.dim + (1 if case.control == "flow" else 0)
+    if W.shape[1] != n:
+        raise InputError(f"{INIT_FLAG} {init['path']}: its phases have {W.shape[1]} unknowns, "
+                         f"this run's {n} (another mesh or space)")
+    # the same beta is the same deformation: the amplitude of the file's beta in this case's units
+    return W, float(meta["beta"]) / case.beta * _amplitude(case)
+
+
+def _amplitude(case) -> float:
+    """The solver's load amplitude of the case: p0, or q0 under flow control."""
+    return float(case.q0) if case.control == "flow" else float(case.p0)
+
+
+def _state_meta(case, num, writer, state) -> dict:
+    """What periodic_state.npz says of its phases (alefsi.output.rundir.read_periodic_state)."""
+    p0 = _amplitude(case)
+    frac = state.p_amp / p0
+    return {"format": 1, "method": "harmonic-balance", "K": state.K, "N": 2 * state.K + 1,
+            "dim": int(state.W.shape[1]), "p_amp": state.p_amp, "p0": p0, "fraction": frac,
+            "beta": case.beta * frac, "case_beta": case.beta, "converged_at_case": frac == 1.0,
+            "Wo": case.groups.Wo, "gamma": case.groups.gamma, "control": case.control,
+            "key": writer.key, "mesh": state_mesh(case, num)}
+
+
+def _run(case, num, pb, writer, comm, init=None):
     t0 = time.perf_counter()
     pb = MonolithicProblem(case, num, comm=comm) if pb is None else pb.for_case(case)
     t_setup = time.perf_counter() - t0
+    start = _start(init, pb, case)
+    if start is not None:
+        writer.log(f"[alefsi] harmonic balance starts from {num.hb_init_state} (beta "
+                   f"{init['meta'].get('beta', float('nan')):.4g}, K = {init['meta'].get('K')})")
     try:
-        state, pb = solve_periodic(case, num, K=num.harmonics, problem=pb,
+        state, pb = solve_periodic(case, num, K=num.harmonics, problem=pb, start=start,
                                    progress=writer.progress, **num.hb_options())
     except HarmonicBalanceError as exc:
-        _failed(exc, case, num, writer)
+        kept = None
+        if exc.state is not None:
+            kept = writer.write_periodic_state(exc.state.W, exc.state.T,
+                                               _state_meta(case, num, writer, exc.state))
+        _failed(exc, case, num, writer, kept)
         raise
+    writer.write_periodic_state(state.W, state.T, _state_meta(case, num, writer, state))
     K, rec = state.K, state.record
     t1 = time.perf_counter()
     result, series, times, _, P_harm = reduce_periodic(state, pb, num.steps_per_cycle)
@@ -77,7 +127,7 @@ def _run(case, num, pb, writer, comm):
 SHORT = 800            # characters of a failure's message at most (the history goes to run.log)
 
 
-def _failed(exc, case, num, writer) -> None:
+def _failed(exc, case, num, writer, kept=None) -> None:
     """A failed solve: its whole history into run.log, and its message made short: the beta asked
     for and reached (the solver's reason), what to try, where the history is."""
     writer.note(exc.details or f"harmonic balance: residual history [{', '.join(f'{x:.3e}' for x in exc.history)}]")
@@ -87,6 +137,8 @@ def _failed(exc, case, num, writer) -> None:
         try_.append("a longer budget (--hb-max-time)")
     else:
         try_.append(f"more continuation steps (--hb-max-continuation {2 * max(num.hb_max_continuation, 6)})")
+    if kept is not None:
+        try_.append(f"going on from the state reached (--hb-init-state {kept})")
     log = None if writer.path is None else (writer.out / f"{LOG}.unfinished" if writer.staged
                                              else writer.path / LOG)
     where = f"every attempt's history: {log}" if log is not None else "give --out to keep the history"
@@ -109,7 +161,8 @@ def periodic_state(case: Case, numerics: Numerics, channel) -> tuple:
     """The harmonic-balance state at T = 0 as a dof vector of the monolithic layout on `channel` (a
     time-domain run's initial state, init="harmonic-balance") and what was done."""
     pb = MonolithicProblem(case, numerics, channel=channel)
-    state, _ = solve_periodic(case, numerics, K=numerics.harmonics, problem=pb,
+    start = _start(_read_init(case, numerics), pb, case)
+    state, _ = solve_periodic(case, numerics, K=numerics.harmonics, problem=pb, start=start,
                               **numerics.hb_options())
     return state.W[0][:pb.dim], {"init": "harmonic-balance", "harmonics": state.K,
                         "newton_iterations": state.record["newton_iterations"]}

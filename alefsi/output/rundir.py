@@ -36,7 +36,7 @@ from .provenance import provenance
 
 __all__ = ["RunDir", "write_atomic", "write_json_atomic", "write_npz_atomic", "write_bytes_atomic",
            "json_default", "read_json", "FULL", "SUMMARY", "RUN_INPUT", "CHECKPOINT", "SERIES", "SNAPSHOT",
-           "LOG", "OUTPUTS", "run_key", "write_run_input", "read_run_input", "refuse_to_overwrite",
+           "LOG", "OUTPUTS", "PERIODIC_STATE", "state_mesh", "read_periodic_state", "run_key", "write_run_input", "read_run_input", "refuse_to_overwrite",
            "checkpoint_step", "load_run", "non_arithmetic"]
 
 SUMMARY = "summary.json"          # its presence marks a complete run
@@ -45,7 +45,10 @@ CHECKPOINT = "checkpoint.npz"
 SERIES = "series.npz"
 SNAPSHOT = "snapshot_T0.npz"
 LOG = "run.log"
-OUTPUTS = (SUMMARY, CHECKPOINT, SERIES, SNAPSHOT)     # what an earlier run left and a new one replaces
+PERIODIC_STATE = "periodic_state.npz"  # harmonic balance's last converged periodic state
+OUTPUTS = (SUMMARY, CHECKPOINT, SERIES, SNAPSHOT, PERIODIC_STATE)   # what an earlier run left and a new one replaces
+# the Numerics fields that fix the size of a periodic state's phases (with the control and the solid's form)
+STATE_MESH = ("mesh", "nz", "ny_fluid", "ny_solid", "resolution", "mshr_units")
 FORMAT = 1                                            # of run.json
 
 
@@ -209,6 +212,42 @@ def checkpoint_step(run_dir) -> int | None:
             return int(json.loads(str(z["meta"]))["step"])
     except Exception:            # missing or damaged: the caller only reports it
         return None
+
+
+def state_mesh(case, numerics) -> dict:
+    """What fixes the size of a periodic state of (case, numerics): the mesh fields, the control (flow
+    adds the inlet pressure) and the solid's form (mixed adds p_s)."""
+    d = {k: getattr(numerics, k) for k in STATE_MESH}
+    if numerics.mesh == "structured":
+        d.pop("resolution"), d.pop("mshr_units")
+    else:
+        d.pop("nz"), d.pop("ny_fluid"), d.pop("ny_solid")
+    return {**d, "control": case.control, "solid_form": numerics.solid_form_for(case.nu)}
+
+
+def read_periodic_state(path, case, numerics, flag: str = "--hb-init-state") -> dict:
+    """A periodic_state.npz (RunWriter.write_periodic_state) to start from: {"W": (N, n) phases,
+    "meta": its case, amplitude and mesh}.  InputError naming `flag` and the file when it is missing,
+    unreadable or of another mesh size (state_mesh) than (case, numerics)."""
+    path = Path(path)
+    where = f"{flag} {path}"
+    if not path.is_file():
+        raise InputError(f"{where}: no such file (a run's {PERIODIC_STATE})")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            W, meta = np.array(z["W"], dtype=float), json.loads(str(z["meta"]))
+        K, p_amp = int(meta["K"]), float(meta["p_amp"])
+        mesh = dict(meta["mesh"])
+    except Exception as exc:              # not a zip, truncated, other arrays: one line
+        raise InputError(f"{where}: not a periodic state file ({type(exc).__name__}: {exc})") from None
+    if W.ndim != 2 or W.shape[0] != 2 * K + 1 or not np.all(np.isfinite(W)) or not p_amp > 0:
+        raise InputError(f"{where}: not a periodic state file (phases of shape {W.shape}, K = {K})")
+    want = state_mesh(case, numerics)
+    for k, v in want.items():
+        if mesh.get(k) != v:
+            raise InputError(f"{where}: its state is for {k} = {mesh.get(k)!r}, this run has "
+                             f"{k} = {v!r} (a state of another mesh size cannot start this run)")
+    return {"W": W, "meta": meta, "path": str(path)}
 
 
 def refuse_to_overwrite(run_dir, overwrite: bool) -> None:

@@ -17,12 +17,15 @@ terminal unless quiet.
 """
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import signal
 import sys
 from contextlib import contextmanager
 from pathlib import Path
+
+import numpy as np
 
 from alefsi.config.validate import pre_run_checks, verdict
 from alefsi.errors import InputError, RunExistsError
@@ -31,11 +34,13 @@ from .lock import FolderLock
 from .rundir import (
     CHECKPOINT,
     LOG,
+    PERIODIC_STATE,
     RUN_INPUT,
     SUMMARY,
     RunDir,
     checkpoint_step,
     run_key,
+    write_npz_atomic,
     write_run_input,
 )
 from .summary import build_summary
@@ -44,6 +49,7 @@ from .validity import check_finite, result_checks
 __all__ = ["RunWriter", "STAGE"]
 
 STAGE = ".overwrite"                  # DIR/.overwrite: an --overwrite run until it has finished
+UNFINISHED_STATE = "periodic_state.unfinished.npz"   # a failed --overwrite run's periodic state
 
 
 @contextmanager
@@ -226,6 +232,18 @@ class RunWriter:
                  f"and the cycle mean: {', '.join(f.name for f in files)}")
         return files
 
+    def write_periodic_state(self, W, T, meta: dict):
+        """periodic_state.npz, atomically: a frequency-domain method's converged phases W (N, n) at
+        the phases T and what they are (meta: K, the amplitude reached, the case, the mesh sizes;
+        alefsi.output.rundir.read_periodic_state reads it back).  The path it will have once the
+        run has ended (an --overwrite run's in DIR when it finishes, else kept beside its log as
+        periodic_state.unfinished.npz); None without a folder."""
+        if self.rd is None:
+            return None
+        write_npz_atomic(self.rd.path / PERIODIC_STATE, W=np.asarray(W, dtype=float),
+                         T=np.asarray(T, dtype=float), meta=np.array(json.dumps(meta, default=float)))
+        return self.out / (UNFINISHED_STATE if self.staged else PERIODIC_STATE)
+
     def write_partial(self, **series) -> None:
         """The series of a run that failed (series.npz without summary.json: not a finished run)."""
         if self.rd is not None:
@@ -283,7 +301,8 @@ class RunWriter:
         the lock, the stage or a user's other files."""
         keep = {STAGE, ".alefsi.lock"}
         return [p for p in d.iterdir() if p.name not in keep and (
-            p.name in (SUMMARY, CHECKPOINT, RUN_INPUT, LOG, "series.npz", "snapshot_T0.npz")
+            p.name in (SUMMARY, CHECKPOINT, RUN_INPUT, LOG, "series.npz", "snapshot_T0.npz",
+                       PERIODIC_STATE)
             or p.name.startswith("fields") and p.suffix in (".xdmf", ".h5")
             or p.is_dir() and (p / "alefsi_layout.json").exists())]
 
@@ -300,6 +319,8 @@ class RunWriter:
                 stage = self.rd.path
                 if (stage / LOG).exists():
                     os.replace(stage / LOG, self.out / f"{LOG}.unfinished")
+                if (stage / PERIODIC_STATE).exists():     # what a failed solve reached: kept too
+                    os.replace(stage / PERIODIC_STATE, self.out / UNFINISHED_STATE)
                 shutil.rmtree(stage, ignore_errors=True)
                 self.staged = False
         if self.lock is not None:
