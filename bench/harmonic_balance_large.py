@@ -7,6 +7,8 @@ problem reused across the betas; the form cache warmed by an untimed solve at be
         bench/results/harmonic_balance_large/LABEL.json (progress lines on stderr)
     python bench/harmonic_balance_large.py report
         print the table of every label and write bench/results/harmonic_balance_large.md
+    python bench/harmonic_balance_large.py diagnose RUN/periodic_state.npz BETA [--K K]
+        min det F of that state, and Newton from it rescaled to BETA: the residual by rows
 
 Each row: converged or not, the beta reached by continuation, wall seconds of the solve, Newton
 steps (of every attempt, failed ones included), GMRES iterations (all, and per Krylov step), the
@@ -88,6 +90,53 @@ def run(label: str, betas, max_time: float, K=None) -> None:
         out.write_text(json.dumps(rows, indent=1, default=float))
 
 
+def diagnose(state_file: str, beta: float, K=None, max_newton: int = 8) -> None:
+    """Why convergence stops above the state in `state_file` (a fast-mesh run's periodic_state.npz):
+    min det F of the mesh map over its phases (and where: the cell's Z), then Newton from it
+    rescaled to `beta`: after it, the residual of each sub-space (fluid momentum v, continuity p,
+    mesh/solid uhat) relative to the load, and min det F of the last iterate."""
+    import json as _json
+
+    import numpy as np
+
+    from alefsi.case import Case, preset
+    from alefsi.fem.monolithic import MonolithicProblem
+    from alefsi.harmonic.balance import HarmonicBalance, HarmonicBalanceError, change_harmonics
+    with np.load(state_file, allow_pickle=False) as z:
+        W, meta = z["W"], _json.loads(str(z["meta"]))
+    case = Case.from_dimensionless(WO, GAMMA, beta=beta)
+    num = preset("fast")
+    pb = MonolithicProblem(case, num)
+    K = K or meta["K"]
+    W = change_harmonics(W, K)
+    p_file = meta["beta"] / beta * case.p0
+    dets = [pb.min_det_F(w) for w in W]
+    print(f"state at beta {meta['beta']:.4g} (K = {meta['K']}): min det F over the phases "
+          f"{min(dets):.3g} (phase {int(np.argmin(dets))} of {len(dets)}); per phase "
+          f"{', '.join(f'{d:.3f}' for d in dets)}")
+    subs = {name: np.array(pb.M.sub(i).dofmap().dofs(), dtype=np.int64)
+            for i, name in enumerate(("v (momentum)", "p (continuity)", "uhat (mesh, solid)"))}
+    hb = HarmonicBalance(pb, K, max_newton=max_newton, progress=print)
+    scale = pb.load_norm
+
+    def split(X, p_amp, what):
+        F = hb.residual(X, p_amp)
+        parts = {k: float(np.sqrt(np.sum(F[:, d] ** 2) / hb.N)) / (scale * p_amp / case.p0)
+                 for k, d in subs.items()}
+        print(f"{what}: residual of the load by rows: "
+              + ", ".join(f"{k} {v:.2e}" for k, v in parts.items())
+              + f"; min det F {min(pb.min_det_F(w) for w in X):.3g}")
+    W0 = hb.rescale(W, case.p0 / p_file)
+    split(W0, case.p0, f"the state rescaled to beta {beta:g}")
+    try:
+        hb.newton(W0, case.p0, hb.tol * scale)
+        print("Newton converged")
+    except HarmonicBalanceError as exc:
+        print(f"Newton failed: {exc.reason}")
+    if getattr(hb, "last_iterate", None) is not None:
+        split(hb.last_iterate, case.p0, "the last Newton iterate")
+
+
 def _fmt(x, f="{:.3g}"):
     return "" if x is None else f.format(x)
 
@@ -130,8 +179,14 @@ if __name__ == "__main__":
     r.add_argument("--max-time", type=float, default=240.0)
     r.add_argument("--K", type=int, default=None)
     sub.add_parser("report")
+    d = sub.add_parser("diagnose")
+    d.add_argument("state")
+    d.add_argument("beta", type=float)
+    d.add_argument("--K", type=int, default=None)
     a = ap.parse_args()
     if a.cmd == "run":
         run(a.label, [float(b) for b in a.betas.split(",")], a.max_time, a.K)
+    elif a.cmd == "diagnose":
+        diagnose(a.state, a.beta, a.K)
     else:
         print(report())

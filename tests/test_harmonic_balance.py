@@ -466,3 +466,48 @@ def test_a_bad_init_state_is_a_one_line_input_error(tmp_path, tiny_problem):
                  "--method", "harmonic-balance", "--hb-init-state", str(good), "--quiet",
                  "--out", str(tmp_path / "c")])
     assert code == 2
+
+
+def test_secant_corrected_predictor_starts_closer_than_the_rescaled_state(tiny_large):
+    """The continuation's predictor at s = 0.375 from the states at 0.25 and 0.3125 (beta = 0.1):
+    the secant-corrected rescaling starts nearer the converged state than the rescaling alone."""
+    case, num, pb = tiny_large
+    hb = HarmonicBalance(pb, 2)
+    p0, W = case.p0, {}
+    for s, W0 in ((0.25, None), (0.3125, 0.25), (0.375, 0.3125)):
+        guess = hb.perturbation_guess(s * p0) if W0 is None else hb.rescale(W[W0], s / W0)
+        W[s], _ = hb.newton(guess, s * p0, 1e-10 * pb.load_norm * s)
+    sec, _ = hb._predict(p0, 0.375, 0.3125, W[0.3125], (0.25, W[0.25]))
+    resc, _ = HarmonicBalance(pb, 2, follow=False)._predict(p0, 0.375, 0.3125, W[0.3125],
+                                                            (0.25, W[0.25]))
+    err = lambda X: np.abs(X - W[0.375]).max()
+    assert err(sec) < 0.5 * err(resc)
+
+
+def test_the_preconditioner_follows_the_state_and_the_answer_does_not_change(tiny_large):
+    """refresh_its = 0: the first Krylov step refactorises the block-circulant preconditioner from
+    the phase-averaged Jacobian of its iterate (K + 1 more factorisations, a progress line); the
+    converged state is the one of the rest preconditioner."""
+    case, num, pb = tiny_large
+    ref = HarmonicBalance(pb, 2, follow=False).solve()
+    lines = []
+    st = HarmonicBalance(pb, 2, refresh_its=0, progress=lines.append).solve()
+    assert any("preconditioner refactorised" in ln for ln in lines)
+    assert st.record["counts"]["factorisations"] > ref.record["counts"]["factorisations"]
+    assert np.abs(st.W - ref.W).max() < 1e-7 * np.abs(ref.W).max()
+
+
+def test_K_is_raised_from_the_decay_of_the_harmonics(monkeypatch, tiny_large):
+    """Above K_DECAY_BETA a default K is raised while harmonic K of P or U_Y exceeds DECAY_TOL of
+    the first (here the threshold beta lowered to 0.05 so that beta = 0.1, K = 3 by default, is
+    above it); a K given is kept."""
+    import alefsi.harmonic.balance as hbm
+    case, num, pb = tiny_large
+    monkeypatch.setattr(hbm, "K_DECAY_BETA", 0.05)
+    st, _ = solve_periodic(case, num, problem=pb)
+    d = hbm.harmonic_decay(st, pb)
+    assert st.K > hbm.default_K(0.1) and (max(d.values()) <= hbm.DECAY_TOL or st.K == hbm.K_MAX)
+    assert all(max(r["harmonic_decay"].values()) > hbm.DECAY_TOL for r in st.record["K_raised"])
+    assert st.record["harmonic_decay"] == d
+    fixed, _ = solve_periodic(case, num, K=3, problem=pb)
+    assert fixed.K == 3 and "K_raised" not in fixed.record

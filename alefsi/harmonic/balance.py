@@ -72,6 +72,16 @@ __all__ = ["phases", "spectral_derivative_matrix", "fourier_coefficients", "trig
            "default_K", "solve_periodic", "reduce_periodic"]
 
 LU_OPTIONS = {"SymmetricMode": True, "DiagPivotThresh": 0.1}
+# the large-amplitude path (issue 26): above LARGE_BETA, or in a continuation step, Newton gives up
+# after STALL_STEPS steps in a row that each cut |F| by less than 1 - STALL (continuation then takes
+# over), and a Krylov step that needed more than refresh_its GMRES iterations refactorises the
+# block-circulant preconditioner from the phase average of this iterate's Jacobians; continuation
+# steps are sized from the Krylov steps they took (TARGET_NEWTON) and predicted by the rescaled last
+# state with the secant correction of the last two.  At beta <= LARGE_BETA a solve that converges from the
+# perturbation guess is unchanged.
+LARGE_BETA = 0.05
+STALL, STALL_STEPS = 0.7, 3
+TARGET_NEWTON = 4
 JACOBIANS = ("auto", "chord", "frozen", "newton")
 
 
@@ -229,7 +239,7 @@ class HarmonicBalance:
                  eta_max: float = 1e-2, precond: str = "rest", jacobian: str = "auto",
                  chord_ratio: float = 0.2, anderson: int = 5, oversample: int = 2,
                  max_continuation: int = 12, max_time: float = 0.0, progress=None,
-                 heartbeat: float = 20.0):
+                 heartbeat: float = 20.0, follow: bool = True, refresh_its: int = 40):
         if not (isinstance(K, int) and K >= 1):
             raise ValueError(f"K must be an integer >= 1 (got {K!r})")
         if precond not in ("rest", "mean"):
@@ -266,6 +276,10 @@ class HarmonicBalance:
         # `heartbeat` seconds inside a long linear solve or assembly (None: silent)
         self.progress, self.heartbeat = progress, heartbeat
         self.max_time = max_time          # seconds of a solve (0: no limit): BudgetExceeded
+        # the large-amplitude path (LARGE_BETA): off with follow=False
+        self.follow, self.refresh_its = follow, refresh_its
+        self._follow_P = None             # the preconditioner of a large-amplitude iterate
+        self._in_continuation = False
         self._t0 = self._last_line = time.monotonic()
 
     # ---------------------------------------------------------------- progress
@@ -381,6 +395,12 @@ class HarmonicBalance:
         Bbar = sum(B for _, B in blocks) / len(blocks)
         return self._factorise(*self._row_treated(Abar, Bbar))
 
+    def _mean_preconditioner(self, blocks) -> BlockCirculantPreconditioner:
+        """Factors of the phase average of `blocks` (the large-amplitude path's refresh)."""
+        Abar = sum(A for A, _ in blocks) / len(blocks)
+        Bbar = sum(B for _, B in blocks) / len(blocks)
+        return self._factorise(*self._row_treated(Abar, Bbar))
+
     def _factorise(self, A, B) -> BlockCirculantPreconditioner:
         t0 = time.perf_counter()
         P = BlockCirculantPreconditioner(A, B, self.K, fixed=self.pb.bc_rows)
@@ -427,6 +447,8 @@ class HarmonicBalance:
         rec = {"residuals": hist, "gmres_iterations": krylov, "step_lengths": steps, "kinds": kinds}
         self._current = rec                          # what a BudgetExceeded reports of this call
         scale = atol / self.tol                      # |b| at this amplitude
+        large = self.follow and (self._in_continuation or self.beta_at(p_amp) > LARGE_BETA)
+        slow, refreshed = 0, False
         for it in range(self.max_newton + 1):
             if not math.isfinite(r):
                 raise HarmonicBalanceError("non-finite block residual", hist, rec)
@@ -436,12 +458,14 @@ class HarmonicBalance:
             if it == self.max_newton:
                 break
             self.check_time(p_amp)
-            if mode != "chord" and (blocks is None or mode == "newton"):
+            fresh = mode != "chord" and (blocks is None or mode == "newton")
+            if fresh:
                 blocks = self.jacobian_blocks(W, p_amp)
                 if self.precond == "mean" and not mean_built:   # once per call: refactorise
                     P, mean_built = self.preconditioner(blocks), True
             if P is None:
-                P = self.preconditioner(blocks)
+                P = self._follow_P if large and self._follow_P is not None else \
+                    self.preconditioner(blocks)
             if mode == "chord":
                 f = -P.solve(F)
                 dW, nk, lin_res = self._anderson(aa, W, f), 0, float("nan")
@@ -471,13 +495,23 @@ class HarmonicBalance:
                 mode = "frozen"
                 taken = math.isfinite(rt) and rt < r
             if taken:
+                slow = slow + 1 if rt > STALL * r else 0
                 steps.append(lam)
                 W, F, r = Wt, Ft, rt
+                self.last_iterate = W                # what a diagnosis of a failure looks at
             else:
                 steps.append(0.0)                    # the chord step is not taken
             hist.append(r)
             self.say(p_amp, f"Newton {len(kinds)} ({kinds[-1]}{'' if taken else ', not taken'}): "
                             f"residual {r / scale:.2e} of the load, GMRES {nk}")
+            if large and slow >= STALL_STEPS and r > atol:
+                raise HarmonicBalanceError(f"Newton stalls ({STALL_STEPS} steps in a row each cut "
+                                           f"|F| by less than {1 - STALL:.0%})", hist, rec)
+            if large and fresh and nk > self.refresh_its and not refreshed:
+                P = self._follow_P = self._mean_preconditioner(blocks)
+                refreshed = True
+                self.say(p_amp, f"the preconditioner refactorised from this iterate's phase-averaged "
+                                f"Jacobian ({nk} GMRES iterations > {self.refresh_its})")
         raise HarmonicBalanceError(f"Newton did not reach {atol:.3e} in {self.max_newton} "
                                    f"iterations", hist, rec)
 
@@ -602,6 +636,22 @@ class HarmonicBalance:
                   "solve_s": time.perf_counter() - t0}
         return PeriodicState(K=self.K, T=self.T.copy(), W=W, p_amp=p_amp, record=record)
 
+    def _predict(self, p_amp, s_new, s, W, prev) -> tuple:
+        """The start of a continuation step at s_new -> (W0, what it is): the perturbation guess
+        (nothing converged yet), the last state rescaled (harmonic k by (s_new/s)^k, the mean by
+        its square), and with follow and two converged states the secant correction of that: the
+        rescaling's error at the last step, (W - rescale(W1, s/s1)), extrapolated linearly
+        (measured on the tiny mesh at beta 0.1, s 0.25, 0.3125 -> 0.375: the start's residual
+        1.4e-4 of the load, 4.4e-4 rescaled, 1.8e-3 by the plain secant W + (W - W1) ds/ds1)."""
+        if W is None:
+            return self.perturbation_guess(s_new * p_amp), "perturbation guess"
+        W0 = self.rescale(W, s_new / s)
+        if self.follow and prev is not None:
+            s1, W1 = prev
+            W0 += (s_new - s) / (s - s1) * (W - self.rescale(W1, s / s1))
+            return W0, f"solution at {s:.4g} p_amp, rescaled, secant-corrected from {s1:.4g}"
+        return W0, f"solution at {s:.4g} p_amp, rescaled"
+
     def _attempt(self, W0, p_amp, atol, start, tried, steps, reached, W=None) -> tuple:
         """Newton from W0 at p_amp -> (W, steps + [its record]), or (None, steps) with the failure
         in `tried`; a BudgetExceeded goes on (with what was reached: _stopped)."""
@@ -637,27 +687,33 @@ class HarmonicBalance:
         from the perturbation guesses), halving the step on failure."""
         steps = list(steps or [])
         ds = 0.5 if W is None else min(1.0 - s, 0.25 * s)
-        for _ in range(self.max_continuation):
-            s_new = min(1.0, s + ds)
-            if W is None:
-                W0 = self.perturbation_guess(s_new * p_amp)
-                start = "perturbation guess"
-            else:
-                W0 = self.rescale(W, s_new / s)
-                start = f"solution at {s:.4g} p_amp, rescaled"
-            Wn, steps = self._attempt(W0, s_new * p_amp, atol * s_new, start, tried, steps, s, W)
-            if Wn is None:
-                ds *= 0.5
-                self.say(s_new * p_amp, f"continuation step failed ({_short(tried[-1]['error'])}); "
-                                        f"the increment halved to {ds:.4g} of the amplitude")
-                continue
-            s, W, rec = s_new, Wn, steps[-1]
-            self.say(s * p_amp, f"continuation step {len(steps)} converged "
-                                f"({rec['newton_iterations']} Newton steps, "
-                                f"{sum(rec['gmres_iterations'])} GMRES iterations)")
-            if s >= 1.0:
-                return W, steps
-            ds = min(2 * ds, 1.0 - s)
+        prev = None                                  # the converged (s, W) before the last one
+        self._in_continuation = True
+        try:
+            for _ in range(self.max_continuation):
+                s_new = min(1.0, s + ds)
+                W0, start = self._predict(p_amp, s_new, s, W, prev)
+                Wn, steps = self._attempt(W0, s_new * p_amp, atol * s_new, start, tried, steps, s, W)
+                if Wn is None:
+                    ds *= 0.5
+                    self.say(s_new * p_amp, f"continuation step failed "
+                                            f"({_short(tried[-1]['error'])}); the increment halved "
+                                            f"to {ds:.4g} of the amplitude")
+                    continue
+                prev = (s, W) if W is not None else None
+                s, W, rec = s_new, Wn, steps[-1]
+                self.say(s * p_amp, f"continuation step {len(steps)} converged "
+                                    f"({rec['newton_iterations']} Newton steps, "
+                                    f"{sum(rec['gmres_iterations'])} GMRES iterations)")
+                if s >= 1.0:
+                    return W, steps
+                # the next increment from the Krylov (Jacobian) steps this one took: chord steps
+                # are cheap and many by nature (a rate O(beta)); no Krylov step: doubled
+                krylov = sum(1 for k in rec["kinds"] if k != "chord")
+                grow = 2.0 if not self.follow else min(2.0, max(0.5, TARGET_NEWTON / max(krylov, 1)))
+                ds = min(grow * ds, 1.0 - s)
+        finally:
+            self._in_continuation = False
         last = _short(tried[-1]["error"], 240) if tried else "no attempt"
         raise HarmonicBalanceError(
             f"harmonic balance (K = {self.K}) did not converge at beta = {self.beta_at(p_amp):.4g}: "
@@ -698,8 +754,57 @@ def default_K(beta: float) -> int:
     """Harmonics for <P>/beta and P0 within 1e-4 (of max|<P1>| and of 1) of the converged HB, with
     oversample = 2 (measured on the fast mesh at (gamma, Wo) = (1, 2), docs/harmonic-balance.md:
     K = 1 at beta = 0.0034 (3e-5), K = 2 at 0.03 (4e-6; K = 1: 6e-4), K = 3 at 0.1 (1e-5;
-    K = 2: 1.2e-4))."""
+    K = 2: 1.2e-4)).  Above K_DECAY_BETA solve_periodic raises it from the decay of the harmonics."""
     return 1 if beta <= 0.005 else 2 if beta <= 0.05 else 3 if beta <= 0.15 else 4
+
+
+# above K_DECAY_BETA (beyond the amplitudes of default_K's measured table) a K chosen by default is
+# raised while the last harmonic of P or of the wall displacement U_Y exceeds DECAY_TOL of the
+# first (max over Z), up to K_MAX, each time from the converged state (padded: change_harmonics)
+K_DECAY_BETA, DECAY_TOL, K_MAX = 0.15, 1e-3, 8
+
+
+def harmonic_decay(state, pb) -> dict:
+    """{"P": ..., "UY": ...}: max_Z |harmonic K| / max_Z |harmonic 1| of the sampled phases."""
+    S = [pb.sample(w) for w in state.W]
+    out = {}
+    for key in ("P", "UY"):
+        c = np.abs(fourier_coefficients(np.array([s[key] for s in S])))
+        out[key] = float(c[-1].max() / c[1].max())
+    return out
+
+
+def _raise_K(case, pb, state, oversample, options) -> PeriodicState:
+    """K raised from the decay of the harmonics (K_DECAY_BETA), each solve from the last state; a
+    solve that fails or would overrun the budget keeps the last converged K (said in the record)."""
+    t0, raised = time.monotonic(), []
+    say = options.get("progress") or (lambda line: None)
+    while True:
+        decay = harmonic_decay(state, pb)
+        state.record["harmonic_decay"] = decay
+        if max(decay.values()) <= DECAY_TOL or state.K >= K_MAX:
+            break
+        opts = dict(options)
+        if opts.get("max_time"):
+            opts["max_time"] = options["max_time"] - state.record["solve_s"] - (time.monotonic() - t0)
+            if opts["max_time"] <= 0:
+                state.record["K_not_raised"] = "the time budget is used up"
+                break
+        say(f"  harmonic balance K={state.K}: harmonic {state.K} of P, U_Y is {decay['P']:.1e}, "
+            f"{decay['UY']:.1e} of the first (> {DECAY_TOL:g}): K = {state.K + 1} from this state")
+        try:
+            new = HarmonicBalance(pb, state.K + 1, oversample=oversample, **opts).solve(
+                start=(state.W, state.p_amp))
+        except HarmonicBalanceError as exc:
+            state.record["K_not_raised"] = f"K = {state.K + 1} failed: {_short(exc.reason)}"
+            break
+        raised.append({"K": state.K, "harmonic_decay": decay,
+                       "newton_iterations": state.record["newton_iterations"],
+                       "gmres_iterations": state.record["gmres_iterations"],
+                       "solve_s": state.record["solve_s"]})
+        new.record["K_raised"] = raised + new.record.get("K_raised", [])
+        state = new
+    return state
 
 
 def solve_periodic(case, numerics=None, K: int = None, problem = None,
@@ -714,8 +819,12 @@ def solve_periodic(case, numerics=None, K: int = None, problem = None,
     pb = MonolithicProblem(case, num) if problem is None else problem
     if case.control == "flow" and not isinstance(pb, FlowControlled):
         pb = FlowControlled(pb)           # the inlet pressure one more unknown per phase
-    K = default_K(case.beta) if K is None else K
-    return HarmonicBalance(pb, K, oversample=oversample, **options).solve(start=start), pb
+    auto = K is None
+    K = default_K(case.beta) if auto else K
+    state = HarmonicBalance(pb, K, oversample=oversample, **options).solve(start=start)
+    if auto and case.beta > K_DECAY_BETA and options.get("follow", True):
+        state = _raise_K(case, pb, state, oversample, options)
+    return state, pb
 
 
 def reduce_periodic(state: PeriodicState, pb, steps_per_cycle: int):
