@@ -43,6 +43,9 @@ def _counts(rec: dict) -> dict:
     newton = sum(len(a["residuals"]) - 1 for a in attempts)
     gm = [g for a in attempts for g in a.get("gmres_iterations", [])]
     krylov = [g for g in gm if g > 0]
+    for r in rec.get("K_raised", []):                 # the solves at the smaller K (K from the decay)
+        newton += r["newton_iterations"]
+        gm.append(r["gmres_iterations"])
     return {"newton": newton, "gmres": sum(gm), "krylov_steps": len(krylov),
             "gmres_per_krylov": (sum(krylov) / len(krylov)) if krylov else 0.0,
             "gmres_max": max(krylov) if krylov else 0, "continuation_steps": len(rec.get("steps", []))}
@@ -84,10 +87,29 @@ def run(label: str, betas, max_time: float, K=None) -> None:
         row.update(_counts(rec))
         row["K"] = row.get("K", rec.get("K"))
         row["factorisations"] = rec.get("counts", {}).get("factorisations")
+        row["K_path"] = [r["K"] for r in rec.get("K_raised", [])] + [row["K"]]
+        row["harmonic_decay"] = rec.get("harmonic_decay")
         row["loadavg_after"] = _loadavg()
         say(f"[bench] {json.dumps(row)}")
         rows.append(row)
         out.write_text(json.dumps(rows, indent=1, default=float))
+
+
+def _where(pb, x, case, n: int = 5) -> None:
+    """The n cells of smallest det F of the state x: det F, their midpoint (z, y) in h0 (y > 1:
+    the solid), and the gap h/h0 above the bottom there (the wall's displacement at the top of the
+    fluid)."""
+    import numpy as np
+    pb.min_det_F(x)                                      # builds pb._cells
+    dz, Einv = pb._cells
+    G = np.stack([Einv @ np.stack([x[d[:, 1]] - x[d[:, 0]], x[d[:, 2]] - x[d[:, 0]]],
+                                   axis=1)[:, :, None] for d in dz], axis=1)[..., 0]
+    det = np.linalg.det(np.eye(2)[None] + G)
+    mesh = pb.cm.mesh
+    mid = mesh.coordinates()[mesh.cells()].mean(axis=1) / case.h0
+    for c in np.argsort(det)[:n]:
+        print(f"  det F {det[c]:.3f} at (z, y) = ({mid[c, 0]:.3f}, {mid[c, 1]:.3f}) h0"
+              f"{' (solid)' if mid[c, 1] > 1 else ' (fluid)'}")
 
 
 def diagnose(state_file: str, beta: float, K=None, max_newton: int = 8) -> None:
@@ -111,9 +133,11 @@ def diagnose(state_file: str, beta: float, K=None, max_newton: int = 8) -> None:
     W = change_harmonics(W, K)
     p_file = meta["beta"] / beta * case.p0
     dets = [pb.min_det_F(w) for w in W]
+    j = int(np.argmin(dets))
     print(f"state at beta {meta['beta']:.4g} (K = {meta['K']}): min det F over the phases "
-          f"{min(dets):.3g} (phase {int(np.argmin(dets))} of {len(dets)}); per phase "
-          f"{', '.join(f'{d:.3f}' for d in dets)}")
+          f"{min(dets):.3g} (phase {j} of {len(dets)}, T = {2 * np.pi * j / len(dets):.3f}); per "
+          f"phase {', '.join(f'{d:.3f}' for d in dets)}")
+    _where(pb, W[j], case)
     subs = {name: np.array(pb.M.sub(i).dofmap().dofs(), dtype=np.int64)
             for i, name in enumerate(("v (momentum)", "p (continuity)", "uhat (mesh, solid)"))}
     hb = HarmonicBalance(pb, K, max_newton=max_newton, progress=print)
@@ -157,7 +181,7 @@ def report() -> str:
         for r in rows:
             lines.append(
                 f"| {r['beta']:g} | {'yes' if r['converged'] else 'no'} | {_fmt(r.get('reached'), '{:.4g}')} "
-                f"| {_fmt(r.get('K'), '{}')} | {r['wall_s']:.1f} | {r['newton']} | "
+                f"| {' -> '.join(str(k) for k in r.get('K_path') or [r.get('K')])} | {r['wall_s']:.1f} | {r['newton']} | "
                 f"{r['continuation_steps']} | {r['gmres']} | {r['gmres_per_krylov']:.1f} "
                 f"({r['gmres_max']}) | {_fmt(r.get('min_det_F'))} | {r['loadavg_before']} | "
                 f"{r['date']} |")

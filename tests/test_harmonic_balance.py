@@ -344,8 +344,8 @@ def test_time_budget_stops_the_solve_with_a_clear_error(tiny_large):
         solve_periodic(case, num, K=2, problem=pb, **num.with_(hb_max_time=1e-6).hb_options())
     assert "time budget of 1e-06 s" in str(err.value) and "beta = 0.1" in str(err.value)
     assert isinstance(err.value, HarmonicBalanceError)
-    # no budget (0): the same case converges
-    st, _ = solve_periodic(case, num, K=2, problem=pb, **num.hb_options())
+    # no budget (0), the default Newton: the same case converges
+    st, _ = solve_periodic(case, num, K=2, problem=pb, **preset("tiny").hb_options())
     assert st.record["final_residual"] <= st.record["atol"]
 
 
@@ -498,16 +498,33 @@ def test_the_preconditioner_follows_the_state_and_the_answer_does_not_change(tin
 
 
 def test_K_is_raised_from_the_decay_of_the_harmonics(monkeypatch, tiny_large):
-    """Above K_DECAY_BETA a default K is raised while harmonic K of P or U_Y exceeds DECAY_TOL of
-    the first (here the threshold beta lowered to 0.05 so that beta = 0.1, K = 3 by default, is
+    """hb_raise_k: above K_DECAY_BETA a default K is raised while harmonic K of P or U_Y exceeds
+    DECAY_TOL of the first (here the threshold beta lowered to 0.05 so that beta = 0.1, K = 3 by default, is
     above it); a K given is kept."""
     import alefsi.harmonic.balance as hbm
     case, num, pb = tiny_large
     monkeypatch.setattr(hbm, "K_DECAY_BETA", 0.05)
-    st, _ = solve_periodic(case, num, problem=pb)
+    assert "K_raised" not in solve_periodic(case, num, problem=pb)[0].record    # off by default
+    st, _ = solve_periodic(case, num, problem=pb, raise_k=True)
     d = hbm.harmonic_decay(st, pb)
     assert st.K > hbm.default_K(0.1) and (max(d.values()) <= hbm.DECAY_TOL or st.K == hbm.K_MAX)
     assert all(max(r["harmonic_decay"].values()) > hbm.DECAY_TOL for r in st.record["K_raised"])
     assert st.record["harmonic_decay"] == d
-    fixed, _ = solve_periodic(case, num, K=3, problem=pb)
+    fixed, _ = solve_periodic(case, num, K=3, problem=pb, raise_k=True)
     assert fixed.K == 3 and "K_raised" not in fixed.record
+
+
+def test_a_guess_far_from_the_state_is_not_tried_on_the_large_amplitude_path(tiny_large,
+                                                                             tiny_problem):
+    """Above beta 0.05 a start whose residual exceeds the load (FAR) sends the solve to the
+    continuation at once; a good start, or any start at beta <= 0.05, is tried."""
+    case, num, pb = tiny_large
+    hb = HarmonicBalance(pb, 2)
+    atol = hb.tol * pb.load_norm
+    W = hb.perturbation_guess(case.p0)
+    assert hb._far(W, case.p0, atol) is None
+    assert "times the load" in hb._far(1e3 * W, case.p0, atol)
+    assert HarmonicBalance(pb, 2, follow=False)._far(1e3 * W, case.p0, atol) is None
+    small, _, pb3 = tiny_problem
+    hb3 = HarmonicBalance(pb3, 2)
+    assert hb3._far(1e3 * hb3.perturbation_guess(small.p0), small.p0, atol) is None

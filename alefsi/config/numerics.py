@@ -231,6 +231,10 @@ class Numerics:
     hb_max_continuation: int = _f(12, "int", "harmonic balance: continuation steps in the load "
                                   "amplitude tried when Newton fails from the perturbation guess",
                                   lo=0, methods=HB)
+    hb_raise_k: bool = _f(False, "bool", "harmonic balance above beta 0.15 with the default K: "
+                          "raise K while the last harmonic of P or of the wall displacement exceeds "
+                          "1e-3 of the first (each K solved from the last state; costly: "
+                          "docs/harmonic-balance.md)", methods=HB)
     hb_init_state: Optional[str] = _f(None, "str", "harmonic balance: start from this periodic "
                                       "state (a run's periodic_state.npz, the same mesh; rescaled "
                                       "to this beta, or continued from its own)", optional=True,

@@ -77,11 +77,16 @@ LU_OPTIONS = {"SymmetricMode": True, "DiagPivotThresh": 0.1}
 # over), and a Krylov step that needed more than refresh_its GMRES iterations refactorises the
 # block-circulant preconditioner from the phase average of this iterate's Jacobians; continuation
 # steps are sized from the Krylov steps they took (TARGET_NEWTON) and predicted by the rescaled last
-# state with the secant correction of the last two.  At beta <= LARGE_BETA a solve that converges from the
-# perturbation guess is unchanged.
+# state with the secant correction of the last two; a perturbation guess off by more than FAR times
+# the load is not tried (continuation from the start); GMRES's forcing term is eta_max at every
+# Krylov step with frozen Jacobians, restarted after LARGE_RESTART iterations.  At beta <= LARGE_BETA a solve that converges from the perturbation guess is
+# unchanged.
 LARGE_BETA = 0.05
 STALL, STALL_STEPS = 0.7, 3
 TARGET_NEWTON = 4
+LARGE_RESTART = 120       # GMRES's restart on it (fast mesh, beta 0.25: 69 and 81 iterations
+#                           where GMRES(40) took 132 and 108)
+FAR = 1.0                 # a perturbation guess off by more than FAR loads: straight to continuation
 JACOBIANS = ("auto", "chord", "frozen", "newton")
 
 
@@ -472,9 +477,13 @@ class HarmonicBalance:
             else:
                 # forcing term (Eisenstat-Walker 2), never below what the final tolerance needs
                 eta = self.eta_max if len(hist) < 2 else min(self.eta_max, 0.9 * (r / hist[-2]) ** 2)
-                eta = max(eta, 0.5 * atol / r)
+                # the large-amplitude path with frozen Jacobians (Newton converges linearly at
+                # best: a tight linear solve is wasted): eta_max always (measured at beta 0.25,
+                # GMRES(40) took 270 and 352 iterations for eta 1.5e-4 and 2.8e-4, 30-40 for 1e-2)
+                eta = max(eta, 0.5 * atol / r, self.eta_max if large and mode == "frozen" else 0.0)
                 try:
-                    dW, nk, lin_res = self._gmres(blocks, P, -F, eta, p_amp)
+                    dW, nk, lin_res = self._gmres(blocks, P, -F, eta, p_amp, restart=max(
+                        self.restart, LARGE_RESTART) if large else self.restart)
                 except BudgetExceeded:
                     raise
                 except HarmonicBalanceError as exc:      # with the Newton history instead
@@ -482,6 +491,7 @@ class HarmonicBalance:
                                                hist, rec) from None
             krylov.append(nk)
             kinds.append(mode)
+            used = blocks                            # the Jacobians of this step (refresh below)
             Wt, Ft, rt, lam = self._line_search(W, dW, f if mode == "chord" else None, aa, r, p_amp,
                                                 mode)
             if lam is None:
@@ -507,11 +517,11 @@ class HarmonicBalance:
             if large and slow >= STALL_STEPS and r > atol:
                 raise HarmonicBalanceError(f"Newton stalls ({STALL_STEPS} steps in a row each cut "
                                            f"|F| by less than {1 - STALL:.0%})", hist, rec)
-            if large and fresh and nk > self.refresh_its and not refreshed:
-                P = self._follow_P = self._mean_preconditioner(blocks)
+            if large and used is not None and nk > self.refresh_its and not refreshed:
+                P = self._follow_P = self._mean_preconditioner(used)
                 refreshed = True
-                self.say(p_amp, f"the preconditioner refactorised from this iterate's phase-averaged "
-                                f"Jacobian ({nk} GMRES iterations > {self.refresh_its})")
+                self.say(p_amp, f"the preconditioner refactorised from the phase-averaged Jacobian "
+                                f"of the state ({nk} GMRES iterations > {self.refresh_its})")
         raise HarmonicBalanceError(f"Newton did not reach {atol:.3e} in {self.max_newton} "
                                    f"iterations", hist, rec)
 
@@ -549,9 +559,12 @@ class HarmonicBalance:
         gamma = np.linalg.lstsq(dF, f.ravel(), rcond=None)[0]
         return f - ((dX + dF) @ gamma).reshape(f.shape)
 
-    def _gmres(self, blocks, P, rhs: np.ndarray, eta: float, p_amp: float) -> tuple:
+    def _gmres(self, blocks, P, rhs: np.ndarray, eta: float, p_amp: float,
+               restart: int = None) -> tuple:
         """GMRES on J Jbar^{-1} y = rhs (right preconditioning), dW = Jbar^{-1} y -> (dW, its,
-        relative linear residual); HarmonicBalanceError if it does not reach eta."""
+        relative linear residual); HarmonicBalanceError if it does not reach eta.  restart:
+        default self.restart (the first `restart` iterations are the same for any larger one)."""
+        restart = self.restart if restart is None else restart
         t0, s0 = time.perf_counter(), P.solve_time
         shape, n = rhs.shape, rhs.size
         op = spla.LinearOperator((n, n), dtype=float, matvec=lambda y: self.jacobian_apply(
@@ -562,8 +575,8 @@ class HarmonicBalance:
             res.append(x)
             self.tick(p_amp, lambda: f"GMRES {len(res)} iterations, relative residual {x:.2e} "
                                      f"(to reach {eta:.1e})")
-        y, info = spla.gmres(op, rhs.ravel(), tol=eta, atol=0.0, restart=self.restart,
-                             maxiter=max(1, self.max_krylov // self.restart),
+        y, info = spla.gmres(op, rhs.ravel(), tol=eta, atol=0.0, restart=restart,
+                             maxiter=max(1, self.max_krylov // restart),
                              callback=step, callback_type="pr_norm")
         self.timings["gmres_s"] += time.perf_counter() - t0
         self.timings["precond_solve_s"] += P.solve_time - s0
@@ -572,7 +585,7 @@ class HarmonicBalance:
                     / np.linalg.norm(rhs))
         if info != 0 and lin > eta * 1.01:
             raise HarmonicBalanceError(f"GMRES did not reach {eta:.2e} in {len(res)} iterations "
-                                       f"(restart {self.restart}; relative residual {lin:.3e}, "
+                                       f"(restart {restart}; relative residual {lin:.3e}, "
                                        f"last relative residuals {[f'{x:.2e}' for x in res[-5:]]})")
         return dW, len(res), lin
 
@@ -610,8 +623,14 @@ class HarmonicBalance:
             W, steps = self._continuation(p_amp, atol, tried, s=steps[-1]["p_amp"] / p_amp, W=Ws,
                                           steps=steps)
         else:
-            W, steps = self._attempt(self.perturbation_guess(p_amp) if W0 is None else W0, p_amp,
-                                     atol, origin, tried, [], 0.0)
+            W0 = self.perturbation_guess(p_amp) if W0 is None else W0
+            far = self._far(W0, p_amp, atol) if start is None else None
+            W = None
+            if far is None:
+                W, steps = self._attempt(W0, p_amp, atol, origin, tried, [], 0.0)
+            else:                                # Newton from there would only stall
+                tried.append({"p_amp": p_amp, "start": origin, "error": far, "residuals": [],
+                              "gmres_iterations": []})
             if W is None:
                 self.say(p_amp, f"no convergence from the {origin} ({_short(tried[-1]['error'])}): "
                                 f"continuation in the amplitude")
@@ -635,6 +654,16 @@ class HarmonicBalance:
                   "factor_times_s": list(self._rest_P.factor_times) if self._rest_P else [],
                   "solve_s": time.perf_counter() - t0}
         return PeriodicState(K=self.K, T=self.T.copy(), W=W, p_amp=p_amp, record=record)
+
+    def _far(self, W0, p_amp, atol):
+        """On the large-amplitude path, why Newton is not tried from the perturbation guess W0: its
+        residual exceeds FAR times the load (measured at beta 0.4 and 0.5 on the fast mesh: 1e2
+        and 1e3 of the load; Newton from there spent the 240 s budget); None: try it."""
+        if not (self.follow and self.beta_at(p_amp) > LARGE_BETA):
+            return None
+        r = self.norm(self.residual(W0, p_amp)) / (atol / self.tol)
+        return (f"the perturbation guess is off by {r:.3g} times the load (> {FAR:g}): not tried"
+                if r > FAR else None)
 
     def _predict(self, p_amp, s_new, s, W, prev) -> tuple:
         """The start of a continuation step at s_new -> (W0, what it is): the perturbation guess
@@ -758,8 +787,8 @@ def default_K(beta: float) -> int:
     return 1 if beta <= 0.005 else 2 if beta <= 0.05 else 3 if beta <= 0.15 else 4
 
 
-# above K_DECAY_BETA (beyond the amplitudes of default_K's measured table) a K chosen by default is
-# raised while the last harmonic of P or of the wall displacement U_Y exceeds DECAY_TOL of the
+# with raise_k, above K_DECAY_BETA (beyond the amplitudes of default_K's measured table) a K chosen
+# by default is raised while the last harmonic of P or of the wall displacement U_Y exceeds DECAY_TOL of the
 # first (max over Z), up to K_MAX, each time from the converged state (padded: change_harmonics)
 K_DECAY_BETA, DECAY_TOL, K_MAX = 0.15, 1e-3, 8
 
@@ -812,17 +841,18 @@ def solve_periodic(case, numerics=None, K: int = None, problem = None,
     """The periodic state of `case` by harmonic balance with K harmonics (default: default_K(beta))
     -> (PeriodicState, its problem: the MonolithicProblem, or under flow control its FlowControlled
     wrapper, whose state carries the inlet pressure last).  start: (W, p_amp) a periodic state to
-    start from (HarmonicBalance.solve).  options: HarmonicBalance's (tol, precond, jacobian,
-    restart, chord_ratio, max_newton, max_continuation, ...)."""
+    start from (HarmonicBalance.solve).  raise_k (Numerics.hb_raise_k): above K_DECAY_BETA a default
+    K is raised from the decay of the harmonics (_raise_K).  options: HarmonicBalance's (tol,
+    precond, jacobian, restart, chord_ratio, max_newton, max_continuation, ...)."""
     from alefsi.fem.monolithic import FlowControlled, MonolithicProblem
     num = preset("fast") if numerics is None else numerics
     pb = MonolithicProblem(case, num) if problem is None else problem
     if case.control == "flow" and not isinstance(pb, FlowControlled):
         pb = FlowControlled(pb)           # the inlet pressure one more unknown per phase
-    auto = K is None
+    auto, raise_k = K is None, options.pop("raise_k", False)
     K = default_K(case.beta) if auto else K
     state = HarmonicBalance(pb, K, oversample=oversample, **options).solve(start=start)
-    if auto and case.beta > K_DECAY_BETA and options.get("follow", True):
+    if raise_k and auto and case.beta > K_DECAY_BETA:
         state = _raise_K(case, pb, state, oversample, options)
     return state, pb
 
