@@ -663,7 +663,7 @@ class HarmonicBalance:
             return None
         r = self.norm(self.residual(W0, p_amp)) / (atol / self.tol)
         return (f"the perturbation guess is off by {r:.3g} times the load (> {FAR:g}): not tried"
-                if r > FAR else None)
+                if not r <= FAR else None)             # a non-finite residual is far too
 
     def _predict(self, p_amp, s_new, s, W, prev) -> tuple:
         """The start of a continuation step at s_new -> (W0, what it is): the perturbation guess
