@@ -171,7 +171,15 @@ def report() -> str:
              f"bench/harmonic_balance_large.py run LABEL` then `report`. One process per label, the "
              f"problem reused across the betas; the time budget (hb_max_time) stops a solve that "
              f"does not converge. Newton steps and GMRES iterations count every attempt (failed "
-             f"continuation steps too).", ""]
+             f"continuation steps too). Labels: `before` the solver of issue 19 (with only the "
+             f"progress lines and the budget of issue 26 added), `after-a-b` the first large-"
+             f"amplitude path (stopped by a bug at beta 0.3), `after` with the forcing term eta_max "
+             f"and --hb-raise-k on (K 4 -> 6 at 0.2; the counts of the smaller K not in the row), "
+             f"`final` the committed defaults (restart 120, no K raise, a far guess not tried).", "",
+             "What else ran: the machine (2 cores) was shared the whole time -- another session's "
+             "full test suite and its time-domain runs at large beta, and this session's own tests "
+             "and bench/bitwise.py records beside `after` and `final`; the load average before each "
+             "row is in the table. Times are upper bounds; compare the Newton and GMRES counts.", ""]
     for f in sorted(REC.glob("*.json"), key=os.path.getmtime):
         rows = json.loads(f.read_text())
         lines += [f"## {f.stem}", "",
