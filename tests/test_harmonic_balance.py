@@ -10,6 +10,7 @@ import scipy.sparse as sp
 
 from alefsi.harmonic.balance import (
     BlockCirculantPreconditioner,
+    change_harmonics,
     fourier_coefficients,
     phases,
     spectral_derivative_matrix,
@@ -75,6 +76,17 @@ def test_preconditioner_is_the_exact_inverse_of_the_block_circulant_operator():
     Y = (J @ X.ravel()).reshape(N, n)
     assert np.abs(P.solve(Y) - X).max() < 1e-11 * np.abs(X).max()
     assert np.abs((J @ P.solve(X).ravel()).reshape(N, n) - X).max() < 1e-11 * np.abs(X).max()
+
+
+def test_change_harmonics_pads_and_cuts_a_trig_polynomial():
+    rng = np.random.default_rng(8)
+    f, _ = trig_poly(2, rng)
+    X = f(phases(2))[:, None]
+    up = change_harmonics(X, 4)                       # padded: the same polynomial on 9 phases
+    assert up.shape == (9, 1) and np.abs(up[:, 0] - f(phases(4))).max() < 1e-12
+    down = change_harmonics(up, 1)                    # cut: harmonics 0 and 1 of it
+    c, cd = fourier_coefficients(up), fourier_coefficients(down)
+    assert down.shape == (3, 1) and np.abs(cd[:2] - c[:2]).max() < 1e-12
 
 
 # --------------------------------------------------------------------------- with dolfin
@@ -149,7 +161,9 @@ def test_newton_failure_raises_with_the_history(tiny_problem):
     with pytest.raises(HarmonicBalanceError) as err:
         hb.solve()
     e = err.value
-    assert "did not converge" in str(e) and "Tried" in str(e)
+    assert "did not converge at beta = 0.03" in str(e) and "continuation reached beta = 0 " in str(e)
+    assert e.state is None                                 # no continuation step converged
+    assert e.details.count("failed at beta") == 3 and "residuals (of the load)" in e.details
     assert len(e.record["failed_attempts"]) == 3          # the direct try + 2 continuation steps
     assert all(len(t["residuals"]) >= 2 for t in e.record["failed_attempts"])
     with pytest.raises(ValueError):
@@ -270,3 +284,247 @@ def test_time_domain_from_the_periodic_state_converges_to_it_at_second_order():
     # started on the periodic state: what is left of a transient is the scheme's own error (it falls
     # with dt^2 too: measured 3.1e-3, 8.4e-4, 2.2e-4 p0), not a wrong start
     assert change[2] < change[0] / 8, change
+
+
+# --------------------------------------------------------------------------- issue 26
+@pytest.fixture(scope="module")
+def tiny_large():
+    """beta = 0.1 on the tiny mesh: with 2 Newton iterations allowed, the perturbation guess fails
+    and the amplitude continuation takes over (test_continuation_reaches_the_direct_solution)."""
+    case = Case.from_dimensionless(2.0, 1.0, beta=0.1)
+    num = preset("tiny", harmonics=2, hb_jacobian="newton", hb_max_newton=2)
+    return case, num, MonolithicProblem(case, num)
+
+
+def _steps_made(rec):
+    """Newton steps of every attempt, converged or not (one residual per step after the first)."""
+    return (sum(len(s["residuals"]) - 1 for s in rec["steps"])
+            + sum(len(t["residuals"]) - 1 for t in rec["failed_attempts"]))
+
+
+def test_progress_one_line_per_newton_and_continuation_step_on_stderr(tmp_path, capsys, tiny_large):
+    import json
+    case, num, pb = tiny_large
+    simulate_harmonic_balance(case, num, compare=False, problem=pb, out=tmp_path / "hb")
+    out, err = capsys.readouterr()
+    rec = json.loads((tmp_path / "hb" / "summary.json").read_text())["convergence"]
+    lines = [ln for ln in err.splitlines() if ln.startswith("  harmonic balance K=2: beta ")]
+    newton = [ln for ln in lines if ": Newton " in ln]
+    assert len(newton) == _steps_made(rec) and len(rec["steps"]) >= 2
+    assert len([ln for ln in lines if "continuation step" in ln and "converged" in ln]) == \
+        len(rec["steps"])
+    # the beta of each line: the continuation's fractions of beta = 0.1, the last one the case's
+    betas = [float(ln.split("beta ")[1].split()[0].rstrip(":")) for ln in newton]
+    assert min(betas) < 0.1 and betas[-1] == pytest.approx(0.1)
+    assert all("of the load" in ln and "GMRES" in ln and ln.rstrip().endswith(" s") for ln in newton)
+    assert "harmonic balance K=2: beta" not in out                 # stdout: the result
+    log = (tmp_path / "hb" / "run.log").read_text()
+    assert all(ln in log for ln in lines)
+    simulate_harmonic_balance(case, num, compare=False, problem=pb, quiet=True)
+    assert "harmonic balance K=2: beta" not in capsys.readouterr().err
+
+
+def test_progress_heartbeat_inside_a_long_linear_solve(tiny_problem):
+    """heartbeat = 0: a line at every GMRES iteration and Jacobian phase (what a long solve prints
+    at least every `heartbeat` seconds)."""
+    case, num, pb = tiny_problem
+    lines = []
+    st = HarmonicBalance(pb, 2, jacobian="newton", progress=lines.append, heartbeat=0.0).solve()
+    gm = [ln for ln in lines if "GMRES" in ln and "relative residual" in ln]
+    assert len(gm) == st.record["gmres_iterations"] > 0
+    assert len([ln for ln in lines if "assembling the Jacobians" in ln]) == st.record["counts"]["jacobians"]
+
+
+def test_time_budget_stops_the_solve_with_a_clear_error(tiny_large):
+    """hb_max_time: a solve that runs longer stops with BudgetExceeded (a HarmonicBalanceError that
+    the continuation does not swallow), naming the budget and the beta being solved."""
+    from alefsi.harmonic.balance import BudgetExceeded
+    case, num, pb = tiny_large
+    with pytest.raises(BudgetExceeded) as err:
+        solve_periodic(case, num, K=2, problem=pb, **num.with_(hb_max_time=1e-6).hb_options())
+    assert "time budget of 1e-06 s" in str(err.value) and "beta = 0.1" in str(err.value)
+    assert isinstance(err.value, HarmonicBalanceError)
+    # no budget (0), the default Newton: the same case converges
+    st, _ = solve_periodic(case, num, K=2, problem=pb, **preset("tiny").hb_options())
+    assert st.record["final_residual"] <= st.record["atol"]
+
+
+def test_time_budget_is_a_validated_field_with_a_flag_in_the_run_key():
+    from alefsi.cli.simulate import flag_of
+    from alefsi.errors import InputError
+    from alefsi.output.rundir import run_key
+    assert flag_of()["hb_max_time"] == "--hb-max-time"
+    with pytest.raises(InputError, match="hb_max_time"):
+        preset("tiny", hb_max_time=-1.0)
+    case = Case.from_dimensionless(2.0, 1.0, beta=0.1)
+    keys = {run_key(case, preset("tiny", hb_max_time=t), "harmonic-balance") for t in (0.0, 60.0)}
+    assert len(keys) == 2
+    assert preset("tiny", hb_max_time=60.0).as_dict()["hb_max_time"] == 60.0      # run.json
+
+
+def test_a_failure_is_short_on_screen_and_whole_in_run_log(tmp_path, capsys, tiny_large):
+    """The continuation gives up (2 Newton iterations, 2 continuation steps at beta = 0.1): one
+    message of at most 800 characters naming the beta asked for and reached, what to try and
+    run.log; run.log holds every attempt's residual history."""
+    case, num, pb = tiny_large
+    out = tmp_path / "hb"
+    with pytest.raises(HarmonicBalanceError) as err:
+        simulate_harmonic_balance(case, num.with_(hb_max_continuation=2), compare=False, problem=pb,
+                                  out=out, quiet=True)
+    e = err.value
+    msg = str(e)
+    assert len(msg) <= 800 - len("alefsi: simulation failed: ") and "\n" not in msg
+    r = e.record["reached"]                  # the first step (0.5) fails, its half converges
+    assert r == 0.25 and "did not converge at beta = 0.1: continuation reached beta = 0.025 " \
+        "(0.25 of it)" in msg
+    assert "--harmonics 3" in msg and "--hb-max-continuation" in msg and str(out / "run.log") in msg
+    assert e.state is not None and e.state.p_amp == pytest.approx(0.25 * case.p0)
+    log = (out / "run.log").read_text()
+    n_failed = len(e.record["failed_attempts"])
+    assert n_failed == 2 and log.count("failed at beta") == n_failed
+    assert "converged at beta 0.025" in log and "Traceback" not in log
+
+
+def test_the_command_prints_a_short_failure_and_exits_1(tmp_path, capsys):
+    from alefsi.cli import main
+    code = main(["simulate", "--Wo", "2", "--gamma", "1", "--beta", "0.1", "--preset", "tiny",
+                 "--method", "harmonic-balance", "--hb-max-time", "1e-6", "--quiet",
+                 "--out", str(tmp_path / "run")])
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if "warning" not in ln]
+    assert code == 1 and len(lines) == 1 and lines[0].startswith("alefsi: simulation failed: ")
+    err = lines[0]
+    assert len(err) <= 800 and "time budget" in err and "beta = 0.1" in err
+    assert "--hb-max-time" in err and "run.log" in err
+
+
+def _state_file(path):
+    import json
+    with np.load(path, allow_pickle=False) as z:
+        return z["W"], json.loads(str(z["meta"]))
+
+
+def test_the_last_converged_state_is_kept_and_a_run_goes_on_from_it(tmp_path, tiny_large):
+    """A failed continuation (at 0.25 of beta = 0.1) leaves RUN/periodic_state.npz: the phases it
+    reached; a run started from it (--hb-init-state) goes on from that amplitude (no perturbation
+    guess) to the state a direct solve finds; a finished run keeps its own state too, and a run
+    started from that one at the same beta needs at most one Newton step."""
+    case, num, pb = tiny_large
+    with pytest.raises(HarmonicBalanceError) as err:
+        simulate_harmonic_balance(case, num.with_(hb_max_continuation=2), compare=False, problem=pb,
+                                  out=tmp_path / "failed", quiet=True)
+    f = tmp_path / "failed" / "periodic_state.npz"
+    assert f"--hb-init-state {f}" in str(err.value)
+    W, meta = _state_file(f)
+    assert np.array_equal(W, err.value.state.W) and W.shape == (5, pb.dim)
+    assert meta["fraction"] == 0.25 and meta["beta"] == pytest.approx(0.025) and meta["K"] == 2
+    ref, _ = solve_periodic(case, num, K=2, problem=pb, jacobian="newton", max_newton=15)
+    res = simulate_harmonic_balance(case, num.with_(hb_init_state=str(f)), compare=False, problem=pb,
+                                    out=tmp_path / "resumed", quiet=True)
+    rec = res.summary["convergence"]
+    assert rec["steps"][0]["p_amp"] == pytest.approx(0.25 * case.p0)    # from the file's amplitude
+    assert not any(t["start"] == "perturbation guess" for t in rec["failed_attempts"])
+    W2, meta2 = _state_file(tmp_path / "resumed" / "periodic_state.npz")
+    assert meta2["fraction"] == 1.0 and np.abs(W2 - ref.W).max() < 1e-7 * np.abs(ref.W).max()
+    again = simulate_harmonic_balance(case, num.with_(hb_init_state=str(tmp_path / "resumed" /
+                                                                         "periodic_state.npz")),
+                                      compare=False, problem=pb, quiet=True)
+    assert again.summary["convergence"]["newton_iterations"] <= 1
+
+
+def test_a_state_of_another_K_or_beta_starts_a_run(tmp_path, tiny_problem):
+    """The state of beta = 0.03 with K = 2 starts K = 3 at beta = 0.06 (padded, rescaled): the same
+    state as from the perturbation guess."""
+    case, num, pb = tiny_problem
+    simulate_harmonic_balance(case, num.with_(harmonics=2), compare=False, problem=pb,
+                              out=tmp_path / "a", quiet=True)
+    big = Case.from_dimensionless(2.0, 1.0, beta=0.06)
+    ref, _ = solve_periodic(big, num, K=3, problem=pb.for_case(big))
+    st, _ = solve_periodic(big, num, K=3, problem=pb.for_case(big),
+                           start=(_state_file(tmp_path / "a" / "periodic_state.npz")[0],
+                                  0.5 * big.p0))             # beta 0.03 = half of 0.06
+    assert np.abs(st.W - ref.W).max() < 1e-7 * np.abs(ref.W).max()
+
+
+def test_a_bad_init_state_is_a_one_line_input_error(tmp_path, tiny_problem):
+    """Missing, not a state, or of another mesh size: an InputError naming the flag and the file,
+    before anything is written; through the command: one line, exit 2."""
+    from alefsi.cli import main
+    from alefsi.errors import InputError
+    case, num, pb = tiny_problem
+    simulate_harmonic_balance(case, num, compare=False, problem=pb, out=tmp_path / "a", quiet=True)
+    good = tmp_path / "a" / "periodic_state.npz"
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(b"not a zip")
+    for path, word in ((tmp_path / "none.npz", "no such file"), (junk, "not a periodic state"),
+                       (good, "nz = 32, this run has nz = 16")):
+        with pytest.raises(InputError) as err:
+            simulate_harmonic_balance(case, preset("tiny", nz=16, hb_init_state=str(path)),
+                                      compare=False, out=tmp_path / "b", quiet=True)
+        assert str(err.value).startswith(f"--hb-init-state {path}: ") and word in str(err.value)
+        assert not (tmp_path / "b").exists()
+    code = main(["simulate", "--Wo", "2", "--gamma", "1", "--preset", "tiny", "--nz", "16",
+                 "--method", "harmonic-balance", "--hb-init-state", str(good), "--quiet",
+                 "--out", str(tmp_path / "c")])
+    assert code == 2
+
+
+def test_secant_corrected_predictor_starts_closer_than_the_rescaled_state(tiny_large):
+    """The continuation's predictor at s = 0.375 from the states at 0.25 and 0.3125 (beta = 0.1):
+    the secant-corrected rescaling starts nearer the converged state than the rescaling alone."""
+    case, num, pb = tiny_large
+    hb = HarmonicBalance(pb, 2)
+    p0, W = case.p0, {}
+    for s, W0 in ((0.25, None), (0.3125, 0.25), (0.375, 0.3125)):
+        guess = hb.perturbation_guess(s * p0) if W0 is None else hb.rescale(W[W0], s / W0)
+        W[s], _ = hb.newton(guess, s * p0, 1e-10 * pb.load_norm * s)
+    sec, _ = hb._predict(p0, 0.375, 0.3125, W[0.3125], (0.25, W[0.25]))
+    resc, _ = HarmonicBalance(pb, 2, follow=False)._predict(p0, 0.375, 0.3125, W[0.3125],
+                                                            (0.25, W[0.25]))
+    err = lambda X: np.abs(X - W[0.375]).max()
+    assert err(sec) < 0.5 * err(resc)
+
+
+def test_the_preconditioner_follows_the_state_and_the_answer_does_not_change(tiny_large):
+    """refresh_its = 0: the first Krylov step refactorises the block-circulant preconditioner from
+    the phase-averaged Jacobian of its iterate (K + 1 more factorisations, a progress line); the
+    converged state is the one of the rest preconditioner."""
+    case, num, pb = tiny_large
+    ref = HarmonicBalance(pb, 2, follow=False).solve()
+    lines = []
+    st = HarmonicBalance(pb, 2, refresh_its=0, progress=lines.append).solve()
+    assert any("preconditioner refactorised" in ln for ln in lines)
+    assert st.record["counts"]["factorisations"] > ref.record["counts"]["factorisations"]
+    assert np.abs(st.W - ref.W).max() < 1e-7 * np.abs(ref.W).max()
+
+
+def test_K_is_raised_from_the_decay_of_the_harmonics(monkeypatch, tiny_large):
+    """hb_raise_k: above K_DECAY_BETA a default K is raised while harmonic K of P or U_Y exceeds
+    DECAY_TOL of the first (here the threshold beta lowered to 0.05 so that beta = 0.1, K = 3 by default, is
+    above it); a K given is kept."""
+    import alefsi.harmonic.balance as hbm
+    case, num, pb = tiny_large
+    monkeypatch.setattr(hbm, "K_DECAY_BETA", 0.05)
+    assert "K_raised" not in solve_periodic(case, num, problem=pb)[0].record    # off by default
+    st, _ = solve_periodic(case, num, problem=pb, raise_k=True)
+    d = hbm.harmonic_decay(st, pb)
+    assert st.K > hbm.default_K(0.1) and (max(d.values()) <= hbm.DECAY_TOL or st.K == hbm.K_MAX)
+    assert all(max(r["harmonic_decay"].values()) > hbm.DECAY_TOL for r in st.record["K_raised"])
+    assert st.record["harmonic_decay"] == d
+    fixed, _ = solve_periodic(case, num, K=3, problem=pb, raise_k=True)
+    assert fixed.K == 3 and "K_raised" not in fixed.record
+
+
+def test_a_guess_far_from_the_state_is_not_tried_on_the_large_amplitude_path(tiny_large,
+                                                                             tiny_problem):
+    """Above beta 0.05 a start whose residual exceeds the load (FAR) sends the solve to the
+    continuation at once; a good start, or any start at beta <= 0.05, is tried."""
+    case, num, pb = tiny_large
+    hb = HarmonicBalance(pb, 2)
+    atol = hb.tol * pb.load_norm
+    W = hb.perturbation_guess(case.p0)
+    assert hb._far(W, case.p0, atol) is None
+    assert "times the load" in hb._far(1e3 * W, case.p0, atol)
+    assert HarmonicBalance(pb, 2, follow=False)._far(1e3 * W, case.p0, atol) is None
+    small, _, pb3 = tiny_problem
+    hb3 = HarmonicBalance(pb3, 2)
+    assert hb3._far(1e3 * hb3.perturbation_guess(small.p0), small.p0, atol) is None

@@ -66,10 +66,27 @@ from alefsi.errors import NewtonError
 from alefsi.output.results import reduce_series
 
 __all__ = ["phases", "spectral_derivative_matrix", "fourier_coefficients", "trig_interpolate",
-           "BlockCirculantPreconditioner", "HarmonicBalance", "HarmonicBalanceError", "PeriodicState",
+           "change_harmonics",
+           "BlockCirculantPreconditioner", "HarmonicBalance", "HarmonicBalanceError", "BudgetExceeded",
+           "PeriodicState",
            "default_K", "solve_periodic", "reduce_periodic"]
 
 LU_OPTIONS = {"SymmetricMode": True, "DiagPivotThresh": 0.1}
+# the large-amplitude path (issue 26): above LARGE_BETA, or in a continuation step, Newton gives up
+# after STALL_STEPS steps in a row that each cut |F| by less than 1 - STALL (continuation then takes
+# over), and a Krylov step that needed more than refresh_its GMRES iterations refactorises the
+# block-circulant preconditioner from the phase average of this iterate's Jacobians; continuation
+# steps are sized from the Krylov steps they took (TARGET_NEWTON) and predicted by the rescaled last
+# state with the secant correction of the last two; a perturbation guess off by more than FAR times
+# the load is not tried (continuation from the start); GMRES's forcing term is eta_max at every
+# Krylov step with frozen Jacobians, restarted after LARGE_RESTART iterations.  At beta <= LARGE_BETA a solve that converges from the perturbation guess is
+# unchanged.
+LARGE_BETA = 0.05
+STALL, STALL_STEPS = 0.7, 3
+TARGET_NEWTON = 4
+LARGE_RESTART = 120       # GMRES's restart on it (fast mesh, beta 0.25: 69 and 81 iterations
+#                           where GMRES(40) took 132 and 108)
+FAR = 1.0                 # a perturbation guess off by more than FAR loads: straight to continuation
 JACOBIANS = ("auto", "chord", "frozen", "newton")
 
 
@@ -97,6 +114,19 @@ def fourier_coefficients(X: np.ndarray) -> np.ndarray:
     """c_k, k = 0..K, of N = 2K+1 phase samples X_j (axis 0): X_j = c_0 + 2 Re sum_k c_k e^{ikT_j}.
     The mean is c_0; the complex amplitude of harmonic k (X ~ Re[A_k e^{ikT}]) is A_k = 2 c_k."""
     return np.fft.rfft(np.asarray(X), axis=0) / X.shape[0]
+
+
+def change_harmonics(X: np.ndarray, K: int) -> np.ndarray:
+    """The phases of X (2K'+1 samples, axis 0) on 2K+1 phases: its harmonics 0..K' padded with
+    zeros to K, or cut at K (the same trig polynomial when K >= K')."""
+    N0, N = X.shape[0], 2 * K + 1
+    if N0 == N:
+        return X.copy()
+    c = fourier_coefficients(X)
+    out = np.zeros((K + 1,) + X.shape[1:], dtype=complex)
+    m = min(c.shape[0], K + 1)
+    out[:m] = c[:m]
+    return np.fft.irfft(out * N, n=N, axis=0)
 
 
 def trig_interpolate(X: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -168,11 +198,26 @@ class BlockCirculantPreconditioner:
 # =========================================================================== the adapter
 # =========================================================================== the algorithm
 class HarmonicBalanceError(NewtonError):
-    """Newton-Krylov (or its continuation) failed: what was tried and the residual history."""
+    """Newton-Krylov (or its continuation) failed.  str(): the reason alone, a few lines at most
+    (the beta asked for and reached); `history` the residuals of the last attempt, `details` every
+    attempt's residual and GMRES history (what run.log keeps), `record` the same as data, `state`
+    the last converged PeriodicState of the continuation (None if none converged)."""
 
-    def __init__(self, reason, history=(), record=None):
+    def __init__(self, reason, history=(), record=None, *, state=None, details: str = ""):
+        super().__init__(reason)
+        self.history = list(history)
         self.record = record or {}
-        super().__init__(reason, history)
+        self.state, self.details = state, details
+
+    def retell(self, reason: str) -> None:
+        """Replace the message (the reason) keeping the rest."""
+        self.reason = str(reason)
+        self.args = (self.reason,)
+
+
+class BudgetExceeded(HarmonicBalanceError):
+    """The solve ran longer than its time budget (HarmonicBalance.max_time): no continuation step
+    catches it."""
 
 
 @dataclass
@@ -198,7 +243,8 @@ class HarmonicBalance:
                  max_newton: int = 15, restart: int = 40, max_krylov: int = 400,
                  eta_max: float = 1e-2, precond: str = "rest", jacobian: str = "auto",
                  chord_ratio: float = 0.2, anderson: int = 5, oversample: int = 2,
-                 max_continuation: int = 12):
+                 max_continuation: int = 12, max_time: float = 0.0, progress=None,
+                 heartbeat: float = 20.0, follow: bool = True, refresh_its: int = 40):
         if not (isinstance(K, int) and K >= 1):
             raise ValueError(f"K must be an integer >= 1 (got {K!r})")
         if precond not in ("rest", "mean"):
@@ -231,6 +277,49 @@ class HarmonicBalance:
         self.counts = {"residuals": 0, "jacobians": 0, "factorisations": 0}
         self._P = None            # the kept preconditioner
         self._rest_P = None
+        # progress(line): one line per Newton and continuation step, and one at least every
+        # `heartbeat` seconds inside a long linear solve or assembly (None: silent)
+        self.progress, self.heartbeat = progress, heartbeat
+        self.max_time = max_time          # seconds of a solve (0: no limit): BudgetExceeded
+        # the large-amplitude path (LARGE_BETA): off with follow=False
+        self.follow, self.refresh_its = follow, refresh_its
+        self._follow_P = None             # the preconditioner of a large-amplitude iterate
+        self._in_continuation = False
+        self._t0 = self._last_line = time.monotonic()
+
+    # ---------------------------------------------------------------- progress
+    def elapsed(self) -> float:
+        """Seconds since the solve started (since construction before the first solve)."""
+        return time.monotonic() - self._t0
+
+    def beta_at(self, p_amp: float) -> float:
+        """The compliance number of the load amplitude p_amp (the case's beta at p_amp = p0)."""
+        return self.pb.case.beta * p_amp / self.pb.p0
+
+    def say(self, p_amp: float, text: str) -> None:
+        """One progress line: the beta of the amplitude being solved, what happened, elapsed."""
+        if self.progress is None:
+            return
+        s = p_amp / self.pb.p0
+        frac = "" if s == 1.0 else f" ({s:.4g} of {self.pb.case.beta:.4g})"
+        self.progress(f"  harmonic balance K={self.K}: beta {self.beta_at(p_amp):.4g}{frac}: {text}; "
+                      f"{self.elapsed():.1f} s")
+        self._last_line = time.monotonic()
+
+    def check_time(self, p_amp: float) -> None:
+        """BudgetExceeded when the solve has run longer than max_time seconds (0: never)."""
+        if self.max_time and self.elapsed() > self.max_time:
+            raise BudgetExceeded(f"the time budget of {self.max_time:g} s (hb_max_time) was used up "
+                                 f"after {self.elapsed():.1f} s, solving at beta = "
+                                 f"{self.beta_at(p_amp):.4g}")
+
+    def tick(self, p_amp: float, what) -> None:
+        """Inside a long piece of work: the time budget checked (check_time), and a line if none
+        was written for `heartbeat` seconds.  what: the text (or a function making it: built only
+        when a line is due)."""
+        self.check_time(p_amp)
+        if self.progress is not None and time.monotonic() - self._last_line >= self.heartbeat:
+            self.say(p_amp, what() if callable(what) else what)
 
     # ---------------------------------------------------------------- block residual and Jacobian
     def load(self, p_amp: float) -> np.ndarray:
@@ -274,7 +363,10 @@ class HarmonicBalance:
         `jacobian_apply`)."""
         t0 = time.perf_counter()
         Wq, Wdq = self._to_quadrature(W)
-        blocks = [self.pb.jacobians(Wq[m], Wdq[m], p_amp * math.cos(t)) for m, t in enumerate(self.Tq)]
+        blocks = []
+        for m, t in enumerate(self.Tq):
+            blocks.append(self.pb.jacobians(Wq[m], Wdq[m], p_amp * math.cos(t)))
+            self.tick(p_amp, f"assembling the Jacobians, phase {m + 1} of {len(self.Tq)}")
         self.timings["jacobian_s"] += time.perf_counter() - t0
         self.counts["jacobians"] += len(self.Tq)
         return blocks
@@ -304,6 +396,12 @@ class HarmonicBalance:
                 A0, B0, _ = self.pb.rest_operators()
                 self._rest_P = self._factorise(*self._row_treated(A0, B0))
             return self._rest_P
+        Abar = sum(A for A, _ in blocks) / len(blocks)
+        Bbar = sum(B for _, B in blocks) / len(blocks)
+        return self._factorise(*self._row_treated(Abar, Bbar))
+
+    def _mean_preconditioner(self, blocks) -> BlockCirculantPreconditioner:
+        """Factors of the phase average of `blocks` (the large-amplitude path's refresh)."""
         Abar = sum(A for A, _ in blocks) / len(blocks)
         Bbar = sum(B for _, B in blocks) / len(blocks)
         return self._factorise(*self._row_treated(Abar, Bbar))
@@ -344,7 +442,7 @@ class HarmonicBalance:
                   per-phase Jacobians of this iterate ("newton") or of the first Krylov iterate
                   ("frozen").
         jacobian="auto": chord steps while each reduces |F| by chord_ratio or more, then frozen
-        Krylov steps from there."""
+        Krylov steps from there.  One progress line per step (say)."""
         W = W0.copy()
         F = self.residual(W, p_amp)
         r = self.norm(F)
@@ -352,6 +450,10 @@ class HarmonicBalance:
         blocks, P, aa, mean_built = None, None, [], False
         mode = {"auto": "chord"}.get(self.jacobian, self.jacobian)
         rec = {"residuals": hist, "gmres_iterations": krylov, "step_lengths": steps, "kinds": kinds}
+        self._current = rec                          # what a BudgetExceeded reports of this call
+        scale = atol / self.tol                      # |b| at this amplitude
+        large = self.follow and (self._in_continuation or self.beta_at(p_amp) > LARGE_BETA)
+        slow, refreshed = 0, False
         for it in range(self.max_newton + 1):
             if not math.isfinite(r):
                 raise HarmonicBalanceError("non-finite block residual", hist, rec)
@@ -360,57 +462,88 @@ class HarmonicBalance:
                 return W, rec
             if it == self.max_newton:
                 break
-            if mode != "chord" and (blocks is None or mode == "newton"):
+            self.check_time(p_amp)
+            fresh = mode != "chord" and (blocks is None or mode == "newton")
+            if fresh:
                 blocks = self.jacobian_blocks(W, p_amp)
                 if self.precond == "mean" and not mean_built:   # once per call: refactorise
                     P, mean_built = self.preconditioner(blocks), True
             if P is None:
-                P = self.preconditioner(blocks)
+                P = self._follow_P if large and self._follow_P is not None else \
+                    self.preconditioner(blocks)
             if mode == "chord":
                 f = -P.solve(F)
                 dW, nk, lin_res = self._anderson(aa, W, f), 0, float("nan")
             else:
                 # forcing term (Eisenstat-Walker 2), never below what the final tolerance needs
                 eta = self.eta_max if len(hist) < 2 else min(self.eta_max, 0.9 * (r / hist[-2]) ** 2)
-                eta = max(eta, 0.5 * atol / r)
+                # the large-amplitude path with frozen Jacobians (Newton converges linearly at
+                # best: a tight linear solve is wasted): eta_max always (measured at beta 0.25,
+                # GMRES(40) took 270 and 352 iterations for eta 1.5e-4 and 2.8e-4, 30-40 for 1e-2)
+                eta = max(eta, 0.5 * atol / r, self.eta_max if large and mode == "frozen" else 0.0)
                 try:
-                    dW, nk, lin_res = self._gmres(blocks, P, -F, eta)
+                    dW, nk, lin_res = self._gmres(blocks, P, -F, eta, p_amp, restart=max(
+                        self.restart, LARGE_RESTART) if large else self.restart)
+                except BudgetExceeded:
+                    raise
                 except HarmonicBalanceError as exc:      # with the Newton history instead
                     raise HarmonicBalanceError(f"{exc.reason}, at Newton step {len(krylov) + 1}",
                                                hist, rec) from None
             krylov.append(nk)
             kinds.append(mode)
-            lam = 1.0
-            for _ in range(6):                       # backtracking on |F|
-                Wt = W + lam * dW
-                Ft = self.residual(Wt, p_amp)
-                rt = self.norm(Ft)
-                if math.isfinite(rt) and rt <= (1.0 - 1e-4 * lam) * r:
-                    break
-                if mode == "chord" and len(aa) > 1:  # the accelerated step failed: plain chord
-                    del aa[:-1]
-                    dW = f
-                    continue
-                if mode == "chord" and self.jacobian == "auto":
-                    break                            # switch to Krylov steps instead
-                lam *= 0.5
-            else:
+            used = blocks                            # the Jacobians of this step (refresh below)
+            Wt, Ft, rt, lam = self._line_search(W, dW, f if mode == "chord" else None, aa, r, p_amp,
+                                                mode)
+            if lam is None:
                 raise HarmonicBalanceError(f"no decrease of the block residual along the Newton "
                                            f"direction (linear residual {lin_res:.3e}, after "
                                            f"{len(krylov)} Newton steps)", hist, rec)
             if self.jacobian == "auto" and mode == "frozen" and not rt <= self.chord_ratio * r:
                 blocks = None                        # slow: new Jacobians at the next iterate
+            taken = True
             if mode == "chord" and self.jacobian == "auto" and not rt <= self.chord_ratio * r:
                 mode = "frozen"
-                if not (math.isfinite(rt) and rt < r):
-                    steps.append(0.0)                # the chord step is not taken
-                    hist.append(r)
-                    continue
-            steps.append(lam)
-            W, F, r = Wt, Ft, rt
+                taken = math.isfinite(rt) and rt < r
+            if taken:
+                slow = slow + 1 if rt > STALL * r else 0
+                steps.append(lam)
+                W, F, r = Wt, Ft, rt
+                self.last_iterate = W                # what a diagnosis of a failure looks at
+            else:
+                steps.append(0.0)                    # the chord step is not taken
             hist.append(r)
+            self.say(p_amp, f"Newton {len(kinds)} ({kinds[-1]}{'' if taken else ', not taken'}): "
+                            f"residual {r / scale:.2e} of the load, GMRES {nk}")
+            if large and slow >= STALL_STEPS and r > atol:
+                raise HarmonicBalanceError(f"Newton stalls ({STALL_STEPS} steps in a row each cut "
+                                           f"|F| by less than {1 - STALL:.0%})", hist, rec)
+            if large and used is not None and nk > self.refresh_its and not refreshed:
+                P = self._follow_P = self._mean_preconditioner(used)
+                refreshed = True
+                self.say(p_amp, f"the preconditioner refactorised from the phase-averaged Jacobian "
+                                f"of the state ({nk} GMRES iterations > {self.refresh_its})")
         raise HarmonicBalanceError(f"Newton did not reach {atol:.3e} in {self.max_newton} "
                                    f"iterations", hist, rec)
+
+    def _line_search(self, W, dW, f, aa, r, p_amp, mode) -> tuple:
+        """Backtracking on |F| along dW -> (W + lam dW, its F, |F|, lam); lam None: no decrease in
+        6 halvings.  A chord step (f: the plain chord step) first drops the Anderson acceleration;
+        under jacobian="auto" a chord step is returned as it is (the caller switches to Krylov)."""
+        lam = 1.0
+        for _ in range(6):
+            Wt = W + lam * dW
+            Ft = self.residual(Wt, p_amp)
+            rt = self.norm(Ft)
+            if math.isfinite(rt) and rt <= (1.0 - 1e-4 * lam) * r:
+                return Wt, Ft, rt, lam
+            if mode == "chord" and len(aa) > 1:      # the accelerated step failed: plain chord
+                del aa[:-1]
+                dW = f
+                continue
+            if mode == "chord" and self.jacobian == "auto":
+                return Wt, Ft, rt, lam               # switch to Krylov steps instead
+            lam *= 0.5
+        return Wt, Ft, rt, None
 
     def _anderson(self, aa: list, W: np.ndarray, f: np.ndarray) -> np.ndarray:
         """Anderson acceleration (depth self.anderson) of the chord iteration W <- W + f,
@@ -426,17 +559,25 @@ class HarmonicBalance:
         gamma = np.linalg.lstsq(dF, f.ravel(), rcond=None)[0]
         return f - ((dX + dF) @ gamma).reshape(f.shape)
 
-    def _gmres(self, blocks, P, rhs: np.ndarray, eta: float) -> tuple:
+    def _gmres(self, blocks, P, rhs: np.ndarray, eta: float, p_amp: float,
+               restart: int = None) -> tuple:
         """GMRES on J Jbar^{-1} y = rhs (right preconditioning), dW = Jbar^{-1} y -> (dW, its,
-        relative linear residual); HarmonicBalanceError if it does not reach eta."""
+        relative linear residual); HarmonicBalanceError if it does not reach eta.  restart:
+        default self.restart (the first `restart` iterations are the same for any larger one)."""
+        restart = self.restart if restart is None else restart
         t0, s0 = time.perf_counter(), P.solve_time
         shape, n = rhs.shape, rhs.size
         op = spla.LinearOperator((n, n), dtype=float, matvec=lambda y: self.jacobian_apply(
             blocks, P.solve(y.reshape(shape))).ravel())
         res = []
-        y, info = spla.gmres(op, rhs.ravel(), tol=eta, atol=0.0, restart=self.restart,
-                             maxiter=max(1, self.max_krylov // self.restart),
-                             callback=res.append, callback_type="pr_norm")
+
+        def step(x):
+            res.append(x)
+            self.tick(p_amp, lambda: f"GMRES {len(res)} iterations, relative residual {x:.2e} "
+                                     f"(to reach {eta:.1e})")
+        y, info = spla.gmres(op, rhs.ravel(), tol=eta, atol=0.0, restart=restart,
+                             maxiter=max(1, self.max_krylov // restart),
+                             callback=step, callback_type="pr_norm")
         self.timings["gmres_s"] += time.perf_counter() - t0
         self.timings["precond_solve_s"] += P.solve_time - s0
         dW = P.solve(y.reshape(shape))
@@ -444,7 +585,7 @@ class HarmonicBalance:
                     / np.linalg.norm(rhs))
         if info != 0 and lin > eta * 1.01:
             raise HarmonicBalanceError(f"GMRES did not reach {eta:.2e} in {len(res)} iterations "
-                                       f"(restart {self.restart}; relative residual {lin:.3e}, "
+                                       f"(restart {restart}; relative residual {lin:.3e}, "
                                        f"last relative residuals {[f'{x:.2e}' for x in res[-5:]]})")
         return dW, len(res), lin
 
@@ -458,27 +599,49 @@ class HarmonicBalance:
         N = W.shape[0]
         return np.fft.irfft(c * N, n=N, axis=0)
 
-    def solve(self, p_amp: float = None, W0: np.ndarray = None) -> PeriodicState:
+    def solve(self, p_amp: float = None, W0: np.ndarray = None, start: tuple = None) -> PeriodicState:
         """The periodic state at the inlet amplitude p_amp (default p0): Newton-Krylov from the
         perturbation guess (or W0); if it fails, continuation in the amplitude from a fraction of
-        it, each step started from the scaled last solution."""
+        it, each step started from the scaled last solution.  start = (W, p): a periodic state at
+        the amplitude p (any K: its harmonics padded or cut, change_harmonics) to start from: for
+        p >= p_amp Newton from it rescaled to p_amp; for p < p_amp it is converged again at p and
+        the continuation goes on from there."""
         t0 = time.perf_counter()
+        self._t0 = self._last_line = time.monotonic()
         p_amp = self.pb.p0 if p_amp is None else p_amp
+        self._target = p_amp
         atol = self.tol * self.pb.load_norm * (p_amp / self.pb.p0)
-        tried = []
-        if W0 is None:
-            W0 = self.perturbation_guess(p_amp)
-        try:
-            W, rec = self.newton(W0, p_amp, atol)
-            steps = [{"p_amp": p_amp, **rec}]
-        except HarmonicBalanceError as exc:
-            tried.append({"p_amp": p_amp, "start": "perturbation guess", "error": exc.reason,
-                          "residuals": exc.history})
-            W, steps = self._continuation(p_amp, atol, tried)
+        tried, origin, steps, Ws = [], "perturbation guess", [], None
+        if start is not None:
+            Wf, pf = change_harmonics(np.asarray(start[0], dtype=float), self.K), float(start[1])
+            origin = f"the given state at beta {self.beta_at(pf):.4g}"
+            if pf >= p_amp * (1 - 1e-12):
+                W0 = self.rescale(Wf, p_amp / pf)
+            else:
+                Ws, steps = self._attempt(Wf, pf, atol * pf / p_amp, origin, tried, [], 0.0)
+        if Ws is not None:                       # continue from the given state's amplitude
+            W, steps = self._continuation(p_amp, atol, tried, s=steps[-1]["p_amp"] / p_amp, W=Ws,
+                                          steps=steps)
+        else:
+            W0 = self.perturbation_guess(p_amp) if W0 is None else W0
+            far = self._far(W0, p_amp, atol) if start is None else None
+            W = None
+            if far is None:
+                W, steps = self._attempt(W0, p_amp, atol, origin, tried, [], 0.0)
+            else:                                # Newton from there would only stall
+                tried.append({"p_amp": p_amp, "start": origin, "error": far, "residuals": [],
+                              "gmres_iterations": []})
+            if W is None:
+                self.say(p_amp, f"no convergence from the {origin} ({_short(tried[-1]['error'])}): "
+                                f"continuation in the amplitude")
+                W, steps = self._continuation(p_amp, atol, tried)
+        self.say(p_amp, f"converged: {sum(s['newton_iterations'] for s in steps)} Newton steps, "
+                        f"{sum(sum(s['gmres_iterations']) for s in steps)} GMRES iterations")
         min_det = min(self.pb.min_det_F(w) for w in W)
         if not min_det > 0:
-            raise HarmonicBalanceError(f"the converged state inverts cells (min det F = {min_det:.3g} "
-                                       f"over the phases): beyond what the model represents",
+            raise HarmonicBalanceError(f"the converged state at beta = {self.beta_at(p_amp):.4g} "
+                                       f"inverts cells (min det F = {min_det:.3g} over the phases): "
+                                       f"beyond what the model represents",
                                        steps[-1]["residuals"], {"steps": steps})
         record = {"K": self.K, "N": self.N, "oversample": self.oversample, "min_det_F": min_det,
                   "quadrature_phases": len(self.Tq), "tol": self.tol, "atol": atol,
@@ -492,36 +655,127 @@ class HarmonicBalance:
                   "solve_s": time.perf_counter() - t0}
         return PeriodicState(K=self.K, T=self.T.copy(), W=W, p_amp=p_amp, record=record)
 
-    def _continuation(self, p_amp, atol, tried) -> tuple:
-        """Amplitude continuation s -> 1 (fractions of p_amp), halving the step on failure."""
-        s, ds, W, steps = 0.0, 0.5, None, []
-        for _ in range(self.max_continuation):
-            s_new = min(1.0, s + ds)
-            if W is None:
-                W0 = self.perturbation_guess(s_new * p_amp)
-                start = "perturbation guess"
-            else:
-                W0 = self.rescale(W, s_new / s)
-                start = f"solution at {s:.4g} p_amp, rescaled"
-            try:
-                Wn, rec = self.newton(W0, s_new * p_amp, atol * s_new)
-            except HarmonicBalanceError as exc:
-                tried.append({"p_amp": s_new * p_amp, "start": start, "error": exc.reason,
-                              "residuals": exc.history})
-                ds *= 0.5
-                continue
-            steps.append({"p_amp": s_new * p_amp, **rec})
-            s, W = s_new, Wn
-            if s >= 1.0:
-                return W, steps
-            ds = min(2 * ds, 1.0 - s)
-        lines = "; ".join(f"p_amp {t['p_amp']:.4g} from {t['start']}: {t['error']} "
-                          f"[{', '.join(f'{x:.2e}' for x in t['residuals'])}]" for t in tried)
-        raise HarmonicBalanceError(f"harmonic balance with K = {self.K} did not converge at "
-                                   f"p_amp = {p_amp:.4g} (continuation reached {s:.4g} of it in "
-                                   f"{len(steps)} steps). Tried: {lines}",
-                                   tried[-1]["residuals"] if tried else [],
-                                   {"steps": steps, "failed_attempts": tried})
+    def _far(self, W0, p_amp, atol):
+        """On the large-amplitude path, why Newton is not tried from the perturbation guess W0: its
+        residual exceeds FAR times the load (measured at beta 0.4 and 0.5 on the fast mesh: 1e2
+        and 1e3 of the load; Newton from there spent the 240 s budget); None: try it."""
+        if not (self.follow and self.beta_at(p_amp) > LARGE_BETA):
+            return None
+        r = self.norm(self.residual(W0, p_amp)) / (atol / self.tol)
+        return (f"the perturbation guess is off by {r:.3g} times the load (> {FAR:g}): not tried"
+                if not r <= FAR else None)             # a non-finite residual is far too
+
+    def _predict(self, p_amp, s_new, s, W, prev) -> tuple:
+        """The start of a continuation step at s_new -> (W0, what it is): the perturbation guess
+        (nothing converged yet), the last state rescaled (harmonic k by (s_new/s)^k, the mean by
+        its square), and with follow and two converged states the secant correction of that: the
+        rescaling's error at the last step, (W - rescale(W1, s/s1)), extrapolated linearly
+        (measured on the tiny mesh at beta 0.1, s 0.25, 0.3125 -> 0.375: the start's residual
+        1.4e-4 of the load, 4.4e-4 rescaled, 1.8e-3 by the plain secant W + (W - W1) ds/ds1)."""
+        if W is None:
+            return self.perturbation_guess(s_new * p_amp), "perturbation guess"
+        W0 = self.rescale(W, s_new / s)
+        if self.follow and prev is not None:
+            s1, W1 = prev
+            W0 += (s_new - s) / (s - s1) * (W - self.rescale(W1, s / s1))
+            return W0, f"solution at {s:.4g} p_amp, rescaled, secant-corrected from {s1:.4g}"
+        return W0, f"solution at {s:.4g} p_amp, rescaled"
+
+    def _attempt(self, W0, p_amp, atol, start, tried, steps, reached, W=None) -> tuple:
+        """Newton from W0 at p_amp -> (W, steps + [its record]), or (None, steps) with the failure
+        in `tried`; a BudgetExceeded goes on (with what was reached: _stopped)."""
+        try:
+            Wn, rec = self.newton(W0, p_amp, atol)
+        except BudgetExceeded as exc:
+            self._stopped(exc, p_amp, start, tried, steps, reached, W)
+            raise
+        except HarmonicBalanceError as exc:
+            tried.append({"p_amp": p_amp, "start": start, "error": exc.reason,
+                          "residuals": exc.history,
+                          "gmres_iterations": list(exc.record.get("gmres_iterations", []))})
+            return None, steps
+        return Wn, steps + [{"p_amp": p_amp, **rec}]
+
+    def _stopped(self, exc, p_amp, start, tried, steps, reached, W=None) -> None:
+        """A BudgetExceeded's record: the attempt it stopped (its residuals so far), the converged
+        continuation steps, the fraction of the amplitude reached."""
+        cur = getattr(self, "_current", None) or {}
+        tried.append({"p_amp": p_amp, "start": start, "error": exc.reason,
+                      "residuals": list(cur.get("residuals", [])),
+                      "gmres_iterations": list(cur.get("gmres_iterations", []))})
+        exc.record.update(steps=steps, failed_attempts=tried, reached=reached, K=self.K)
+        target = self._target
+        exc.retell(f"{exc.reason}; continuation had reached beta = "
+                   f"{self.beta_at(reached * target):.4g} ({reached:.4g} of beta = "
+                   f"{self.beta_at(target):.4g})")
+        exc.state = self._state(W, reached * target)
+        exc.details = self.story(tried, steps)
+
+    def _continuation(self, p_amp, atol, tried, s=0.0, W=None, steps=None) -> tuple:
+        """Amplitude continuation s -> 1 (fractions of p_amp) from the converged W at s (s = 0:
+        from the perturbation guesses), halving the step on failure."""
+        steps = list(steps or [])
+        ds = 0.5 if W is None else min(1.0 - s, 0.25 * s)
+        prev = None                                  # the converged (s, W) before the last one
+        self._in_continuation = True
+        try:
+            for _ in range(self.max_continuation):
+                s_new = min(1.0, s + ds)
+                W0, start = self._predict(p_amp, s_new, s, W, prev)
+                Wn, steps = self._attempt(W0, s_new * p_amp, atol * s_new, start, tried, steps, s, W)
+                if Wn is None:
+                    ds *= 0.5
+                    self.say(s_new * p_amp, f"continuation step failed "
+                                            f"({_short(tried[-1]['error'])}); the increment halved "
+                                            f"to {ds:.4g} of the amplitude")
+                    continue
+                prev = (s, W) if W is not None else None
+                s, W, rec = s_new, Wn, steps[-1]
+                self.say(s * p_amp, f"continuation step {len(steps)} converged "
+                                    f"({rec['newton_iterations']} Newton steps, "
+                                    f"{sum(rec['gmres_iterations'])} GMRES iterations)")
+                if s >= 1.0:
+                    return W, steps
+                # the next increment from the Krylov (Jacobian) steps this one took: chord steps
+                # are cheap and many by nature (a rate O(beta)); no Krylov step: doubled
+                krylov = sum(1 for k in rec["kinds"] if k != "chord")
+                grow = 2.0 if not self.follow else min(2.0, max(0.5, TARGET_NEWTON / max(krylov, 1)))
+                ds = min(grow * ds, 1.0 - s)
+        finally:
+            self._in_continuation = False
+        last = _short(tried[-1]["error"], 240) if tried else "no attempt"
+        raise HarmonicBalanceError(
+            f"harmonic balance (K = {self.K}) did not converge at beta = {self.beta_at(p_amp):.4g}: "
+            f"continuation reached beta = {self.beta_at(s * p_amp):.4g} ({s:.4g} of it) in "
+            f"{len(steps)} steps, {len(tried)} attempts failed; the last: {last}",
+            tried[-1]["residuals"] if tried else [],
+            {"steps": steps, "failed_attempts": tried, "reached": s, "K": self.K},
+            state=self._state(W, s * p_amp), details=self.story(tried, steps))
+
+    def _state(self, W, p_amp) -> "PeriodicState":
+        """The converged phases W at p_amp as a PeriodicState (None for W None)."""
+        if W is None:
+            return None
+        return PeriodicState(K=self.K, T=self.T.copy(), W=W, p_amp=p_amp,
+                             record={"beta": self.beta_at(p_amp), "fraction": p_amp / self.pb.p0})
+
+    def story(self, tried, steps) -> str:
+        """Every attempt, converged or failed, with its residual and GMRES history (run.log)."""
+        scale = self.pb.load_norm / self.pb.p0
+
+        def hist(t):
+            rel = ", ".join(f"{x / (scale * t['p_amp']):.2e}" for x in t["residuals"])
+            return f"residuals (of the load) [{rel}], GMRES {list(t.get('gmres_iterations', []))}"
+        rows = [f"  converged at beta {self.beta_at(st['p_amp']):.4g}: {hist(st)}" for st in steps]
+        rows += [f"  failed at beta {self.beta_at(t['p_amp']):.4g} from {t['start']}: {t['error']}; "
+                 f"{hist(t)}" for t in tried]
+        return "\n".join([f"harmonic balance K = {self.K}, every attempt:"] + rows)
+
+
+def _short(text: str, n: int = 160) -> str:
+    """A reason cut to n characters for a progress line or a short message."""
+    text = str(text)
+    return text if len(text) <= n else text[:n - 3] + "..."
 
 
 # =========================================================================== entry points
@@ -529,23 +783,78 @@ def default_K(beta: float) -> int:
     """Harmonics for <P>/beta and P0 within 1e-4 (of max|<P1>| and of 1) of the converged HB, with
     oversample = 2 (measured on the fast mesh at (gamma, Wo) = (1, 2), docs/harmonic-balance.md:
     K = 1 at beta = 0.0034 (3e-5), K = 2 at 0.03 (4e-6; K = 1: 6e-4), K = 3 at 0.1 (1e-5;
-    K = 2: 1.2e-4))."""
+    K = 2: 1.2e-4)).  Above K_DECAY_BETA solve_periodic raises it from the decay of the harmonics."""
     return 1 if beta <= 0.005 else 2 if beta <= 0.05 else 3 if beta <= 0.15 else 4
 
 
+# with raise_k, above K_DECAY_BETA (beyond the amplitudes of default_K's measured table) a K chosen
+# by default is raised while the last harmonic of P or of the wall displacement U_Y exceeds DECAY_TOL of the
+# first (max over Z), up to K_MAX, each time from the converged state (padded: change_harmonics)
+K_DECAY_BETA, DECAY_TOL, K_MAX = 0.15, 1e-3, 8
+
+
+def harmonic_decay(state, pb) -> dict:
+    """{"P": ..., "UY": ...}: max_Z |harmonic K| / max_Z |harmonic 1| of the sampled phases."""
+    S = [pb.sample(w) for w in state.W]
+    out = {}
+    for key in ("P", "UY"):
+        c = np.abs(fourier_coefficients(np.array([s[key] for s in S])))
+        out[key] = float(c[-1].max() / c[1].max())
+    return out
+
+
+def _raise_K(case, pb, state, oversample, options) -> PeriodicState:
+    """K raised from the decay of the harmonics (K_DECAY_BETA), each solve from the last state; a
+    solve that fails or would overrun the budget keeps the last converged K (said in the record)."""
+    t0, raised = time.monotonic(), []
+    say = options.get("progress") or (lambda line: None)
+    while True:
+        decay = harmonic_decay(state, pb)
+        state.record["harmonic_decay"] = decay
+        if max(decay.values()) <= DECAY_TOL or state.K >= K_MAX:
+            break
+        opts = dict(options)
+        if opts.get("max_time"):
+            opts["max_time"] = options["max_time"] - state.record["solve_s"] - (time.monotonic() - t0)
+            if opts["max_time"] <= 0:
+                state.record["K_not_raised"] = "the time budget is used up"
+                break
+        say(f"  harmonic balance K={state.K}: harmonic {state.K} of P, U_Y is {decay['P']:.1e}, "
+            f"{decay['UY']:.1e} of the first (> {DECAY_TOL:g}): K = {state.K + 1} from this state")
+        try:
+            new = HarmonicBalance(pb, state.K + 1, oversample=oversample, **opts).solve(
+                start=(state.W, state.p_amp))
+        except HarmonicBalanceError as exc:
+            state.record["K_not_raised"] = f"K = {state.K + 1} failed: {_short(exc.reason)}"
+            break
+        raised.append({"K": state.K, "harmonic_decay": decay,
+                       "newton_iterations": state.record["newton_iterations"],
+                       "gmres_iterations": state.record["gmres_iterations"],
+                       "solve_s": state.record["solve_s"]})
+        new.record["K_raised"] = raised + new.record.get("K_raised", [])
+        state = new
+    return state
+
+
 def solve_periodic(case, numerics=None, K: int = None, problem = None,
-                   oversample: int = 2, **options) -> tuple:
+                   oversample: int = 2, start: tuple = None, **options) -> tuple:
     """The periodic state of `case` by harmonic balance with K harmonics (default: default_K(beta))
     -> (PeriodicState, its problem: the MonolithicProblem, or under flow control its FlowControlled
-    wrapper, whose state carries the inlet pressure last).  options: HarmonicBalance's (tol, precond, jacobian,
-    restart, chord_ratio, max_newton, max_continuation, ...)."""
+    wrapper, whose state carries the inlet pressure last).  start: (W, p_amp) a periodic state to
+    start from (HarmonicBalance.solve).  raise_k (Numerics.hb_raise_k): above K_DECAY_BETA a default
+    K is raised from the decay of the harmonics (_raise_K).  options: HarmonicBalance's (tol,
+    precond, jacobian, restart, chord_ratio, max_newton, max_continuation, ...)."""
     from alefsi.fem.monolithic import FlowControlled, MonolithicProblem
     num = preset("fast") if numerics is None else numerics
     pb = MonolithicProblem(case, num) if problem is None else problem
     if case.control == "flow" and not isinstance(pb, FlowControlled):
         pb = FlowControlled(pb)           # the inlet pressure one more unknown per phase
-    K = default_K(case.beta) if K is None else K
-    return HarmonicBalance(pb, K, oversample=oversample, **options).solve(), pb
+    auto, raise_k = K is None, options.pop("raise_k", False)
+    K = default_K(case.beta) if auto else K
+    state = HarmonicBalance(pb, K, oversample=oversample, **options).solve(start=start)
+    if raise_k and auto and case.beta > K_DECAY_BETA:
+        state = _raise_K(case, pb, state, oversample, options)
+    return state, pb
 
 
 def reduce_periodic(state: PeriodicState, pb, steps_per_cycle: int):
