@@ -41,3 +41,69 @@ def test_a_start_from_rest_at_large_beta_ramps_the_inlet_amplitude(tmp_path):
         alefsi.simulate(case, n, quiet=True, compare=False, out=tmp_path / str(k))
         with np.load(tmp_path / str(k) / "series.npz") as z:
             assert np.allclose(z["P_in"], want, atol=1e-13), k
+
+
+def test_the_defaults_at_large_beta_move_the_mesh_algebraically_and_relax_the_coupling():
+    """auto: the algebraic mesh and Aitken relaxation above beta = 0.05 (structured, serial), the
+    paper's elastic mesh and plain coupling at the paper's beta and on mshr meshes; an explicit
+    choice is kept."""
+    num = preset("fast")
+    assert num.mesh_motion_for(0.3) == "algebraic" and num.coupling_relax_for(0.3) == "aitken"
+    assert num.mesh_motion_for(0.0034) == "elastic" and num.coupling_relax_for(0.0034) == "none"
+    assert num.mesh_motion_for(0.3, serial=False) == "elastic"
+    assert num.with_(mesh="mshr").mesh_motion_for(0.3) == "elastic"
+    assert num.with_(mesh_motion="elastic").mesh_motion_for(0.3) == "elastic"
+    assert num.with_(coupling_relax="none").coupling_relax_for(0.3) == "none"
+    assert num.with_(mesh_motion="algebraic").mesh_motion_for(0.001) == "algebraic"
+
+
+def test_the_algebraic_map_carries_the_interface_down_vertical_lines():
+    """uhat(z, y) = (y/h0) u_I(z) in the fluid and u_s on the solid, exactly (the structured mesh's
+    fluid vertices sit below interface vertices); with the gap closed by 90 % at mid-channel and an
+    axial shift of 0.3 h0 no fluid cell folds: the smallest det F is the continuum map's, 1 + u_y/h0
+    = 0.1 at mid-channel (where u_I' = 0), to O(dz/l) ~ 3 %."""
+    case = Case.from_dimensionless(2.0, 1.0, beta=0.3)
+    s = FSISolver(case, preset("tiny", mesh_motion="algebraic"))
+    l, h0 = case.length, case.h0
+    X = s.Vm.tabulate_dof_coordinates().reshape(-1, 2)
+    dz, dy = (np.asarray(s.Vm.sub(k).dofmap().dofs()) for k in (0, 1))
+    shape = lambda z: np.sin(math.pi * z / l) ** 2
+    u = np.zeros(len(X))
+    u[dz], u[dy] = 0.3 * h0 * shape(X[dz, 0]), -0.9 * h0 * shape(X[dy, 0])
+    s.us_target.vector().set_local(u)
+    s.mesh_map.apply(s.us_target, s.uhat, s.bcs.mesh_fixed)
+    got = s.uhat.vector().get_local()
+    scale = np.clip(X[:, 1] / h0, 0.0, 1.0)            # 1 on the solid, y/h0 in the fluid
+    assert np.abs(got - scale * u).max() < 1e-12 * h0
+    J, _, _ = s.min_det_F()
+    assert 0.09 < J < 0.11
+
+
+def test_aitken_relaxation_converges_to_the_same_state():
+    """Where the plain coupling converges (beta 0.03), the relaxed one reaches the same fixed point:
+    the series agree to 10 coupling_rtol of their size (the coupling test's own accuracy)."""
+    case = Case.from_dimensionless(2.0, 1.0, beta=0.03)
+    plain, relaxed = (alefsi.simulate(case, preset("tiny", cycles=1, coupling_relax=relax), quiet=True,
+                                      compare=False) for relax in ("none", "aitken"))
+    tol = 10 * preset("tiny").coupling_rtol
+    for name in ("P", "UY", "UZ"):
+        a, b = getattr(plain, name), getattr(relaxed, name)
+        assert np.abs(a - b).max() <= tol * np.abs(a).max(), name
+
+
+def test_a_start_from_rest_at_beta_03_runs_with_the_defaults_and_agrees_with_the_elastic_mesh(tmp_path):
+    """beta = 0.3 from rest on the tiny mesh: the defaults (algebraic mesh, Aitken coupling) run to
+    the end without a mesh Newton iteration; the paper's elastic mesh with plain coupling gives the
+    same periodic answer up to the discretisation (only interior fluid vertices sit elsewhere; measured
+    0.7 % of max |<P>/beta| and 0.15 % of max |P0| on this mesh): within 2 % and 0.5 %."""
+    case = Case.from_dimensionless(2.0, 1.0, beta=0.3)
+    new = alefsi.simulate(case, preset("tiny", init="rest"), quiet=True, compare=False,
+                          out=tmp_path / "new")
+    with np.load(tmp_path / "new" / "series.npz") as z:
+        assert z["newton_mesh"].sum() == 0 and len(z["P"]) == preset("tiny").n_steps
+        assert all(np.isfinite(z[k]).all() for k in ("P", "UY", "UZ"))
+    old = alefsi.simulate(case, preset("tiny", init="rest", mesh_motion="elastic",
+                                       coupling_relax="none"), quiet=True, compare=False)
+    for name, tol in (("P1_sim", 0.02), ("P0_sim", 0.005)):
+        a, b = np.asarray(getattr(new, name)), np.asarray(getattr(old, name))
+        assert np.abs(a - b).max() <= tol * np.abs(b).max(), name

@@ -30,11 +30,13 @@ TOL = 1e-4
 # outlet condition the bundle was made with; stab_steps_per_cycle None is tau_M with the step's own
 # dt (as then); harmonics acts on harmonic balance only; solid_form "auto" is the displacement
 # solid at the paper's nu = 0.45 (the mixed one only above 0.47); ramp_cycles None is no ramp at the
-# paper's beta (a ramp only from rest above beta = 0.05).
+# paper's beta (a ramp only from rest above beta = 0.05); mesh_motion and coupling_relax "auto" are
+# the elastic mesh and the plain coupling at the paper's beta (the algebraic mesh and Aitken
+# relaxation only above beta = 0.05).
 ADDED_LATER = {"checkpoint_every", "max_retries", "grade_z", "grade_y", "mshr_units", "mesh_bc",
                "mesh_predictor", "coupling_test", "newton_atol_si", "solid_target",
                "write_published_layout", "backflow", "end_bc", "stab_steps_per_cycle", "harmonics",
-               "solid_form", "ramp_cycles",
+               "solid_form", "ramp_cycles", "mesh_motion", "coupling_relax",
                # harmonic balance's solver options: they do not touch the time domain's arithmetic
                *(k for k in preset("tiny").as_dict() if k.startswith("hb_"))}
 

@@ -20,7 +20,8 @@ from .methods import NAMES as METHODS
 __all__ = ["Numerics", "Opt", "METHODS", "options", "choices", "HB_OPTIONS", "NU_MIXED"]
 
 TIME = ("time",)
-RAMP_BETA = 0.05          # above it a start from rest ramps the load by default (Numerics.ramp)
+RAMP_BETA = 0.05          # above it a start from rest ramps the load by default (Numerics.ramp), and
+                          # the structured mesh moves algebraically (Numerics.mesh_motion_for)
 HB = ("harmonic-balance",)
 
 
@@ -188,6 +189,17 @@ class Numerics:
     mesh_predictor: str = _f("extrapolate", "choice", "initial mesh of a step: extrapolated from the "
                              "last two (ours) or none (the last one, the published scripts')",
                              choices=("extrapolate", "none"), methods=TIME)
+    mesh_motion: str = _f("auto", "choice", "the fluid mesh's motion: elastic (the paper's "
+                          "Jacobian-stiffened fictitious elasticity, a Newton solve per coupling "
+                          "iteration), algebraic (the interface displacement carried down vertical "
+                          "lines, scaled by y/h0: linear, no Newton; serial) or auto (algebraic on "
+                          "the structured mesh at beta > 0.05 in serial, else elastic)",
+                          choices=("auto", "elastic", "algebraic"), methods=TIME)
+    coupling_relax: str = _f("auto", "choice", "relaxation of the coupling iteration's mesh data: "
+                             "none (plain block Gauss-Seidel, the paper's), aitken (dynamic "
+                             "relaxation: converges where the fluid load depends strongly on the "
+                             "geometry) or auto (aitken at beta > 0.05, else none)",
+                             choices=("auto", "none", "aitken"), methods=TIME)
     coupling_test: str = _f("interior", "choice", "coupling residual: interior (Dirichlet rows "
                             "removed) or published (the published scripts' norm in SI units, "
                             "Dirichlet rows holding the mismatch g - x)",
@@ -270,6 +282,20 @@ class Numerics:
         if self.ramp_cycles is not None:
             return float(self.ramp_cycles)
         return 1.0 if self.init == "rest" and beta > RAMP_BETA else 0.0
+
+    def mesh_motion_for(self, beta: float, serial: bool = True) -> str:
+        """The fluid mesh's motion: mesh_motion, or for "auto" algebraic on the structured mesh at
+        beta > 0.05 in serial (alefsi.fem.meshmap), else elastic (the paper's)."""
+        if self.mesh_motion != "auto":
+            return self.mesh_motion
+        big = beta > RAMP_BETA and self.mesh == "structured" and serial
+        return "algebraic" if big else "elastic"
+
+    def coupling_relax_for(self, beta: float) -> str:
+        """coupling_relax, or for "auto" aitken at beta > 0.05 (alefsi.timedomain.relax), else none."""
+        if self.coupling_relax != "auto":
+            return self.coupling_relax
+        return "aitken" if beta > RAMP_BETA else "none"
 
     @property
     def n_steps(self) -> int:

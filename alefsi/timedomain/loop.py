@@ -43,6 +43,8 @@ from .solver import FSISolver
 
 __all__ = ["simulate"]
 
+MESH_NEAR_FOLD = 0.1     # a failed run names the last good state's smallest det F below this
+
 
 def simulate(case: Case, numerics: Numerics = None, out=None, quiet: bool = False,
              compare: bool = True, resume: bool = False, overwrite: bool = False,
@@ -289,7 +291,8 @@ class TimeDomainRun:
         if writer.path is not None:
             z = self.series.upto(n - 1)
             writer.write_partial(Z=self.sampler.Z, times=num.dt * np.arange(1, n), failed_step=n,
-                                 residual_history=np.array(first.history), **z)
+                                 residual_history=np.array(first.history),
+                                 min_det_F=np.array(self.book.min_det_F), **z)
             if before is not None and writer.resumable:
                 path = self._save(n - 1, before, z, failed_step=n)
                 where = (f"; last good state (step {n - 1}) saved in {path}: `alefsi simulate --resume "
@@ -302,9 +305,19 @@ class TimeDomainRun:
         if last is not None:
             msg += (f"; {num.max_retries} time-step halvings failed too (last, {2 ** num.max_retries} "
                     f"sub-steps: {last.reason} at t = {last.time:.6g})")
+        msg += self._mesh_note()
         err = SolverError(msg + where, n, n * num.dt, first.history)
         self.writer.log(f"[alefsi] FAILED: {err}")
         raise err from None
+
+    def _mesh_note(self) -> str:
+        """A note on the last good state's mesh when a cell there is close to folding (min det F of
+        the mesh map < MESH_NEAR_FOLD) and where (collective under MPI)."""
+        J, _, mid = self.solver.min_det_F()
+        if not J < MESH_NEAR_FOLD:
+            return ""
+        return (f"; the last good state's mesh is close to folding: min det F = {J:.3g} at (z, y) = "
+                f"({mid[0]:.3g}, {mid[1]:.3g}) h0")
 
     def _record(self, n: int, info: dict) -> None:
         s, smp, solver = self.series, self.sampler, self.solver

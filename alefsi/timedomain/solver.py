@@ -17,12 +17,14 @@ import math
 
 from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics
-from alefsi.errors import NewtonError, SolverError
+from alefsi.errors import InputError, NewtonError, SolverError
 from alefsi.fem.channel import ChannelProblem
 from alefsi.fem.health import MeshHealth
+from alefsi.fem.meshmap import AlgebraicMeshMap
 
 from .levels import TimeLevels
 from .newton import FlowBorder, make_newton, mismatch_norm
+from .relax import Aitken
 from .residual import time_domain_forms
 from .schemes import SCHEMES, solid_displacement
 
@@ -66,6 +68,9 @@ class FSISolver:
         self.r_scale = ch.load_scale(self.forms.inlet_load, self.p_in, self.fcp)
         self._newtons()
         self.r_floor = self._roundoff_floor()
+        self.mesh_map = self._mesh_map()
+        self.relax = (Aitken(list(self.bcs.mesh_solid.get_boundary_values().keys()))
+                      if numerics.coupling_relax_for(case.beta) == "aitken" else None)
         self.health = MeshHealth(self.cm, self.Vm, self.par)
         self.sizes = ch.sizes(("fluid_structure", self.W), ("mesh", self.Vm))
 
@@ -106,6 +111,16 @@ class FSISolver:
         self.mesh_newton = make_newton(num, self.forms.R_mesh, self.forms.J_mesh, self.uhat,
                                        self.bcs.mesh, self.fcp, rtol=rtol, atol=self.mesh_atol,
                                        criterion=mesh_criterion, mismatch_weights=mesh_w)
+
+    def _mesh_map(self):
+        """The algebraic mesh map (Numerics.mesh_motion_for: alefsi.fem.meshmap), None for the
+        elastic mesh (its Newton solve)."""
+        if self.num.mesh_motion_for(self.case.beta, self.par.serial) != "algebraic":
+            return None
+        if not self.par.serial:
+            raise InputError("mesh_motion algebraic runs serially: use --mesh-motion elastic (or "
+                             "auto) under MPI")
+        return AlgebraicMeshMap(self.Vm, self.case.h0, self.channel.tol)
 
     def _probe(self, s: float) -> float:
         """The residual 3 Newton iterations reach for the first step from rest at p_in = s p0 (the
@@ -296,11 +311,18 @@ class FSISolver:
                                       10.0 * self.r_floor)
         floor = max(num.coupling_atol * self.r_scale, 10.0 * self.r_floor)
         newton_fs = newton_mesh = 0
+        if self.relax is not None:
+            self.relax.reset()
         for k in range(1, num.coupling_max_iter + 1):
             newton_fs += _newton_step(self.fs_newton, "fluid-structure", n, t, history,
                                       residual_current=share)
             self.update_solid_target()
-            newton_mesh += _newton_step(self.mesh_newton, "mesh-motion", n, t, history)
+            if self.relax is not None:
+                self.relax.relax(self.us_target, self.uhat)
+            if self.mesh_map is None:
+                newton_mesh += _newton_step(self.mesh_newton, "mesh-motion", n, t, history)
+            else:                                   # uhat = A u_s: no Newton
+                self.mesh_map.apply(self.us_target, self.uhat, self.bcs.mesh_fixed)
             r = self.coupling_norm()
             history.append(r)
             if not math.isfinite(r):
