@@ -107,3 +107,16 @@ def test_a_start_from_rest_at_beta_03_runs_with_the_defaults_and_agrees_with_the
     for name, tol in (("P1_sim", 0.02), ("P0_sim", 0.005)):
         a, b = np.asarray(getattr(new, name)), np.asarray(getattr(old, name))
         assert np.abs(a - b).max() <= tol * np.abs(b).max(), name
+
+
+def test_the_algebraic_mesh_is_refused_under_mpi_and_a_wrong_choice_is_a_one_line_error():
+    """The map gathers no interface across ranks: an explicit "algebraic" on 2 ranks is refused
+    before the run (auto falls back to the elastic mesh there); an unknown choice names the field."""
+    from alefsi.config.validate import check_run
+    from alefsi.errors import InputError
+    case = Case.from_dimensionless(2.0, 1.0, beta=0.3)
+    with pytest.raises(InputError, match="mesh_motion"):
+        check_run(case, preset("fast", lu_method="mumps", mesh_motion="algebraic"), "time", ranks=2)
+    check_run(case, preset("fast", lu_method="mumps"), "time", ranks=2)
+    with pytest.raises(InputError, match="coupling_relax"):
+        preset("fast", coupling_relax="secant")

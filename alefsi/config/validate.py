@@ -348,3 +348,6 @@ def check_run(case, numerics, method: str, ranks: int = 1, resume: bool = False)
                              f"lu_method='mumps'")
         if numerics.xdmf_phases:
             raise InputError("xdmf_phases (full-field XDMF output) is serial only: drop it under MPI")
+        if method == "time" and numerics.mesh_motion == "algebraic":
+            raise InputError("mesh_motion 'algebraic' is serial only: use --mesh-motion elastic or "
+                             "auto under MPI")
