@@ -120,3 +120,19 @@ def test_the_algebraic_mesh_is_refused_under_mpi_and_a_wrong_choice_is_a_one_lin
     check_run(case, preset("fast", lu_method="mumps"), "time", ranks=2)
     with pytest.raises(InputError, match="coupling_relax"):
         preset("fast", coupling_relax="secant")
+
+
+def test_a_theory_start_above_beta_005_starts_from_rest_with_the_ramp(tmp_path):
+    """init "theory" (the fast preset's) at beta = 0.1 starts from rest, with the ramp and a warning
+    in run.log; at beta = 0.03 the theory's state as before (no ramp: p_in = p0 cos t)."""
+    num = preset("tiny", cycles=1, init="theory")
+    t = num.dt * np.arange(1, num.n_steps + 1)
+    ramp = 0.5 * (1 - np.cos(t / 2))
+    for k, (beta, want) in enumerate(((0.1, ramp * np.cos(t)), (0.03, np.cos(t)))):
+        alefsi.simulate(Case.from_dimensionless(2.0, 1.0, beta=beta), num, quiet=True, compare=False,
+                        out=tmp_path / str(k))
+        with np.load(tmp_path / str(k) / "series.npz") as z:
+            assert np.allclose(z["P_in"], want, atol=1e-13), beta
+        log = (tmp_path / str(k) / "run.log").read_text()
+        assert ("starting from rest" in log) == (beta > 0.05)
+    assert num.start_for(0.1) == "rest" and num.start_for(0.03) == "theory"

@@ -165,7 +165,8 @@ class Numerics:
     init: str = _f("rest", "choice", "start from rest (the paper's), from the theory's periodic "
                    "primary state, from the perturbation FEM's state at T = 0 (first harmonic + mean) "
                    "or from the periodic state by harmonic balance (a finite-beta check then needs "
-                   "one or two cycles)", choices=("rest", "theory", "perturbation", "harmonic-balance"),
+                   "one or two cycles; theory at beta > 0.05 starts from rest)",
+                   choices=("rest", "theory", "perturbation", "harmonic-balance"),
                    methods=TIME)
     grade_z: float = _f(0.0, "grade", "structured mesh: axial grading toward inlet/outlet, a in "
                         "[0, 1) (end cells (1-a)/(1+a) of the middle ones)", needs=_GRADED)
@@ -277,11 +278,18 @@ class Numerics:
         """Steps between checkpoints (0: never)."""
         return self.steps_per_cycle if self.checkpoint_every is None else self.checkpoint_every
 
+    def start_for(self, beta: float) -> str:
+        """The time domain's start: init, except "theory" at beta > 0.05, which starts from rest (and
+        so with the ramp): the theory's O(beta) state, its wall displacement zeroed at the clamped
+        ends over one cell, is far from a state of the model there (fast mesh, (gamma, Wo) = (1, 2):
+        the first step from it failed at beta = 0.1, 0.25 and 0.5; from rest 0.1 and 0.25 ran)."""
+        return "rest" if self.init == "theory" and beta > RAMP_BETA else self.init
+
     def ramp(self, beta: float) -> float:
         """The cycles of the inlet ramp (ramp_cycles; None: 1 from rest at beta > 0.05, else 0)."""
         if self.ramp_cycles is not None:
             return float(self.ramp_cycles)
-        return 1.0 if self.init == "rest" and beta > RAMP_BETA else 0.0
+        return 1.0 if self.start_for(beta) == "rest" and beta > RAMP_BETA else 0.0
 
     def mesh_motion_for(self, beta: float, serial: bool = True) -> str:
         """The fluid mesh's motion: mesh_motion, or for "auto" algebraic on the structured mesh at

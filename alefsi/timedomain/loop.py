@@ -161,7 +161,12 @@ class TimeDomainRun:
             self.n_start = self._load_checkpoint()
         else:
             self.n_start = 0
-            if num.init == "theory":
+            if num.start_for(case.beta) != num.init:
+                writer.warn(f"init {num.init!r} at beta = {case.beta:.3g} > 0.05: starting from rest "
+                            f"with the inlet amplitude ramped over the first cycle instead (the "
+                            f"theory's O(beta) state is far from the model's at the clamped ends; "
+                            f"docs/simulation.md, 'Large beta')")
+            if num.start_for(case.beta) == "theory":
                 writer.log(f"[alefsi] initial state: {set_theory_state(solver)}")
             elif initial is not None:
                 x, done = initial(case, num, solver.channel)
