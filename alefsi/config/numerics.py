@@ -20,7 +20,8 @@ from .methods import NAMES as METHODS
 __all__ = ["Numerics", "Opt", "METHODS", "options", "choices", "HB_OPTIONS", "NU_MIXED"]
 
 TIME = ("time",)
-RAMP_BETA = 0.05          # above it a start from rest ramps the load by default (Numerics.ramp)
+RAMP_BETA = 0.05          # above it a start from rest ramps the load by default (Numerics.ramp), and
+                          # the structured mesh moves algebraically (Numerics.mesh_motion_for)
 HB = ("harmonic-balance",)
 
 
@@ -164,7 +165,8 @@ class Numerics:
     init: str = _f("rest", "choice", "start from rest (the paper's), from the theory's periodic "
                    "primary state, from the perturbation FEM's state at T = 0 (first harmonic + mean) "
                    "or from the periodic state by harmonic balance (a finite-beta check then needs "
-                   "one or two cycles)", choices=("rest", "theory", "perturbation", "harmonic-balance"),
+                   "one or two cycles; theory at beta > 0.05 starts from rest)",
+                   choices=("rest", "theory", "perturbation", "harmonic-balance"),
                    methods=TIME)
     grade_z: float = _f(0.0, "grade", "structured mesh: axial grading toward inlet/outlet, a in "
                         "[0, 1) (end cells (1-a)/(1+a) of the middle ones)", needs=_GRADED)
@@ -188,6 +190,17 @@ class Numerics:
     mesh_predictor: str = _f("extrapolate", "choice", "initial mesh of a step: extrapolated from the "
                              "last two (ours) or none (the last one, the published scripts')",
                              choices=("extrapolate", "none"), methods=TIME)
+    mesh_motion: str = _f("auto", "choice", "the fluid mesh's motion: elastic (the paper's "
+                          "Jacobian-stiffened fictitious elasticity, a Newton solve per coupling "
+                          "iteration), algebraic (the interface displacement carried down vertical "
+                          "lines, scaled by y/h0: linear, no Newton; serial) or auto (algebraic on "
+                          "the structured mesh at beta > 0.05 in serial, else elastic)",
+                          choices=("auto", "elastic", "algebraic"), methods=TIME)
+    coupling_relax: str = _f("auto", "choice", "relaxation of the coupling iteration's mesh data: "
+                             "none (plain block Gauss-Seidel, the paper's), aitken (dynamic "
+                             "relaxation: converges where the fluid load depends strongly on the "
+                             "geometry) or auto (aitken at beta > 0.05, else none)",
+                             choices=("auto", "none", "aitken"), methods=TIME)
     coupling_test: str = _f("interior", "choice", "coupling residual: interior (Dirichlet rows "
                             "removed) or published (the published scripts' norm in SI units, "
                             "Dirichlet rows holding the mismatch g - x)",
@@ -278,11 +291,32 @@ class Numerics:
         """Steps between checkpoints (0: never)."""
         return self.steps_per_cycle if self.checkpoint_every is None else self.checkpoint_every
 
+    def start_for(self, beta: float) -> str:
+        """The time domain's start: init, except "theory" at beta > 0.05, which starts from rest (and
+        so with the ramp): the theory's O(beta) state, its wall displacement zeroed at the clamped
+        ends over one cell, is far from a state of the model there (fast mesh, (gamma, Wo) = (1, 2):
+        the first step from it failed at beta = 0.1, 0.25 and 0.5; from rest 0.1 and 0.25 ran)."""
+        return "rest" if self.init == "theory" and beta > RAMP_BETA else self.init
+
     def ramp(self, beta: float) -> float:
         """The cycles of the inlet ramp (ramp_cycles; None: 1 from rest at beta > 0.05, else 0)."""
         if self.ramp_cycles is not None:
             return float(self.ramp_cycles)
-        return 1.0 if self.init == "rest" and beta > RAMP_BETA else 0.0
+        return 1.0 if self.start_for(beta) == "rest" and beta > RAMP_BETA else 0.0
+
+    def mesh_motion_for(self, beta: float, serial: bool = True) -> str:
+        """The fluid mesh's motion: mesh_motion, or for "auto" algebraic on the structured mesh at
+        beta > 0.05 in serial (alefsi.fem.meshmap), else elastic (the paper's)."""
+        if self.mesh_motion != "auto":
+            return self.mesh_motion
+        big = beta > RAMP_BETA and self.mesh == "structured" and serial
+        return "algebraic" if big else "elastic"
+
+    def coupling_relax_for(self, beta: float) -> str:
+        """coupling_relax, or for "auto" aitken at beta > 0.05 (alefsi.timedomain.relax), else none."""
+        if self.coupling_relax != "auto":
+            return self.coupling_relax
+        return "aitken" if beta > RAMP_BETA else "none"
 
     @property
     def n_steps(self) -> int:
