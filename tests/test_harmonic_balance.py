@@ -528,3 +528,21 @@ def test_a_guess_far_from_the_state_is_not_tried_on_the_large_amplitude_path(tin
     small, _, pb3 = tiny_problem
     hb3 = HarmonicBalance(pb3, 2)
     assert hb3._far(1e3 * hb3.perturbation_guess(small.p0), small.p0, atol) is None
+
+
+def test_a_continuation_state_that_inverts_cells_is_not_gone_on_from(tiny_large):
+    """A continuation step whose converged state has min det F <= 0 counts as failed (the
+    increment halved), as the final state's check would refuse it; here the first (s = 0.5) is
+    made to look inverted."""
+    case, num, pb = tiny_large
+
+    class Inverted(HarmonicBalance):
+        calls = 0
+
+        def min_det(self, W):
+            Inverted.calls += 1
+            return -1.0 if Inverted.calls == 1 else super().min_det(W)
+    st = Inverted(pb, 2, jacobian="newton", max_newton=2).solve()
+    failed = st.record["failed_attempts"]
+    assert any("inverts cells" in t["error"] for t in failed)
+    assert st.record["steps"][0]["p_amp"] < 0.5 * case.p0          # the halved increment went on

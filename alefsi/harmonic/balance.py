@@ -46,6 +46,10 @@ Dirichlet and kinematic rows), at every order in beta, without time stepping or 
   continuation in the load amplitude (p0, i.e. beta at fixed gamma, Wo) when Newton fails from
                the perturbation guess: harmonic k of the last solution scaled by s^max(k,1)
                (the mean by s^2) as the predictor, steps halved on failure.
+  large amplitude (issue 26; LARGE_BETA and below): stalled Newton given up, eta_max forcing,
+               GMRES restart 120, a preconditioner refreshed from the state, steps sized from the
+               Krylov steps, a secant-corrected predictor, inverted states refused; progress lines,
+               a time budget (BudgetExceeded), the last converged state on the error (state).
 
 The algorithm (HarmonicBalance) depends only on the monolithic problem alefsi.fem.monolithic.
 MonolithicProblem (the residual on the channel problem: forms, rows, assembly, sampling).
@@ -665,6 +669,10 @@ class HarmonicBalance:
         return (f"the perturbation guess is off by {r:.3g} times the load (> {FAR:g}): not tried"
                 if not r <= FAR else None)             # a non-finite residual is far too
 
+    def min_det(self, W) -> float:
+        """min det F of the mesh map and the solid's deformation over the phases of W."""
+        return min(self.pb.min_det_F(w) for w in W)
+
     def _predict(self, p_amp, s_new, s, W, prev) -> tuple:
         """The start of a continuation step at s_new -> (W0, what it is): the perturbation guess
         (nothing converged yet), the last state rescaled (harmonic k by (s_new/s)^k, the mean by
@@ -723,6 +731,11 @@ class HarmonicBalance:
                 s_new = min(1.0, s + ds)
                 W0, start = self._predict(p_amp, s_new, s, W, prev)
                 Wn, steps = self._attempt(W0, s_new * p_amp, atol * s_new, start, tried, steps, s, W)
+                det = self.min_det(Wn) if Wn is not None else 1.0
+                if not det > 0:                      # not a state to go on from
+                    tried.append({**steps.pop(), "start": start, "error": f"the converged state "
+                                  f"inverts cells (min det F {det:.3g})"})
+                    Wn = None
                 if Wn is None:
                     ds *= 0.5
                     self.say(s_new * p_amp, f"continuation step failed "
