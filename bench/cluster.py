@@ -13,6 +13,7 @@ CPU seconds of the scheduler rank (rank 0) and of the workers.
 """
 from __future__ import annotations
 
+import argparse
 import csv
 import os
 import shutil
@@ -114,8 +115,11 @@ def sweeps(tmp: Path, repeat: int = 1) -> list:
 
 
 def main(argv) -> int:
-    out = Path(argv[argv.index("--out") + 1]) if "--out" in argv else ROOT / "bench/results/cluster.md"
-    repeat = int(argv[argv.index("--repeat") + 1]) if "--repeat" in argv else 1
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", type=Path, default=ROOT / "bench/results/cluster.md")
+    ap.add_argument("--repeat", type=int, default=1, help="rounds of the three commands")
+    a = ap.parse_args(argv)
+    out, repeat = a.out, a.repeat
     if shutil.which("mpirun") is None:
         raise SystemExit("mpirun not installed")
     tmp = Path(tempfile.mkdtemp(prefix="alefsi-cluster-"))
