@@ -33,12 +33,12 @@ def _rms(a, b) -> float:
     return float(np.sqrt(np.mean(np.abs(a - b) ** 2)) / np.abs(b).max())
 
 
-def one_beta(beta: float, spcs: list, cycles: int, K) -> dict:
+def one_beta(beta: float, spcs: list, cycles: int, K, mesh_motion: str = "auto") -> dict:
     import alefsi
     from alefsi.case import Case, preset
     from alefsi.errors import NewtonError
     case = Case.from_dimensionless(2.0, 1.0, beta=beta)
-    out = {"beta": beta, "runs": []}
+    out = {"beta": beta, "runs": [], "mesh_motion": mesh_motion}
     t0 = time.perf_counter()
     try:
         hb = alefsi.simulate(case, preset("fast", harmonics=K), method="harmonic-balance",
@@ -55,7 +55,7 @@ def one_beta(beta: float, spcs: list, cycles: int, K) -> dict:
     out["deflection_h0"] = float(beta * np.abs(np.asarray(hb.UY)).max())
     for spc in spcs:
         num = preset("fast", steps_per_cycle=spc, cycles=cycles, init="harmonic-balance",
-                     harmonics=out["K"], stab_steps_per_cycle=200)
+                     harmonics=out["K"], stab_steps_per_cycle=200, mesh_motion=mesh_motion)
         t1 = time.perf_counter()
         try:
             td = alefsi.simulate(case, num, quiet=True, compare=False)
@@ -74,7 +74,9 @@ def table(results: list, load: str) -> str:
          f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; (gamma, Wo) = (1, 2), fast mesh, "
          f"pressure control; load average before: {load} (other work on the 2 cores: wall times "
          "are noisy). tau_M's step held at T/200 in every run (--stab-steps-per-cycle 200), so "
-         "the runs differ only in their time step.", "",
+         "the runs differ only in their time step. The time domain's mesh motion: "
+         f"{results[0].get('mesh_motion', 'auto') if results else 'auto'} (auto: algebraic above beta "
+         "0.05; harmonic balance always has the elastic mesh rows).", "",
          "| beta | K | HB s | max deflection / h0 | steps/cycle | RMS <P>/beta | order | RMS P0 | "
          "order | TD s | note |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
@@ -107,12 +109,15 @@ def main(argv=None) -> int:
     ap.add_argument("--spc", default="50,100,200")
     ap.add_argument("--cycles", type=int, default=3)
     ap.add_argument("--harmonics", type=int, default=None)
+    ap.add_argument("--mesh-motion", default="auto", help="the time domain's (harmonic balance: "
+                    "always the elastic mesh rows)")
     ap.add_argument("--out", default=str(ROOT / "bench/results/large_beta.md"))
     a = ap.parse_args(argv)
     load = open("/proc/loadavg").read().split()[0]
     results = []
     for b in _floats(a.beta):
-        results.append(one_beta(b, [int(x) for x in _floats(a.spc)], a.cycles, a.harmonics))
+        results.append(one_beta(b, [int(x) for x in _floats(a.spc)], a.cycles, a.harmonics,
+                                a.mesh_motion))
         print(table(results, load), file=sys.stderr)
     text = table(results, load)
     print(text)
