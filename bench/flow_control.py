@@ -143,10 +143,8 @@ def main(argv=None) -> int:
           f"{D['hb_s']:.0f} s, time domain {D['td_s']:.0f} s ({D['steps']} steps).", ""]
     text = "\n".join(L)
     print(text)
-    out = Path(a.out)
-    tmpf = out.with_name(out.name + ".tmp")
-    tmpf.write_text(text)
-    tmpf.replace(out)
+    from alefsi.output.rundir import write_bytes_atomic
+    write_bytes_atomic(Path(a.out), text.encode())
     return 0
 
 

@@ -121,10 +121,8 @@ def main(argv=None) -> int:
         print(table(results, load), file=sys.stderr)
     text = table(results, load)
     print(text)
-    out = Path(a.out)
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(out)
+    from alefsi.output.rundir import write_bytes_atomic
+    write_bytes_atomic(Path(a.out), text.encode())
     return 0
 
 

@@ -34,6 +34,7 @@ from .lock import FolderLock
 from .rundir import (
     CHECKPOINT,
     LOG,
+    OUTPUTS,
     PERIODIC_STATE,
     RUN_INPUT,
     SUMMARY,
@@ -301,8 +302,7 @@ class RunWriter:
         the lock, the stage or a user's other files."""
         keep = {STAGE, ".alefsi.lock"}
         return [p for p in d.iterdir() if p.name not in keep and (
-            p.name in (SUMMARY, CHECKPOINT, RUN_INPUT, LOG, "series.npz", "snapshot_T0.npz",
-                       PERIODIC_STATE)
+            p.name in (RUN_INPUT, LOG, *OUTPUTS)
             or p.name.startswith("fields") and p.suffix in (".xdmf", ".h5")
             or p.is_dir() and (p / "alefsi_layout.json").exists())]
 
