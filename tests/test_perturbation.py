@@ -223,7 +223,7 @@ def test_a_sweep_on_two_processes_is_the_serial_sweep():
     assert [(r["gamma"], r["Wo"]) for r in two] == [pytest.approx(x, rel=1e-12) for x in
                                                     [(0.5, 1.0), (0.5, 2.0), (1.5, 1.0), (1.5, 2.0)]]
     for a, b in zip(serial, two):
-        assert {k: pytest.approx(a[k], rel=1e-12) for k in NUMERIC_COLUMNS if k != "wall_s"} == \
+        assert {k: pytest.approx(a[k], rel=1e-12, nan_ok=True) for k in NUMERIC_COLUMNS if k != "wall_s"} == \
             {k: b[k] for k in NUMERIC_COLUMNS if k != "wall_s"}
         assert (a["validity"], a["validity_reasons"]) == (b["validity"], b["validity_reasons"])
         assert np.allclose(a["P1_profile"], b["P1_profile"], rtol=0,

@@ -32,6 +32,7 @@ import scipy.sparse as sp
 
 from .channel import ChannelProblem
 from .forms import Material, Measures, fluid_structure, mesh_residual
+from .health import corner_stretch
 from .sampling import line_average_operator
 from .snapshot import vertex_fields
 
@@ -336,6 +337,18 @@ class MonolithicProblem:
         F = np.eye(2)[None] + G                                 # F[c, i, j] = delta + du_i/dy_j
         return float(np.min(np.linalg.det(F)))
 
+    def corner_stretch(self, x) -> tuple:
+        """(stretch, end) of the interface at the clamped ends of one state (serial;
+        alefsi.fem.health.corner_stretch)."""
+        if not hasattr(self, "_interface"):
+            mesh = self.cm.mesh
+            y = mesh.coordinates()
+            on = np.where(np.abs(y[:, 1] - self.case.h0) < 1e-8 * self.case.h0)[0]
+            dof = np.asarray(self.layout.uhat.sub(0).dofmap().entity_dofs(mesh, 0), dtype=np.int64)
+            self._interface = (y[on, 0], dof[on])
+        z, dof = self._interface
+        return corner_stretch(z, x[dof], self.case.h0, self.cm.length)
+
     def sizes(self) -> dict:
         """summary["mesh"]: cells, dofs, h, ranks (ChannelProblem.sizes, as every method)."""
         return self.channel.sizes(("monolithic", self.M))
@@ -423,6 +436,9 @@ class FlowControlled:
 
     def min_det_F(self, x) -> float:
         return self.inner.min_det_F(x[:self.n])
+
+    def corner_stretch(self, x) -> tuple:
+        return self.inner.corner_stretch(x[:self.n])
 
     def snapshot(self, x, t) -> dict:
         return self.inner.snapshot(x[:self.n], t)

@@ -647,7 +647,9 @@ class HarmonicBalance:
                                        f"inverts cells (min det F = {min_det:.3g} over the phases): "
                                        f"beyond what the model represents",
                                        steps[-1]["residuals"], {"steps": steps})
+        stretch, end = min(self.pb.corner_stretch(w) for w in W)
         record = {"K": self.K, "N": self.N, "oversample": self.oversample, "min_det_F": min_det,
+                  "corner_stretch": stretch, "corner_end": end,
                   "quadrature_phases": len(self.Tq), "tol": self.tol, "atol": atol,
                   "load_norm": self.pb.load_norm, "precond": self.precond, "jacobian": self.jacobian,
                   "restart": self.restart, "steps": steps, "failed_attempts": tried,

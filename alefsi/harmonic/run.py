@@ -12,6 +12,7 @@ import numpy as np
 from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
+from alefsi.config.validate import CREASE_STRETCH
 from alefsi.fem.monolithic import MonolithicProblem
 from alefsi.errors import InputError
 from alefsi.output.rundir import LOG, read_periodic_state, state_mesh
@@ -95,11 +96,12 @@ def _run(case, num, pb, writer, comm, init=None):
         state, pb = solve_periodic(case, num, K=num.harmonics, problem=pb, start=start,
                                    progress=writer.progress, **num.hb_options())
     except HarmonicBalanceError as exc:
-        kept = None
+        kept, corner = None, None
         if exc.state is not None:
             kept = writer.write_periodic_state(exc.state.W, exc.state.T,
                                                _state_meta(case, num, writer, exc.state))
-        _failed(exc, case, num, writer, kept)
+            corner = min(pb.corner_stretch(w) for w in exc.state.W)
+        _failed(exc, case, num, writer, kept, corner)
         raise
     writer.write_periodic_state(state.W, state.T, _state_meta(case, num, writer, state))
     K, rec = state.K, state.record
@@ -108,6 +110,7 @@ def _run(case, num, pb, writer, comm, init=None):
     wall = time.perf_counter() - t0
     extras = {"harmonics": K, "phases": 2 * K + 1, "tau_M_dt": num.stab_dt, "control": case.control,
               "inlet_pressure": _inlet_pressure(case, state, pb),
+              "corner_stretch": rec["corner_stretch"], "corner_end": rec["corner_end"],
               "reduce_time_s": time.perf_counter() - t1, "convergence": rec,
               "P_harmonics_re": P_harm.real, "P_harmonics_im": P_harm.imag,
               "note": (f"harmonic balance, K = {K}: the series and the T = 0 values are the "
@@ -127,9 +130,10 @@ def _run(case, num, pb, writer, comm, init=None):
 SHORT = 800            # characters of a failure's message at most (the history goes to run.log)
 
 
-def _failed(exc, case, num, writer, kept=None) -> None:
+def _failed(exc, case, num, writer, kept=None, corner=None) -> None:
     """A failed solve: its whole history into run.log, and its message made short: the beta asked
-    for and reached (the solver's reason), what to try, where the history is."""
+    for and reached (the solver's reason), what to try, where the history is; corner: (stretch,
+    end) of the state reached (alefsi.fem.health), said when it is below the crease stretch."""
     writer.note(exc.details or f"harmonic balance: residual history [{', '.join(f'{x:.3e}' for x in exc.history)}]")
     K = exc.record.get("K", num.harmonics)
     try_ = [f"more harmonics (--harmonics {K + 1})" if K else "more harmonics (--harmonics)"]
@@ -143,7 +147,11 @@ def _failed(exc, case, num, writer, kept=None) -> None:
                                              else writer.path / LOG)
     where = f"every attempt's history: {log}" if log is not None else "give --out to keep the history"
     tail = f". Try {', '.join(try_)}; {where}"
-    room = SHORT - len(tail) - len("alefsi: simulation failed: ")
+    if corner is not None and corner[0] < CREASE_STRETCH:
+        tail += (f". The state reached compresses the interface next to the clamped {corner[1]} "
+                 f"corner to {corner[0]:.2f} of its length (a real layer creases below "
+                 f"{CREASE_STRETCH:g}): the model's clamped end limits it (docs/harmonic-balance.md)")
+    room = max(SHORT - len(tail) - len("alefsi: simulation failed: "), 60)
     reason = exc.reason if len(exc.reason) <= room else exc.reason[:room - 3] + "..."
     exc.retell(reason + tail)
 

@@ -47,8 +47,10 @@ __all__ = ["sweep", "write", "read_inputs", "read_rows", "progress", "count_rows
            "NUMERIC_COLUMNS", "SWEEP_INPUT", "SWEEP_CSV", "SWEEP_ROWS"]
 
 NUMERIC_COLUMNS = ("Wo", "gamma", "beta", "eps", "cells", "wall_s", "rmse_P0", "rmse_P1",
-                   "max_P1_sim", "max_P1_theory", "Q1_sim", "Q1_theory", "max_deflection_h0")
-ADDED_COLUMNS = ("max_deflection_h0",)   # not in older folders: their rows are computed again
+                   "max_P1_sim", "max_P1_theory", "Q1_sim", "Q1_theory", "max_deflection_h0",
+                   "corner_stretch")
+# not in older folders: their rows are computed again
+ADDED_COLUMNS = ("max_deflection_h0", "corner_stretch")
 COLUMNS = NUMERIC_COLUMNS + ("validity", "validity_reasons")
 SWEEP_INPUT = "sweep.json"
 SWEEP_CSV = "sweep.csv"
@@ -81,6 +83,7 @@ def _row(case, result, wall, cells, Wo, gamma) -> dict:
             "max_P1_sim": float(np.max(result.P1_sim)), "max_P1_theory": float(np.max(th["P1"])),
             "Q1_sim": float(s["Q1_in_sim"]), "Q1_theory": float(th["Q1"]),
             "max_deflection_h0": max_deflection(result, g.beta),
+            "corner_stretch": float(s.get("corner_stretch", float("nan"))),   # finite amplitude only
             "validity": v.get("verdict", ""), "validity_reasons": "; ".join(v.get("codes", [])),
             "Z_profile": np.asarray(result.Z, dtype=float), "P1_profile": np.asarray(result.P1_sim, dtype=float)}
 
