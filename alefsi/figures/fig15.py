@@ -24,10 +24,12 @@ def simulation_cases(spec: dict) -> list:
 
 
 def grids(spec: dict) -> list:
-    """One harmonic-balance grid of the 12 cases per beta."""
+    """One harmonic-balance grid of the 12 cases per beta (with the spec's Numerics fields,
+    [amplitude.numerics]: one mesh for every beta)."""
     a = spec["amplitude"]
+    over = dict(a.get("numerics", {}))
     return [{"Wos": list(a["Wos"]), "gammas": list(a["gammas"]), "method": "harmonic-balance",
-             "beta": float(b)} for b in a["betas"]]
+             "beta": float(b), **over} for b in a["betas"]]
 
 
 def _series(rows, Wo, g, key):
