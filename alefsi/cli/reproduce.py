@@ -26,6 +26,7 @@ from alefsi.pipeline.executors import ENGINES, mpi_root
 from alefsi.pipeline.plan import (
     SLURM_OWN,
     SRUN_MPI_DEFAULT,
+    case_seconds,
     describe_plan,
     slurm_scripts,
     slurm_time,
@@ -74,8 +75,8 @@ def _print_plan(what, runs, cases, jobs: int = 1, numbers=()) -> None:
 
 
 def _grid_counts(runs, numbers) -> dict:
-    """{method: (cases to compute, cases in all)} of the grids of figures `numbers` (each grid
-    once; the cached cases counted out)."""
+    """{method: (cases to compute, cases in all, their estimated seconds)} of the grids of figures
+    `numbers` (each grid once; the cached cases counted out; alefsi.pipeline.plan.case_seconds)."""
     counts, seen = {}, []
     for n in numbers:
         for g in figures.grids(n):
@@ -84,8 +85,8 @@ def _grid_counts(runs, numbers) -> dict:
             seen.append(g)
             done, total = runs.grid_status(**g)
             m = g.get("method", "perturbation")
-            a, b = counts.get(m, (0, 0))
-            counts[m] = (a + total - done, b + total)
+            a, b, c = counts.get(m, (0, 0, 0.0))
+            counts[m] = (a + total - done, b + total, c + (total - done) * case_seconds(m, g.get("beta")))
     return counts
 
 

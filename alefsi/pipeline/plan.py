@@ -15,7 +15,7 @@ from __future__ import annotations
 from alefsi.config.methods import METHODS
 from alefsi.output.progress import fmt_duration
 
-__all__ = ["SECONDS_PER_STEP", "SETUP_SECONDS", "FIRST_COMPILE_SECONDS", "GRID_SECONDS",
+__all__ = ["SECONDS_PER_STEP", "SETUP_SECONDS", "FIRST_COMPILE_SECONDS", "GRID_SECONDS", "case_seconds",
            "estimate_seconds", "describe_plan", "task_seconds", "slurm_time", "slurm_scripts",
            "SLURM_MARGIN", "SRUN_MPI_DEFAULT", "FIGURES_TIME", "SLURM_OWN"]
 
@@ -25,6 +25,20 @@ SECONDS_PER_STEP = METHODS["time"].cost[1]
 SETUP_SECONDS = 2.0         # mesh, forms (warm cache), probe, sampling operators of a ~1e4-cell case
 FIRST_COMPILE_SECONDS = 15.0
 GRID_SECONDS = {name: m.cost[1] for name, m in METHODS.items() if m.cost[0] == "case"}
+# harmonic balance's cost per case grows with beta (continuation, more GMRES iterations):
+# the registry's cost x (1 + (beta/HB_COST_BETA)^4), fitted to the mean wall time per case of Fig.
+# 15's grids on 2 processes (graded mesh: 9.5, 13.8, 27.6, 101 s at beta 0.1, 0.15, 0.2, 0.25; the
+# fit 7, 16, 41, 93 s; docs/harmonic-balance.md, Fig. 15)
+HB_COST_BETA = 0.12
+
+
+def case_seconds(method: str, beta: float = None) -> float:
+    """The estimate of one case of a `method` grid at `beta` (GRID_SECONDS; harmonic balance
+    scaled by HB_COST_BETA)."""
+    each = GRID_SECONDS[method][0]
+    if method == "harmonic-balance" and beta is not None:
+        each *= 1.0 + (float(beta) / HB_COST_BETA) ** 4
+    return each
 
 
 def estimate_seconds(preset_name: str, numerics) -> tuple:
@@ -41,19 +55,22 @@ def estimate_seconds(preset_name: str, numerics) -> tuple:
 def describe_plan(what: str, to_compute: list, cached: list, preset_name: str, numerics,
                   jobs: int = 1, grid_cases: dict = None) -> list:
     """Lines saying which simulations `what` will compute, which are cached, and how long;
-    `grid_cases` {method: (cases to compute, cases in all)} of the frequency-domain grids (the
-    cached cases counted out; `jobs` processes share a grid's gamma values, which the estimate,
+    `grid_cases` {method: (cases to compute, cases in all[, their estimated seconds])} of the
+    frequency-domain grids (the cached cases counted out; `jobs` processes share a grid's gamma values, which the estimate,
     an upper bound, does not count on)."""
     lines = []
     procs = f"; {jobs} processes" if jobs > 1 else ""
     grid = []
-    for m, (n, total) in (grid_cases or {}).items():
+    for m, counts in (grid_cases or {}).items():
+        n, total = counts[:2]
         if not total:
             continue
+        seconds = counts[2] if len(counts) > 2 else n * GRID_SECONDS[m][0]
+        each = (f"about {GRID_SECONDS[m][0]:g} s each" if len(counts) < 3 or
+                abs(seconds - n * GRID_SECONDS[m][0]) < 1e-9 else "more at larger beta")
         cached_n = f", {total - n} cached" if n < total else ""
         grid.append(f"{what}: {total} {GRID_SECONDS[m][1]}: {n} to compute{cached_n}"
-                    + (f", about {GRID_SECONDS[m][0]:g} s each: {fmt_duration(n * GRID_SECONDS[m][0])} "
-                       f"at most{procs}" if n else ""))
+                    + (f", {each}: {fmt_duration(seconds)} at most{procs}" if n else ""))
     if not to_compute and not cached:
         return grid or [f"{what}: theory only, no simulation"]
     case = lambda c: f"Wo={c[0]:g} gamma={c[1]:g}"                     # noqa: E731
@@ -89,8 +106,8 @@ def task_seconds(task, preset_name: str, numerics) -> float | None:
         each, _ = estimate_seconds(preset_name, numerics)
         return None if each is None else each + FIRST_COMPILE_SECONDS
     n = len(task.grid["Wos"]) * len(task.grid["gammas"])
-    return n * GRID_SECONDS[task.grid.get("method", "perturbation")][0] + SETUP_SECONDS + \
-        FIRST_COMPILE_SECONDS
+    return n * case_seconds(task.grid.get("method", "perturbation"), task.grid.get("beta")) + \
+        SETUP_SECONDS + FIRST_COMPILE_SECONDS
 
 
 def slurm_time(seconds: float) -> str:
