@@ -113,6 +113,10 @@ def compare(a: Path, b: Path) -> int:
             if x.shape != y.shape:
                 print(f"{k}: shapes {x.shape} vs {y.shape}")
                 bad += 1
+            elif x.dtype.kind not in "biufc" or y.dtype.kind not in "biufc":   # text (a state's meta)
+                if not np.array_equal(x, y):
+                    print(f"{k}: differs (text)")
+                    bad += 1
             elif not np.array_equal(x, y, equal_nan=True):
                 diff = np.nanmax(np.abs(np.asarray(x, dtype=float) - np.asarray(y, dtype=float)))
                 print(f"{k}: differs, max |A - B| = {diff:.3e}")
