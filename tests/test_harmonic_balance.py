@@ -377,7 +377,9 @@ def test_a_failure_is_short_on_screen_and_whole_in_run_log(tmp_path, capsys, tin
     r = e.record["reached"]                  # the first step (0.5) fails, its half converges
     assert r == 0.25 and "did not converge at beta = 0.1: continuation reached beta = 0.025 " \
         "(0.25 of it)" in msg
-    assert "--harmonics 3" in msg and "--hb-max-continuation" in msg and str(out / "run.log") in msg
+    assert "--harmonics 3" in msg and "--hb-max-continuation" in msg
+    # the history's place: run.log beside the state file, whose whole path is said (one path)
+    assert f"--hb-init-state {out / 'periodic_state.npz'}" in msg and "run.log beside it" in msg
     assert e.state is not None and e.state.p_amp == pytest.approx(0.25 * case.p0)
     log = (out / "run.log").read_text()
     n_failed = len(e.record["failed_attempts"])

@@ -102,8 +102,8 @@ def test_a_start_from_rest_at_beta_03_runs_with_the_defaults_and_agrees_with_the
     with np.load(tmp_path / "new" / "series.npz") as z:
         assert z["newton_mesh"].sum() == 0 and len(z["P"]) == preset("tiny").n_steps
         assert all(np.isfinite(z[k]).all() for k in ("P", "UY", "UZ"))
-    # the interface next to a clamped end is compressed (the smallest stretch of the run)
-    assert 0.0 < new.summary["corner_stretch"] < 1.0 and new.summary["corner_end"] in ("inlet", "outlet")
+    # the wall moves the interface next to a clamped end toward its plane (the smallest opening)
+    assert 0.0 < new.summary["corner_opening"] < 1.0 and new.summary["corner_end"] in ("inlet", "outlet")
     old = alefsi.simulate(case, preset("tiny", init="rest", mesh_motion="elastic",
                                        coupling_relax="none"), quiet=True, compare=False)
     for name, tol in (("P1_sim", 0.02), ("P0_sim", 0.005)):

@@ -57,7 +57,7 @@ METHODS = {
         inits=("rest", "theory", "perturbation", "harmonic-balance"), xdmf=True,
         extras=("cycles_completed", "stopped_early", "cycle_change_P", "loop_time_s",
                 "resumed_from_step", "checkpoints_written", "recoveries", "min_det_F",
-                "corner_stretch", "corner_end",
+                "corner_opening", "corner_end",
                 "wall_per_step_s", "iterations", "scheme", "newton", "factorizations",
                 "residual_scale", "residual_roundoff_floor", "control", "inlet_pressure"),
         cost=("step", {
@@ -85,7 +85,7 @@ METHODS = {
         state="alefsi.harmonic.run:periodic_state",
         controls=("pressure", "flow"), parallel="serial", resume=False, inits=(), xdmf=True,
         extras=("harmonics", "phases", "tau_M_dt", "control", "inlet_pressure", "reduce_time_s",
-                "convergence", "corner_stretch", "corner_end",
+                "convergence", "corner_opening", "corner_end",
                 "P_harmonics_re", "P_harmonics_im", "note"),
         cost=("case", (4.7, "harmonic-balance cases (finite amplitude; bench/results/"
                             "harmonic_balance.md: 72 in 168 s on 2 processes)"))),

@@ -46,9 +46,9 @@ MIN_STEPS_PER_CYCLE = 20
 EPS_WO2_MAX = 0.3
 MIN_STATIONS_WAVE = 4.0
 # the model's range (docs/validity.md: every threshold with the measurements behind it)
-CORNER_SPAN = 0.1            # h0: the interface length from each clamped end whose stretch is measured
-CREASE_STRETCH = 0.65        # a neo-Hookean surface creases below this plane-strain stretch (Hong, Zhao
-                             # & Suo 2009; alefsi.fem.health)
+CORNER_SPAN = 0.1            # h0: the interface point whose distance from a clamped end plane is the
+                             # corner's opening (alefsi.fem.health.corner_opening)
+CORNER_NEAR_CLOSED = 0.5     # a failure's message names the corner's opening below this
 BETA_CLOSED = 1.0            # beta = C_W p0/h0 >= 1: the foundation model closes the channel
 EPS_WO2_OUTSIDE = 1.0        # stress grid: rmse(<P>/beta) 0.07-0.5 beyond eps_f Wo^2 = 1
 # the mean pressures the model's end conditions make, in <P>/beta, against the theory's max|<P1>|;

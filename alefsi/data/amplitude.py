@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from alefsi.config.validate import CORNER_SPAN, CREASE_STRETCH
+from alefsi.config.validate import CORNER_SPAN
 from theory.params import PAPER, compliances, shear_modulus
 
 __all__ = ["doubling_beta", "converged_up_to", "device_pressure", "amplitude_table", "markdown"]
@@ -71,7 +71,8 @@ def amplitude_table(rows, key: str = "rmse_P1") -> list:
     """Per (Wo, gamma) of `rows` (several beta each): {Wo, gamma, betas, errors (key), e0 (at the
     smallest beta), beta_2x (doubling_beta or None), p0_2x_Pa, failed (betas whose case failed),
     beta_ok (converged_up_to), deflection_ok (the wall's largest deflection / h0 there) and
-    stretch_ok (the interface's smallest stretch at a clamped end there, alefsi.fem.health), when
+    opening_ok (the smallest opening of the fluid's corner at a clamped end there,
+    alefsi.fem.health.corner_opening), when
     the rows carry them}."""
     cases = {}
     for r in rows:
@@ -84,12 +85,12 @@ def amplitude_table(rows, key: str = "rmse_P1") -> list:
         b2 = doubling_beta(b, e)
         ok = converged_up_to(b, e)
         d = {_grid_beta(r["beta"]): float(r.get("max_deflection_h0", float("nan"))) for r in rs}
-        c = {_grid_beta(r["beta"]): float(r.get("corner_stretch", float("nan"))) for r in rs}
+        c = {_grid_beta(r["beta"]): float(r.get("corner_opening", float("nan"))) for r in rs}
         out.append({"Wo": Wo, "gamma": g, "betas": b, "errors": e, "e0": e[0],
                     "beta_2x": b2, "p0_2x_Pa": None if b2 is None else device_pressure(b2),
                     "failed": [x for x, y in zip(b, e) if not np.isfinite(y)],
                     "beta_ok": ok, "deflection_ok": None if ok is None else d.get(ok),
-                    "stretch_ok": None if ok is None else c.get(ok)})
+                    "opening_ok": None if ok is None else c.get(ok)})
     return out
 
 
@@ -98,7 +99,7 @@ def markdown(table, key: str = "rmse_P1") -> str:
     betas = sorted({x for t in table for x in t["betas"]})
     head = " | ".join(f"beta={x:g}" for x in betas)
     lines = [f"| gamma | Wo | {head} | beta at 2x | p0 at 2x (paper's device) | converged up to "
-             f"beta (max deflection / h0; corner stretch) |",
+             f"beta (max deflection / h0; corner opening) |",
              "|" + "---|" * (len(betas) + 5)]
     for t in table:
         by = dict(zip(t["betas"], t["errors"]))
@@ -115,14 +116,14 @@ def markdown(table, key: str = "rmse_P1") -> str:
         else:
             two, p = f"{t['beta_2x']:.3g}", f"{t['p0_2x_Pa'] / 1e3:.1f} kPa"
         dfl = t.get("deflection_ok")
-        st = t.get("stretch_ok")
+        st = t.get("opening_ok")
         inside = [f"{v:.3g}" for v in (dfl, st) if v is not None and np.isfinite(v)]
         conv = "none" if ok is None else f"{ok:g}" + (f" ({'; '.join(inside)})" if inside else "")
         lines.append(f"| {t['gamma']:g} | {t['Wo']:g} | {cells} | {two} | {p} | {conv} |")
     lines.append(f"{key}: RMSE over Z of the O(beta) theory against the finite-amplitude FEM; "
                  f"p0 = beta h0/C_W with h0 = b0 = {PAPER.h0 * 1e6:g} um, E = {PAPER.E / 1e6:g} MPa, "
                  f"nu = {PAPER.nu:g} (beta = 0.0034 is p0 = {device_pressure(0.0034) / 1e3:.2f} kPa). "
-                 f"Corner stretch: the interface's first {CORNER_SPAN:g} h0 next to a clamped end, "
-                 f"deformed over reference length, the smallest over the cycle (a real layer creases "
-                 f"below ~{CREASE_STRETCH:g}).")
+                 f"Corner opening: the axial distance from the clamped end plane of the interface "
+                 f"point {CORNER_SPAN:g} h0 from it, over its distance at rest, the smallest over the "
+                 f"cycle (1 at rest; 0: the wall vertical there, the fluid's corner shut).")
     return "\n".join(lines)

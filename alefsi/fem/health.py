@@ -4,36 +4,38 @@ P1 mesh displacement: F = I + grad uhat is constant per triangle and det F is th
 deformed to the reference signed area, exact.  Fluid and solid alike (uhat = u_s on the solid).
 Collective under MPI (the global minimum and where it is).
 
-The stretch of the interface at the clamped ends (issue 26): the solid's ends are clamped, so at
-large beta the material the layer's Poisson effect moves toward the inlet piles up against the
-clamp and the interface next to the corner is compressed along Z (at (gamma, Wo) = (1, 2), beta =
-0.25: to ~45 % of its length over its first 0.1 h0, mesh-converged; bench/results/corner.md).  A
-neo-Hookean surface compressed in plane strain creases at a stretch of ~0.65 (Hong, Zhao & Suo,
-Appl. Phys. Lett. 95, 111901, 2009); the model has no self-contact, so its smooth answer there is
-not a real layer's.  `corner_stretch` measures it; a run below CREASE_STRETCH is warned about.
+The opening of the fluid's corners at the clamped ends (issue 26): the solid is clamped at z = 0
+and z = l, where the fluid's inlet and outlet planes meet the interface.  At large beta, in the
+suction phase, the wall is pulled into the channel right next to the clamp: the interface there
+turns steeply down (68-75 degrees below the horizontal at beta 0.25, (gamma, Wo) = (1, 2); along
+its arc it is stretched, by ~1.3) and its points move toward the inlet plane.  `corner_opening` is
+the axial distance from the end plane of the interface point CORNER_SPAN h0 from it, over its
+distance at rest: 1 at rest, 0 when the wall is vertical there and that point reaches the plane,
+where the fluid region at the corner pinches shut and the model (fluid bounded by the fixed end
+plane) has no state beyond (bench/results/corner.md; docs/harmonic-balance.md, Strong deformation).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from alefsi.config.validate import CORNER_SPAN, CREASE_STRETCH
+from alefsi.config.validate import CORNER_SPAN
 from alefsi.errors import SolverError
 
-__all__ = ["MeshHealth", "corner_stretch", "CORNER_SPAN", "CREASE_STRETCH"]
+__all__ = ["MeshHealth", "corner_opening"]
 
 
-
-def corner_stretch(z, u_z, h0: float, length: float) -> tuple:
-    """(stretch, end) of the interface at its clamped ends: (s + u_z(s) - u_z(0))/s at the inlet
-    (z = 0) and the same measured from the outlet (z = l), s = CORNER_SPAN h0, u_z interpolated
-    linearly between the interface vertices (z, u_z: their reference z and axial displacement, in
-    any order); the smaller, and which end ("inlet"/"outlet").  1 at rest, < 1 compressed."""
+def corner_opening(z, u_z, h0: float, length: float) -> tuple:
+    """(opening, end) of the fluid's corners at the clamped ends (module docstring): (s + u_z(s))/s
+    at the inlet (z = 0) and (s - u_z(l - s))/s at the outlet (z = l), s = CORNER_SPAN h0, u_z
+    interpolated linearly between the interface vertices (z, u_z: their reference z and axial
+    displacement, in any order); the smaller, and which end ("inlet"/"outlet").  1 at rest, 0 when
+    that interface point has reached the end plane."""
     z, u_z = np.asarray(z, dtype=float), np.asarray(u_z, dtype=float)
     order = np.argsort(z)
     z, u_z = z[order], u_z[order]
     s = CORNER_SPAN * h0
-    inlet = (s + np.interp(s, z, u_z) - np.interp(0.0, z, u_z)) / s
-    outlet = (s - np.interp(length - s, z, u_z) + np.interp(length, z, u_z)) / s
+    inlet = (s + np.interp(s, z, u_z)) / s
+    outlet = (s - np.interp(length - s, z, u_z)) / s
     return (float(inlet), "inlet") if inlet <= outlet else (float(outlet), "outlet")
 
 
@@ -66,8 +68,8 @@ class MeshHealth:
             J_min, i, mid = min(self.par.comm.allgather((J_min, i, mid)))
         return J_min, i, np.asarray(mid)
 
-    def corner_stretch(self, uhat, h0: float, length: float) -> tuple:
-        """corner_stretch of the state uhat (the interface vertices of every rank: collective under
+    def corner_opening(self, uhat, h0: float, length: float) -> tuple:
+        """corner_opening of the state uhat (the interface vertices of every rank: collective under
         MPI)."""
         u = self.par.local_values(uhat)[self.v2d]
         on = np.abs(self.y[:, 1] - h0) < 1e-8 * h0
@@ -75,7 +77,7 @@ class MeshHealth:
         if not self.par.serial:
             pts = np.concatenate(self.par.comm.allgather(pts))
         pts = np.unique(pts, axis=0)                   # vertices shared between ranks
-        return corner_stretch(pts[:, 0], pts[:, 1], h0, length)
+        return corner_opening(pts[:, 0], pts[:, 1], h0, length)
 
     def check(self, vp, uhat, h0: float, n: int, t: float, history) -> float:
         """SolverError at step n for NaN/Inf in (v, p) or uhat, or det F <= 0; else min det F."""

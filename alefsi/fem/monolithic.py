@@ -32,7 +32,7 @@ import scipy.sparse as sp
 
 from .channel import ChannelProblem
 from .forms import Material, Measures, fluid_structure, mesh_residual
-from .health import corner_stretch
+from .health import corner_opening
 from .sampling import line_average_operator
 from .snapshot import vertex_fields
 
@@ -337,9 +337,9 @@ class MonolithicProblem:
         F = np.eye(2)[None] + G                                 # F[c, i, j] = delta + du_i/dy_j
         return float(np.min(np.linalg.det(F)))
 
-    def corner_stretch(self, x) -> tuple:
-        """(stretch, end) of the interface at the clamped ends of one state (serial;
-        alefsi.fem.health.corner_stretch)."""
+    def corner_opening(self, x) -> tuple:
+        """(opening, end) of the fluid's corners at the clamped ends in one state (serial;
+        alefsi.fem.health.corner_opening)."""
         if not hasattr(self, "_interface"):
             mesh = self.cm.mesh
             y = mesh.coordinates()
@@ -347,7 +347,7 @@ class MonolithicProblem:
             dof = np.asarray(self.layout.uhat.sub(0).dofmap().entity_dofs(mesh, 0), dtype=np.int64)
             self._interface = (y[on, 0], dof[on])
         z, dof = self._interface
-        return corner_stretch(z, x[dof], self.case.h0, self.cm.length)
+        return corner_opening(z, x[dof], self.case.h0, self.cm.length)
 
     def sizes(self) -> dict:
         """summary["mesh"]: cells, dofs, h, ranks (ChannelProblem.sizes, as every method)."""
@@ -437,8 +437,8 @@ class FlowControlled:
     def min_det_F(self, x) -> float:
         return self.inner.min_det_F(x[:self.n])
 
-    def corner_stretch(self, x) -> tuple:
-        return self.inner.corner_stretch(x[:self.n])
+    def corner_opening(self, x) -> tuple:
+        return self.inner.corner_opening(x[:self.n])
 
     def snapshot(self, x, t) -> dict:
         return self.inner.snapshot(x[:self.n], t)

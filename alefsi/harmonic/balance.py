@@ -643,13 +643,14 @@ class HarmonicBalance:
                         f"{sum(sum(s['gmres_iterations']) for s in steps)} GMRES iterations")
         min_det = min(self.pb.min_det_F(w) for w in W)
         if not min_det > 0:
+            opening, end = min(self.pb.corner_opening(w) for w in W)
             raise HarmonicBalanceError(f"the converged state at beta = {self.beta_at(p_amp):.4g} "
-                                       f"inverts cells (min det F = {min_det:.3g} over the phases): "
-                                       f"beyond what the model represents",
+                                       f"inverts cells (min det F = {min_det:.3g} over the phases; "
+                                       f"the fluid's {end} corner {opening:.2f} open, "
+                                       f"alefsi.fem.health.corner_opening): beyond what the model "
+                                       f"represents",
                                        steps[-1]["residuals"], {"steps": steps})
-        stretch, end = min(self.pb.corner_stretch(w) for w in W)
         record = {"K": self.K, "N": self.N, "oversample": self.oversample, "min_det_F": min_det,
-                  "corner_stretch": stretch, "corner_end": end,
                   "quadrature_phases": len(self.Tq), "tol": self.tol, "atol": atol,
                   "load_norm": self.pb.load_norm, "precond": self.precond, "jacobian": self.jacobian,
                   "restart": self.restart, "steps": steps, "failed_attempts": tried,

@@ -6,13 +6,14 @@ along Z and the convergence record, series.npz, snapshot_T0.npz, run.json, run.l
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import numpy as np
 
 from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
-from alefsi.config.validate import CREASE_STRETCH
+from alefsi.config.validate import CORNER_NEAR_CLOSED
 from alefsi.fem.monolithic import MonolithicProblem
 from alefsi.errors import InputError
 from alefsi.output.rundir import LOG, read_periodic_state, state_mesh
@@ -100,7 +101,7 @@ def _run(case, num, pb, writer, comm, init=None):
         if exc.state is not None:
             kept = writer.write_periodic_state(exc.state.W, exc.state.T,
                                                _state_meta(case, num, writer, exc.state))
-            corner = min(pb.corner_stretch(w) for w in exc.state.W)
+            corner = min(pb.corner_opening(w[:pb.dim]) for w in exc.state.W)
         _failed(exc, case, num, writer, kept, corner)
         raise
     writer.write_periodic_state(state.W, state.T, _state_meta(case, num, writer, state))
@@ -110,7 +111,8 @@ def _run(case, num, pb, writer, comm, init=None):
     wall = time.perf_counter() - t0
     extras = {"harmonics": K, "phases": 2 * K + 1, "tau_M_dt": num.stab_dt, "control": case.control,
               "inlet_pressure": _inlet_pressure(case, state, pb),
-              "corner_stretch": rec["corner_stretch"], "corner_end": rec["corner_end"],
+              **dict(zip(("corner_opening", "corner_end"),
+                         min(pb.corner_opening(w[:pb.dim]) for w in state.W))),
               "reduce_time_s": time.perf_counter() - t1, "convergence": rec,
               "P_harmonics_re": P_harm.real, "P_harmonics_im": P_harm.imag,
               "note": (f"harmonic balance, K = {K}: the series and the T = 0 values are the "
@@ -132,8 +134,8 @@ SHORT = 800            # characters of a failure's message at most (the history 
 
 def _failed(exc, case, num, writer, kept=None, corner=None) -> None:
     """A failed solve: its whole history into run.log, and its message made short: the beta asked
-    for and reached (the solver's reason), what to try, where the history is; corner: (stretch,
-    end) of the state reached (alefsi.fem.health), said when it is below the crease stretch."""
+    for and reached (the solver's reason), what to try, where the history is; corner: (opening,
+    end) of the state reached (alefsi.fem.health.corner_opening), said when it is nearly shut."""
     writer.note(exc.details or f"harmonic balance: residual history [{', '.join(f'{x:.3e}' for x in exc.history)}]")
     K = exc.record.get("K", num.harmonics)
     try_ = [f"more harmonics (--harmonics {K + 1})" if K else "more harmonics (--harmonics)"]
@@ -145,13 +147,19 @@ def _failed(exc, case, num, writer, kept=None, corner=None) -> None:
         try_.append(f"going on from the state reached (--hb-init-state {kept})")
     log = None if writer.path is None else (writer.out / f"{LOG}.unfinished" if writer.staged
                                              else writer.path / LOG)
-    where = f"every attempt's history: {log}" if log is not None else "give --out to keep the history"
+    if log is None:
+        where = "give --out to keep the history"
+    elif kept is not None and Path(kept).parent == Path(log).parent:
+        where = f"every attempt's history: {Path(log).name} beside it"     # one path on screen
+    else:
+        where = f"every attempt's history: {log}"
     tail = f". Try {', '.join(try_)}; {where}"
-    if corner is not None and corner[0] < CREASE_STRETCH:
-        tail += (f". The state reached compresses the interface next to the clamped {corner[1]} "
-                 f"corner to {corner[0]:.2f} of its length (a real layer creases below "
-                 f"{CREASE_STRETCH:g}): the model's clamped end limits it (docs/harmonic-balance.md)")
-    room = max(SHORT - len(tail) - len("alefsi: simulation failed: "), 60)
+    if corner is not None and corner[0] < CORNER_NEAR_CLOSED:
+        tail += (f". In the state reached the fluid's {corner[1]} corner is {corner[0]:.2f} open (the "
+                 f"wall nearly vertical at the clamp; at 0 it pinches shut: the model's limit, "
+                 f"docs/harmonic-balance.md)")
+    head = "alefsi: simulation failed: "
+    room = max(SHORT - len(tail) - len(head), 60)
     reason = exc.reason if len(exc.reason) <= room else exc.reason[:room - 3] + "..."
     exc.retell(reason + tail)
 

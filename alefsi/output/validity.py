@@ -5,15 +5,13 @@ say about whether this answer is the theory's.
     flux         (time domain) the mean fluxes through inlet and outlet differ: not periodic yet
     disagree     the FEM's <P>/beta or first harmonic is far from the theory's
     backflow     (perturbation) the measured part of <P>/beta the outlet backflow term drives
-    crease       (finite amplitude) the interface next to a clamped end compressed below the
-                 stretch at which a neo-Hookean surface creases (alefsi.fem.health)
 With the pre-run checks of alefsi.config.validate they make summary.json's "validity" verdict.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from alefsi.config.validate import CORNER_SPAN, CREASE_STRETCH, Check
+from alefsi.config.validate import Check
 from alefsi.errors import SolverError
 
 __all__ = ["NonFiniteResult", "check_finite", "result_checks", "FLUX_REL", "FLUX_ABS"]
@@ -43,10 +41,9 @@ def _band(value: float, limits) -> str:
     return "outside" if value > limits[1] else ("caution" if value > limits[0] else "")
 
 
-def result_checks(method: str, case, result, rmse: dict, backflow_P1=None, corner=None) -> list:
+def result_checks(method: str, case, result, rmse: dict, backflow_P1=None) -> list:
     """The checks of a finished run ([Check]); backflow_P1: the part of <P>/beta the outlet
-    backflow term drives, at the stations (perturbation method); corner: (stretch, end) of the
-    interface at the clamped ends, the smallest of the run (alefsi.fem.health.corner_stretch)."""
+    backflow term drives, at the stations (perturbation method)."""
     out = []
     spc = result.steps_per_cycle
     q_in, q_out = (float(np.mean(q[-spc:])) / case.beta for q in (result.Q_in, result.Q_out))
@@ -79,11 +76,4 @@ def result_checks(method: str, case, result, rmse: dict, backflow_P1=None, corne
             out.append(Check("backflow", sev, f"<P>/beta here is {100 * share:.0f} % the outlet backflow "
                              f"term's mean (rms of its part / rms of the whole); the theory has no such "
                              f"term (--no-backflow removes it)"))
-    if corner is not None and corner[0] is not None and corner[0] < CREASE_STRETCH:
-        out.append(Check("crease", "caution", f"the interface next to the clamped {corner[1]} corner is "
-                         f"compressed to {corner[0]:.2f} of its length (its first {CORNER_SPAN:g} h0; "
-                         f"the smallest over the cycle): a real layer creases below ~"
-                         f"{CREASE_STRETCH:g}, which the model (smooth, no self-contact) does not "
-                         f"represent; a mesh graded toward the ends (--grade-z 0.8) resolves the "
-                         f"corner better (docs/harmonic-balance.md, Strong deformation)"))
     return out

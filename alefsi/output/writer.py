@@ -198,9 +198,7 @@ class RunWriter:
                           key=self.key, mesh=mesh, steps=steps, warnings=[], wall_time_s=wall_time_s,
                           setup_time_s=setup_time_s, extras=extras, compare=self.compare,
                           theory=self.theory, log=self.log)
-        corner = (extras.get("corner_stretch"), extras.get("corner_end"))
-        for c in result_checks(self.method, self.case, result, s.get("rmse", {}), backflow_P1,
-                               corner):
+        for c in result_checks(self.method, self.case, result, s.get("rmse", {}), backflow_P1):
             self.add_check(c)
         s["warnings"] = list(dict.fromkeys(c.message for c in self.checks))
         s["validity"] = verdict(self.checks)

@@ -66,11 +66,14 @@ def describe_plan(what: str, to_compute: list, cached: list, preset_name: str, n
         if not total:
             continue
         seconds = counts[2] if len(counts) > 2 else n * GRID_SECONDS[m][0]
-        each = (f"about {GRID_SECONDS[m][0]:g} s each" if len(counts) < 3 or
-                abs(seconds - n * GRID_SECONDS[m][0]) < 1e-9 else "more at larger beta")
+        fitted = abs(seconds - n * GRID_SECONDS[m][0]) > 1e-9      # harmonic balance at large beta
+        each = ("more at larger beta (a fit to the mean case; the slowest took 3x)" if fitted
+                else f"about {GRID_SECONDS[m][0]:g} s each")
+        time_ = (f"about {fmt_duration(seconds)} in one process" if fitted
+                 else f"{fmt_duration(seconds)} at most")
         cached_n = f", {total - n} cached" if n < total else ""
         grid.append(f"{what}: {total} {GRID_SECONDS[m][1]}: {n} to compute{cached_n}"
-                    + (f", {each}: {fmt_duration(seconds)} at most{procs}" if n else ""))
+                    + (f", {each}: {time_}{procs}" if n else ""))
     if not to_compute and not cached:
         return grid or [f"{what}: theory only, no simulation"]
     case = lambda c: f"Wo={c[0]:g} gamma={c[1]:g}"                     # noqa: E731

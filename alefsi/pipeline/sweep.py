@@ -48,9 +48,9 @@ __all__ = ["sweep", "write", "read_inputs", "read_rows", "progress", "count_rows
 
 NUMERIC_COLUMNS = ("Wo", "gamma", "beta", "eps", "cells", "wall_s", "rmse_P0", "rmse_P1",
                    "max_P1_sim", "max_P1_theory", "Q1_sim", "Q1_theory", "max_deflection_h0",
-                   "corner_stretch")
-# not in older folders: their rows are computed again
-ADDED_COLUMNS = ("max_deflection_h0", "corner_stretch")
+                   "corner_opening")
+ADDED_COLUMNS = ("max_deflection_h0",)   # not in older folders: their rows are computed again
+OPTIONAL_COLUMNS = ("corner_opening",)   # not in older folders: NaN there (a diagnostic)
 COLUMNS = NUMERIC_COLUMNS + ("validity", "validity_reasons")
 SWEEP_INPUT = "sweep.json"
 SWEEP_CSV = "sweep.csv"
@@ -83,7 +83,7 @@ def _row(case, result, wall, cells, Wo, gamma) -> dict:
             "max_P1_sim": float(np.max(result.P1_sim)), "max_P1_theory": float(np.max(th["P1"])),
             "Q1_sim": float(s["Q1_in_sim"]), "Q1_theory": float(th["Q1"]),
             "max_deflection_h0": max_deflection(result, g.beta),
-            "corner_stretch": float(s.get("corner_stretch", float("nan"))),   # finite amplitude only
+            "corner_opening": float(s.get("corner_opening", float("nan"))),   # finite amplitude only
             "validity": v.get("verdict", ""), "validity_reasons": "; ".join(v.get("codes", [])),
             "Z_profile": np.asarray(result.Z, dtype=float), "P1_profile": np.asarray(result.P1_sim, dtype=float)}
 
@@ -197,6 +197,7 @@ def _rows_npz(path: Path, where: dict):
     done = {}
     for k in range(values.shape[0]):
         row = {c: float(values[k, j]) for j, c in enumerate(cols) if c in NUMERIC_COLUMNS}
+        row = {**{c: float("nan") for c in OPTIONAL_COLUMNS}, **row}
         key = _nearest(where, row["Wo"], row["gamma"])
         if key is None or set(row) != set(NUMERIC_COLUMNS):
             continue
@@ -226,7 +227,8 @@ def _rows_csv(folder: Path, where: dict) -> dict:
         if any(k not in r for k in ADDED_COLUMNS):
             continue                                   # an older layout's row: computed again
         try:
-            row = {k: float(r[k]) for k in NUMERIC_COLUMNS}
+            row = {k: float(r.get(k, "nan") if k in OPTIONAL_COLUMNS else r[k])
+                   for k in NUMERIC_COLUMNS}
         except (KeyError, ValueError):
             raise InputError(f"{path} is damaged: start the sweep again with --overwrite") from None
         row["validity"], row["validity_reasons"] = r.get("validity", ""), r.get("validity_reasons", "")

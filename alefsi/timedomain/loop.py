@@ -28,7 +28,7 @@ import numpy as np
 from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
-from alefsi.config.validate import CREASE_STRETCH, Check
+from alefsi.config.validate import CORNER_NEAR_CLOSED, Check
 from alefsi.errors import CheckpointError, SolverError
 from alefsi.fem.snapshot import vertex_fields
 from alefsi.output.progress import Bar, eta_text
@@ -121,7 +121,7 @@ class Bookkeeping:
     recoveries: list = field(default_factory=list)
     checkpoints: int = 0
     min_det_F: float = float("inf")
-    corner_stretch: float = float("inf")   # min over the run (alefsi.fem.health.corner_stretch)
+    corner_opening: float = float("inf")   # min over the run (alefsi.fem.health.corner_opening)
     corner_end: str = ""
     loop_time_before: float = 0.0      # loop time of the run(s) before a resume
     resumed_from: int = None
@@ -129,7 +129,7 @@ class Bookkeeping:
     def info(self, elapsed: float, factorizations: dict, ranks: int, **extra) -> dict:
         return {"cycle_change": self.cycle_change, "recoveries": self.recoveries,
                 "checkpoints": self.checkpoints, "min_det_F": self.min_det_F,
-                "corner_stretch": self.corner_stretch, "corner_end": self.corner_end,
+                "corner_opening": self.corner_opening, "corner_end": self.corner_end,
                 "factorizations": factorizations, "mpi_ranks": ranks, "dof_order": "vertex",
                 "loop_time_s": self.loop_time_before + elapsed, **extra}
 
@@ -139,7 +139,7 @@ class Bookkeeping:
                    recoveries=list(info.get("recoveries", [])),
                    checkpoints=int(info.get("checkpoints", 0)),
                    min_det_F=float(info.get("min_det_F", float("inf"))),
-                   corner_stretch=float(info.get("corner_stretch", float("inf"))),
+                   corner_opening=float(info.get("corner_opening", float("inf"))),
                    corner_end=str(info.get("corner_end", "")),
                    loop_time_before=float(info.get("loop_time_s", 0.0)), resumed_from=step)
 
@@ -322,14 +322,14 @@ class TimeDomainRun:
 
     def _mesh_note(self) -> str:
         """A note on the last good state's mesh when a cell there is close to folding (min det F of
-        the mesh map < MESH_NEAR_FOLD) and where, and when the interface next to a clamped end is
-        compressed below the crease stretch (collective under MPI)."""
+        the mesh map < MESH_NEAR_FOLD) and where, and the opening of the fluid's corner at a
+        clamped end when it is nearly shut (< CORNER_NEAR_CLOSED; collective under MPI)."""
         J, _, mid = self.solver.min_det_F()
-        stretch, end = self.solver.corner_stretch()
-        note = "" if not stretch < CREASE_STRETCH else (
-            f"; in the last good state the interface next to the clamped {end} corner is compressed "
-            f"to {stretch:.2f} of its length (a real layer creases below {CREASE_STRETCH:g}: the "
-            f"model's clamped end, docs/harmonic-balance.md)")
+        opening, end = self.solver.corner_opening()
+        note = "" if not opening < CORNER_NEAR_CLOSED else (
+            f"; in the last good state the fluid's {end} corner is {opening:.2f} open (the wall "
+            f"nearly vertical at the clamp; at 0 it pinches shut: the model's limit, "
+            f"docs/harmonic-balance.md)")
         if not J < MESH_NEAR_FOLD:
             return note
         return (f"; the last good state's mesh is close to folding: min det F = {J:.3g} at (z, y) = "
@@ -343,9 +343,9 @@ class TimeDomainRun:
         s.substeps[i] = info.get("substeps", 1)
         s.P_in[i] = float(solver.p_in) / self.case.p0
         self.book.min_det_F = min(self.book.min_det_F, info["min_det_F"])
-        stretch, end = solver.corner_stretch()
-        if stretch < self.book.corner_stretch:
-            self.book.corner_stretch, self.book.corner_end = stretch, end
+        opening, end = solver.corner_opening()
+        if opening < self.book.corner_opening:
+            self.book.corner_opening, self.book.corner_end = opening, end
         red = smp.reduced(smp.values(solver.vp), smp.values(solver.uhat), self.case)
         for k, v in red.items():
             getattr(s, k)[i] = v
@@ -417,7 +417,7 @@ class TimeDomainRun:
                "cycle_change_P": book.cycle_change, "loop_time_s": wall_loop,
                "resumed_from_step": book.resumed_from, "checkpoints_written": book.checkpoints,
                "recoveries": book.recoveries, "min_det_F": book.min_det_F,
-               "corner_stretch": book.corner_stretch, "corner_end": book.corner_end}
+               "corner_opening": book.corner_opening, "corner_end": book.corner_end}
         extras = time_extras(run, z, num, {"factorizations": solver.factorizations,
                                            "residual_scale": solver.r_scale,
                                            "residual_roundoff_floor": solver.r_floor}, case)

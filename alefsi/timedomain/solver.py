@@ -192,9 +192,9 @@ class FSISolver:
     def min_det_F(self):
         return self.health.min_det_F(self.uhat)
 
-    def corner_stretch(self) -> tuple:
-        """(stretch, end) of the interface at the clamped ends (alefsi.fem.health; collective)."""
-        return self.health.corner_stretch(self.uhat, self.case.h0, self.cm.length)
+    def corner_opening(self) -> tuple:
+        """(opening, end) of the fluid's corners at the clamped ends (alefsi.fem.health; collective)."""
+        return self.health.corner_opening(self.uhat, self.case.h0, self.cm.length)
 
     # ------------------------------------------------------------------ time steps
     def _set_coefficients(self, coeffs) -> None:
