@@ -3,9 +3,9 @@ with the elastic layer's end faces traction-free instead of clamped, at (gamma, 
 
     python bench/free_ends.py [--betas 0.001,0.01,0.03] [--grade-z 0.8] [--max-time 900]
 
-The paper's model clamps the layer at z = 0 and z = l (u = 0 there): in the suction phase the
-material the layer's Poisson effect moves toward the inlet piles up against the clamp, and the
-interface next to the corner is compressed until it folds near beta 0.35 (bench/corner.py).  Here
+The paper's model clamps the layer at z = 0 and z = l (u = 0 there): in the suction phase the wall
+next to the clamp turns steeply down and the fluid's corner, between it and the fixed inlet plane,
+shuts near beta 0.35 (bench/corner.py).  Here
 the end faces are free (no condition: zero traction), the top stays bonded, and the fluid mesh's
 inlet and outlet lines stay fixed except at the corner they share with the interface (which moves
 with the solid).  Everything else is the `fast` preset's (graded ends).  It prints a table, per beta

@@ -161,7 +161,10 @@ def _failed(exc, case, num, writer, kept=None, corner=None) -> None:
     head = "alefsi: simulation failed: "
     room = max(SHORT - len(tail) - len(head), 60)
     reason = exc.reason if len(exc.reason) <= room else exc.reason[:room - 3] + "..."
-    exc.retell(reason + tail)
+    msg = reason + tail
+    if len(head) + len(msg) > SHORT:                   # very long paths: the end cut, not the start
+        msg = msg[:SHORT - len(head) - 3] + "..."
+    exc.retell(msg)
 
 
 def _inlet_pressure(case, state, pb) -> dict:

@@ -66,7 +66,7 @@ def describe_plan(what: str, to_compute: list, cached: list, preset_name: str, n
         if not total:
             continue
         seconds = counts[2] if len(counts) > 2 else n * GRID_SECONDS[m][0]
-        fitted = abs(seconds - n * GRID_SECONDS[m][0]) > 1e-9      # harmonic balance at large beta
+        fitted = seconds > 1.01 * n * GRID_SECONDS[m][0]           # harmonic balance at large beta
         each = ("more at larger beta (a fit to the mean case; the slowest took 3x)" if fitted
                 else f"about {GRID_SECONDS[m][0]:g} s each")
         time_ = (f"about {fmt_duration(seconds)} in one process" if fitted
