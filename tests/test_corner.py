@@ -147,3 +147,16 @@ def test_a_sweep_folder_without_the_corner_column_is_read_whole(tmp_path):
         assert len(rows) == kept
         if kept:
             assert np.isnan(rows[0]["corner_opening"]) and rows[0]["rmse_P1"] > 0
+
+
+def test_a_resumed_run_keeps_the_corner_minimum_of_its_checkpoint():
+    """Bookkeeping's info (what checkpoint.npz stores) carries the corner's smallest opening and its
+    end; from_info restores them, and an older checkpoint without them starts from none (inf)."""
+    pytest.importorskip("dolfin")
+    from alefsi.timedomain.loop import Bookkeeping
+    book = Bookkeeping(corner_opening=0.42, corner_end="outlet")
+    info = book.info(1.0, {}, 1)
+    back = Bookkeeping.from_info(info, 10)
+    assert (back.corner_opening, back.corner_end) == (0.42, "outlet")
+    old = {k: v for k, v in info.items() if not k.startswith("corner_")}
+    assert Bookkeeping.from_info(old, 10).corner_opening == float("inf")
