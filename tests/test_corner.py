@@ -60,40 +60,39 @@ def test_fig15_grids_carry_its_numerics_and_reach_beta_025():
 @pytest.mark.dolfin
 def test_the_time_domain_and_the_monolithic_layout_measure_one_field_alike():
     """One field, u_z = -0.3 z (1 - z/l) + a random part on the interior, written into a
-    time-domain mesh displacement and into a monolithic dof vector: the same opening (both read
-    only the interface vertices), and for the interior part alone 1."""
+    time-domain mesh displacement (the quasi-direct layout's Sampler) and into a monolithic dof
+    vector: the same opening (both sample only the interface), equal to the interpolation between
+    the interface vertices (alefsi.fem.health.corner_opening), and for the interior part alone 1."""
     pytest.importorskip("dolfin")
     import dolfin
 
     from alefsi.case import preset
-    from alefsi.fem.health import MeshHealth
     from alefsi.fem.monolithic import MonolithicProblem
-    from alefsi.fem.parallel import Par
     case, num = Case.from_dimensionless(2.0, 1.0, beta=0.2), preset("tiny")
     pb = MonolithicProblem(case, num)
     cm = pb.cm
-    Vm = dolfin.VectorFunctionSpace(cm.mesh, "CG", 1)
+    _, Vm, layout = pb.channel.quasi_direct()
+    smp = pb.channel.sampler(layout, num.n_stations)
     y = cm.mesh.coordinates()
     on = np.abs(y[:, 1] - case.h0) < 1e-9 * case.h0
     rng = np.random.default_rng(3)
     u = np.zeros_like(y)
     u[:, 0] = np.where(on, -0.3 * y[:, 0] * (1 - y[:, 0] / cm.length), 0.05 * rng.standard_normal(len(y)))
-    f = dolfin.Function(Vm)
     v2d = dolfin.vertex_to_dof_map(Vm).reshape(-1, 2)
     vec = np.zeros(Vm.dim())
     vec[v2d] = u
-    f.vector().set_local(vec)
-    td = MeshHealth(cm, Vm, Par(cm.mesh.mpi_comm())).corner_opening(f, case.h0, cm.length)
+    td = smp.corner_opening(vec)
     x = np.zeros(pb.M.dim())
     for c in (0, 1):
         x[np.asarray(pb.layout.uhat.sub(c).dofmap().entity_dofs(cm.mesh, 0))] = u[:, c]
     mono = pb.corner_opening(x)
     assert td[1] == mono[1] and td[0] == pytest.approx(mono[0], rel=1e-12)
+    ref = corner_opening(y[on, 0], u[on, 0], case.h0, cm.length)
+    assert td[1] == ref[1] and td[0] == pytest.approx(ref[0], rel=1e-12)
     assert 0.5 < td[0] < 1.0
     u[on, 0] = 0.0
     vec[v2d] = u
-    f.vector().set_local(vec)
-    assert MeshHealth(cm, Vm, Par(cm.mesh.mpi_comm())).corner_opening(f, case.h0, cm.length)[0] == 1.0
+    assert smp.corner_opening(vec)[0] == 1.0
 
 
 def test_one_column_per_grid_beta_when_rows_differ_in_the_last_bits():

@@ -18,25 +18,41 @@ from __future__ import annotations
 
 import numpy as np
 
-from alefsi.config.validate import CORNER_SPAN
+from alefsi.config.validate import CORNER_NEAR_CLOSED, CORNER_SPAN
 from alefsi.errors import SolverError
 
-__all__ = ["MeshHealth", "corner_opening"]
+__all__ = ["MeshHealth", "opening", "corner_opening", "corner_note"]
+
+
+def opening(u_z_inlet: float, u_z_outlet: float, h0: float) -> tuple:
+    """(opening, end) from the axial displacements of the interface points CORNER_SPAN h0 from the
+    inlet and from the outlet plane: (s + u_z)/s at the inlet, (s - u_z)/s at the outlet (s =
+    CORNER_SPAN h0); the smaller, and which end ("inlet"/"outlet").  1 at rest, 0 when that point
+    has reached its end plane.  alefsi.fem.sampling.Sampler.corner_opening samples them."""
+    s = CORNER_SPAN * h0
+    inlet, outlet = (s + float(u_z_inlet)) / s, (s - float(u_z_outlet)) / s
+    return (inlet, "inlet") if inlet <= outlet else (outlet, "outlet")
 
 
 def corner_opening(z, u_z, h0: float, length: float) -> tuple:
-    """(opening, end) of the fluid's corners at the clamped ends (module docstring): (s + u_z(s))/s
-    at the inlet (z = 0) and (s - u_z(l - s))/s at the outlet (z = l), s = CORNER_SPAN h0, u_z
-    interpolated linearly between the interface vertices (z, u_z: their reference z and axial
-    displacement, in any order); the smaller, and which end ("inlet"/"outlet").  1 at rest, 0 when
-    that interface point has reached the end plane."""
+    """`opening` of the fluid's corners at the clamped ends (module docstring) from the interface
+    vertices (z, u_z: their reference z and axial displacement, in any order), u_z interpolated
+    linearly between them at CORNER_SPAN h0 from each end."""
     z, u_z = np.asarray(z, dtype=float), np.asarray(u_z, dtype=float)
     order = np.argsort(z)
     z, u_z = z[order], u_z[order]
     s = CORNER_SPAN * h0
-    inlet = (s + np.interp(s, z, u_z)) / s
-    outlet = (s - np.interp(length - s, z, u_z)) / s
-    return (float(inlet), "inlet") if inlet <= outlet else (float(outlet), "outlet")
+    return opening(np.interp(s, z, u_z), np.interp(length - s, z, u_z), h0)
+
+
+def corner_note(opening_end) -> str:
+    """The failure messages' words on a nearly shut corner ('' unless its opening is below
+    CORNER_NEAR_CLOSED): the time domain and harmonic balance say the same."""
+    value, end = opening_end
+    if not value < CORNER_NEAR_CLOSED:
+        return ""
+    return (f"the fluid's {end} corner is {value:.2f} open (the wall nearly vertical at the clamp; "
+            f"at 0 it pinches shut: the model's limit, docs/harmonic-balance.md)")
 
 
 def _signed_area(x, tri):
@@ -67,17 +83,6 @@ class MeshHealth:
         if not self.par.serial:
             J_min, i, mid = min(self.par.comm.allgather((J_min, i, mid)))
         return J_min, i, np.asarray(mid)
-
-    def corner_opening(self, uhat, h0: float, length: float) -> tuple:
-        """corner_opening of the state uhat (the interface vertices of every rank: collective under
-        MPI)."""
-        u = self.par.local_values(uhat)[self.v2d]
-        on = np.abs(self.y[:, 1] - h0) < 1e-8 * h0
-        pts = np.stack([self.y[on, 0], u[on, 0]], axis=1)
-        if not self.par.serial:
-            pts = np.concatenate(self.par.comm.allgather(pts))
-        pts = np.unique(pts, axis=0)                   # vertices shared between ranks
-        return corner_opening(pts[:, 0], pts[:, 1], h0, length)
 
     def check(self, vp, uhat, h0: float, n: int, t: float, history) -> float:
         """SolverError at step n for NaN/Inf in (v, p) or uhat, or det F <= 0; else min det F."""

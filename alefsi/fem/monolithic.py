@@ -32,7 +32,6 @@ import scipy.sparse as sp
 
 from .channel import ChannelProblem
 from .forms import Material, Measures, fluid_structure, mesh_residual
-from .health import corner_opening
 from .sampling import line_average_operator
 from .snapshot import vertex_fields
 
@@ -338,16 +337,8 @@ class MonolithicProblem:
         return float(np.min(np.linalg.det(F)))
 
     def corner_opening(self, x) -> tuple:
-        """(opening, end) of the fluid's corners at the clamped ends in one state (serial;
-        alefsi.fem.health.corner_opening)."""
-        if not hasattr(self, "_interface"):
-            mesh = self.cm.mesh
-            y = mesh.coordinates()
-            on = np.where(np.abs(y[:, 1] - self.case.h0) < 1e-8 * self.case.h0)[0]
-            dof = np.asarray(self.layout.uhat.sub(0).dofmap().entity_dofs(mesh, 0), dtype=np.int64)
-            self._interface = (y[on, 0], dof[on])
-        z, dof = self._interface
-        return corner_opening(z, x[dof], self.case.h0, self.cm.length)
+        """(opening, end) of the fluid's corners at the clamped ends in one state (Sampler)."""
+        return self.sampler.corner_opening(x)
 
     def sizes(self) -> dict:
         """summary["mesh"]: cells, dofs, h, ranks (ChannelProblem.sizes, as every method)."""

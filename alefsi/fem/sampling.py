@@ -15,6 +15,9 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from alefsi.config.validate import CORNER_SPAN
+
+from .health import opening
 from .parallel import Par
 
 __all__ = ["point_operator", "line_average_operator", "Sampler"]
@@ -128,6 +131,10 @@ class Sampler:
         ipts = np.column_stack([zs, np.full_like(zs, h0)])
         self.Uz = point_operator(layout.uhat.sub(0), u_cols, ipts)
         self.Uy = point_operator(layout.uhat.sub(1), u_cols, ipts)
+        # u_z at the interface points CORNER_SPAN h0 from the inlet and the outlet plane
+        s = CORNER_SPAN * h0
+        self.U_corner = point_operator(layout.uhat.sub(0), u_cols, np.array([[s, h0], [l - s, h0]]))
+        self.h0 = h0
 
     def values(self, function):
         """Local dof values (owned and ghost) of a Function: the argument of the methods below."""
@@ -141,6 +148,11 @@ class Sampler:
 
     def interface(self, uhat_values):
         return self.par.sum(self.Uy @ uhat_values), self.par.sum(self.Uz @ uhat_values)
+
+    def corner_opening(self, uhat_values) -> tuple:
+        """(opening, end) of the fluid's corners at the clamped ends (alefsi.fem.health.opening;
+        collective under MPI)."""
+        return opening(*self.par.sum(self.U_corner @ uhat_values), self.h0)
 
     def reduced(self, vp_values, uhat_values, case) -> dict:
         """The reduced outputs of one state in the paper's scalings (Case.output_scales): P = p/p0

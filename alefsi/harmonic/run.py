@@ -13,7 +13,7 @@ import numpy as np
 from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
-from alefsi.config.validate import CORNER_NEAR_CLOSED
+from alefsi.fem.health import corner_note
 from alefsi.fem.monolithic import MonolithicProblem
 from alefsi.errors import InputError
 from alefsi.output.rundir import LOG, read_periodic_state, state_mesh
@@ -154,10 +154,9 @@ def _failed(exc, case, num, writer, kept=None, corner=None) -> None:
     else:
         where = f"every attempt's history: {log}"
     tail = f". Try {', '.join(try_)}; {where}"
-    if corner is not None and corner[0] < CORNER_NEAR_CLOSED:
-        tail += (f". In the state reached the fluid's {corner[1]} corner is {corner[0]:.2f} open (the "
-                 f"wall nearly vertical at the clamp; at 0 it pinches shut: the model's limit, "
-                 f"docs/harmonic-balance.md)")
+    note = corner_note(corner) if corner is not None else ""
+    if note:
+        tail += f". In the state reached {note}"
     head = "alefsi: simulation failed: "
     room = max(SHORT - len(tail) - len(head), 60)
     reason = exc.reason if len(exc.reason) <= room else exc.reason[:room - 3] + "..."

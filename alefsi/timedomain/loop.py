@@ -28,8 +28,9 @@ import numpy as np
 from alefsi.config.case import Case
 from alefsi.config.numerics import Numerics
 from alefsi.config.presets import preset
-from alefsi.config.validate import CORNER_NEAR_CLOSED, Check
+from alefsi.config.validate import Check
 from alefsi.errors import CheckpointError, SolverError
+from alefsi.fem.health import corner_note
 from alefsi.fem.snapshot import vertex_fields
 from alefsi.output.progress import Bar, eta_text
 from alefsi.output.results import RunResult, reduce_series
@@ -323,13 +324,10 @@ class TimeDomainRun:
     def _mesh_note(self) -> str:
         """A note on the last good state's mesh when a cell there is close to folding (min det F of
         the mesh map < MESH_NEAR_FOLD) and where, and the opening of the fluid's corner at a
-        clamped end when it is nearly shut (< CORNER_NEAR_CLOSED; collective under MPI)."""
+        clamped end when it is nearly shut (alefsi.fem.health.corner_note; collective under MPI)."""
         J, _, mid = self.solver.min_det_F()
-        opening, end = self.solver.corner_opening()
-        note = "" if not opening < CORNER_NEAR_CLOSED else (
-            f"; in the last good state the fluid's {end} corner is {opening:.2f} open (the wall "
-            f"nearly vertical at the clamp; at 0 it pinches shut: the model's limit, "
-            f"docs/harmonic-balance.md)")
+        note = corner_note(self.sampler.corner_opening(self.sampler.values(self.solver.uhat)))
+        note = f"; in the last good state {note}" if note else ""
         if not J < MESH_NEAR_FOLD:
             return note
         return (f"; the last good state's mesh is close to folding: min det F = {J:.3g} at (z, y) = "
@@ -343,10 +341,11 @@ class TimeDomainRun:
         s.substeps[i] = info.get("substeps", 1)
         s.P_in[i] = float(solver.p_in) / self.case.p0
         self.book.min_det_F = min(self.book.min_det_F, info["min_det_F"])
-        opening, end = solver.corner_opening()
+        u = smp.values(solver.uhat)
+        opening, end = smp.corner_opening(u)
         if opening < self.book.corner_opening:
             self.book.corner_opening, self.book.corner_end = opening, end
-        red = smp.reduced(smp.values(solver.vp), smp.values(solver.uhat), self.case)
+        red = smp.reduced(smp.values(solver.vp), u, self.case)
         for k, v in red.items():
             getattr(s, k)[i] = v
 

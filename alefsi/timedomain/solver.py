@@ -192,10 +192,6 @@ class FSISolver:
     def min_det_F(self):
         return self.health.min_det_F(self.uhat)
 
-    def corner_opening(self) -> tuple:
-        """(opening, end) of the fluid's corners at the clamped ends (alefsi.fem.health; collective)."""
-        return self.health.corner_opening(self.uhat, self.case.h0, self.cm.length)
-
     # ------------------------------------------------------------------ time steps
     def _set_coefficients(self, coeffs) -> None:
         if any(float(c) != v for c, v in zip(self.a, coeffs)):
