@@ -55,17 +55,15 @@ def estimate_seconds(preset_name: str, numerics) -> tuple:
 def describe_plan(what: str, to_compute: list, cached: list, preset_name: str, numerics,
                   jobs: int = 1, grid_cases: dict = None) -> list:
     """Lines saying which simulations `what` will compute, which are cached, and how long;
-    `grid_cases` {method: (cases to compute, cases in all[, their estimated seconds])} of the
-    frequency-domain grids (the cached cases counted out; `jobs` processes share a grid's gamma values, which the estimate,
-    an upper bound, does not count on)."""
+    `grid_cases` {method: (cases to compute, cases in all, their estimated seconds: case_seconds)}
+    of the frequency-domain grids (the cached cases counted out; `jobs` processes share a grid's
+    gamma values, which the estimate does not count on)."""
     lines = []
     procs = f"; {jobs} processes" if jobs > 1 else ""
     grid = []
-    for m, counts in (grid_cases or {}).items():
-        n, total = counts[:2]
+    for m, (n, total, seconds) in (grid_cases or {}).items():
         if not total:
             continue
-        seconds = counts[2] if len(counts) > 2 else n * GRID_SECONDS[m][0]
         fitted = seconds > 1.01 * n * GRID_SECONDS[m][0]           # harmonic balance at large beta
         each = ("more at larger beta (a fit to the mean case; the slowest took 3x)" if fitted
                 else f"about {GRID_SECONDS[m][0]:g} s each")
