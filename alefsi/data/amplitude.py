@@ -72,8 +72,7 @@ def amplitude_table(rows, key: str = "rmse_P1") -> list:
     smallest beta), beta_2x (doubling_beta or None), p0_2x_Pa, failed (betas whose case failed),
     beta_ok (converged_up_to), deflection_ok (the wall's largest deflection / h0 there) and
     opening_ok (the smallest opening of the fluid's corner at a clamped end there,
-    alefsi.fem.health.corner_opening), when
-    the rows carry them}."""
+    alefsi.fem.health), when the rows carry them}."""
     cases = {}
     for r in rows:
         cases.setdefault((float(r["Wo"]), float(r["gamma"])), []).append(r)
